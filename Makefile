@@ -1,0 +1,37 @@
+# Everything a newcomer needs, from a machine with only Python 3.11 and pip:
+#   make demo   set up .venv, then run the main job on the built-in default
+#   make test   set up .venv, then run the whole suite
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed-stamp
+
+.PHONY: demo test test-slow lint bench figures clean
+
+$(STAMP): pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test,dev]'
+	@touch $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/uav-energy paper
+
+test: $(STAMP)
+	$(PY) -m pytest -q -m "not slow"
+
+test-slow: $(STAMP)
+	$(PY) -m pytest -q -m slow
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check src tests tools
+	$(VENV)/bin/mypy
+
+bench: $(STAMP)
+	$(PY) tools/bench_model.py
+
+figures: $(STAMP)
+	$(VENV)/bin/uav-energy paper --figures docs/figures
+
+clean:
+	rm -rf $(VENV) build *.egg-info src/*.egg-info .pytest_cache .hypothesis

@@ -1,0 +1,3 @@
+from uav_energy.cli import main
+
+raise SystemExit(main())

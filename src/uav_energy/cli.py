@@ -1,0 +1,68 @@
+"""The `uav-energy` command line. Subcommands stay thin: they parse, call the library,
+and turn the project's errors into one line and an exit code."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from uav_energy.errors import UavEnergyError
+
+
+def _vehicle(args: argparse.Namespace):
+    from uav_energy.model.params import PHANTOM2_E300, load_profile
+
+    return load_profile(args.profile) if getattr(args, "profile", None) else PHANTOM2_E300
+
+
+def cmd_paper(args: argparse.Namespace) -> int:
+    from uav_energy.model.motor import check_variant
+    from uav_energy.paper_report import paper_json, paper_text
+
+    vehicle = _vehicle(args)
+    variant = check_variant(args.variant)
+    if args.json:
+        print(json.dumps(paper_json(vehicle, variant), indent=2))
+    else:
+        print(paper_text(vehicle, variant))
+    if args.figures:
+        from uav_energy.figures import write_figures
+
+        for path in write_figures(args.figures, vehicle, variant=variant):
+            print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="uav-energy",
+        description="Energy monitor and co-simulator for quadrotor UAVs "
+        "(Jaafar & Yanikomeroglu energy model + KiBaM).",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("paper", help="reproduce the paper's Section V experiment")
+    p.add_argument("--variant", default="corrected", help="corrected (default) or as_printed")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--figures", metavar="DIR", help="write Figs. 1-5 as PNG into DIR")
+    p.add_argument("--profile", metavar="FILE.toml", help="vehicle profile overriding Table I")
+    p.set_defaults(func=cmd_paper)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except UavEnergyError as err:
+        hint = f" (hint: {err.hint})" if err.hint else ""
+        print(f"uav-energy: error: {err}{hint}", file=sys.stderr)
+        return err.exit_code
+    except KeyboardInterrupt:
+        print("uav-energy: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0

@@ -1,0 +1,150 @@
+"""Figs. 1-5 of the paper as PNG files, from the vectorised sweeps (matplotlib, Agg)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from uav_energy.model import sweeps
+from uav_energy.model.motor import Variant
+from uav_energy.model.paper import PAPER_EXPERIMENT, Experiment
+from uav_energy.model.params import PHANTOM2_E300, VehicleParams
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _twin(plt, x, left, right, xlabel, left_label, right_label, title):
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    ax2 = ax.twinx()
+    for label, y, style in left:
+        ax.plot(x, y, style, label=label)
+    for label, y, style in right:
+        ax2.plot(x, y, style, label=label)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(left_label)
+    ax2.set_ylabel(right_label)
+    ax.set_title(title)
+    lines = ax.get_lines() + ax2.get_lines()
+    ax.legend(lines, [ln.get_label() for ln in lines], fontsize=8, loc="best")
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def write_figures(
+    out_dir: str | Path,
+    vehicle: VehicleParams = PHANTOM2_E300,
+    experiment: Experiment = PAPER_EXPERIMENT,
+    variant: Variant = "corrected",
+) -> list[Path]:
+    """Write fig1..fig5 PNGs into ``out_dir``; returns their paths."""
+    plt = _pyplot()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths: list[Path] = []
+
+    def save(fig, name: str) -> None:
+        p = out / name
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        paths.append(p)
+
+    f1 = sweeps.fig1_rotor_speed(vehicle, experiment, variant=variant)
+    save(
+        _twin(
+            plt,
+            f1.x,
+            [("tau_14", f1.series["travel_time_s"], "b-")],
+            [("E_trav", f1.series["travel_energy_j"] / 1e3, "r--")],
+            "rotor speed v (rad/s)",
+            "travel time tau_14 (s)",
+            "travel energy E_trav (kJ)",
+            f"Fig. 1: travel time and energy vs rotor speed ({variant})",
+        ),
+        "fig1_rotor_speed.png",
+    )
+
+    f2 = sweeps.fig2_distance(vehicle, experiment, variant=variant)
+    left = [
+        (f"tau_14 along {a}", f2.series[f"travel_time_{a}_s"], s)
+        for a, s in zip(sweeps.AXES, ("b-", "g-", "k-"), strict=True)
+    ]
+    right = [
+        (f"E_trav along {a}", f2.series[f"travel_energy_{a}_j"] / 1e3, s)
+        for a, s in zip(sweeps.AXES, ("b--", "g--", "k--"), strict=True)
+    ]
+    save(
+        _twin(
+            plt,
+            f2.x,
+            left,
+            right,
+            "distance travelled from w_I (m)",
+            "travel time tau_14 (s)",
+            "travel energy E_trav (kJ)",
+            f"Fig. 2: travel time and energy vs distance ({variant})",
+        ),
+        "fig2_distance.png",
+    )
+
+    f3 = sweeps.fig3_wind(vehicle, experiment, variant=variant)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for axis, style in zip(sweeps.AXES, ("b-", "g--", "k-"), strict=True):
+        ax.plot(
+            f3[axis].x, f3[axis].series["hover_energy_j"] / 1e3, style, label=f"F_w along {axis}"
+        )
+    ax.set_xlabel("wind force F_w (N)")
+    ax.set_ylabel(f"hover energy E_hov over {experiment.hover_duration_s:g} s (kJ)")
+    ax.set_title(f"Fig. 3: hover energy vs wind force, within max thrust ({variant})")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    save(fig, "fig3_wind.png")
+
+    f4 = sweeps.fig4_dlc(vehicle, experiment, variant=variant)
+    powers = [k.split("_")[2] for k in f4.series if k.startswith("harvested_energy")]
+    left = [
+        (f"E_harv, P_s = {p[:-1]} W", f4.series[f"harvested_energy_{p}_j"] / 1e3, "-")
+        for p in powers
+    ]
+    right = [(f"zeta, P_s = {p[:-1]} W", f4.series[f"efficiency_{p}"], ":") for p in powers]
+    save(
+        _twin(
+            plt,
+            f4.x / 1e3,
+            left,
+            right,
+            "distance DLC source - UAV (km)",
+            f"harvested energy over {experiment.hover_duration_s:g} s (kJ)",
+            "efficiency zeta = P0/P_s",
+            f"Fig. 4: harvested energy and efficiency vs distance ({variant})",
+        ),
+        "fig4_dlc.png",
+    )
+
+    f5 = sweeps.fig5_gamma(vehicle, experiment, variant=variant)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    labels = {
+        "gamma_travel": "travel",
+        "gamma_hover_comm": "hover + comm",
+        "gamma_total": "travel + hover + comm",
+        "gamma_total_with_wpt": "travel + hover + comm, with WPT",
+        "gamma_wpt_charging_pack": "second pack, charged by WPT",
+    }
+    for key, label in labels.items():
+        ax.plot(f5.x, 100 * f5.series[key], label=label)
+    ax.axhline(0.0, color="grey", lw=0.5)
+    ax.set_xlabel("battery size B (As)")
+    ax.set_ylabel("consumed/harvested ratio gamma (%)")
+    ax.set_title(f"Fig. 5: gamma vs battery size ({variant})")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    save(fig, "fig5_gamma.png")
+    return paths

@@ -1,0 +1,256 @@
+"""Kinetic Battery Model (Jongerden & Haverkort; paper eqs. well1, well2, y1, y2).
+
+Two wells: available charge y1 (height h1 = y1/omega) and bound charge y2
+(height h2 = y2/(1-omega)), with a signed current I (positive = charging):
+
+    dy1/dt =  I + k_F (h2 - h1)                 (eq. well1)
+    dy2/dt =     -k_F (h2 - h1)                 (eq. well2)
+
+For constant I over delta = t_f - t_0, with k' = k_F / (omega (1 - omega)) and y = y1 + y2:
+
+    y1(t_f) = y1 e^{-k' delta} + (y k' omega + I)(1 - e^{-k' delta})/k'
+              + I omega (k' delta - 1 + e^{-k' delta})/k'          (eq. y1)
+    y2(t_f) = y2 e^{-k' delta} + y (1 - omega)(1 - e^{-k' delta})
+              + I (1 - omega)(k' delta - 1 + e^{-k' delta})/k'      (eq. y2)
+
+The pack is *empty* when y1 reaches 0, even with bound charge left. The ratios
+(1-e^{-x})/k' and (x-1+e^{-x})/k' are evaluated without cancellation for small
+x = k' delta (k' is ~5e-6 /s with Table I, so x is tiny over a flight), and exactly
+for k_F = 0 (no flow between the wells).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from uav_energy.errors import InfeasibleError
+from uav_energy.model.params import BatteryParams
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class KibamState:
+    """Charge in the two wells, in ampere-seconds."""
+
+    available_charge_as: float
+    bound_charge_as: float
+
+    @property
+    def total_charge_as(self) -> float:
+        return self.available_charge_as + self.bound_charge_as
+
+    @classmethod
+    def full(cls, battery: BatteryParams, state_of_charge: float = 1.0) -> KibamState:
+        """Wells at equilibrium holding ``state_of_charge`` of B: y1 = omega q B, y2 = (1-omega) q B."""
+        if not (0.0 <= state_of_charge <= 1.0):
+            raise InfeasibleError(f"state of charge must be in [0, 1], got {state_of_charge!r}")
+        q = state_of_charge * battery.capacity_as
+        w = battery.splitting_factor
+        return cls(w * q, (1.0 - w) * q)
+
+    def state_of_charge(self, battery: BatteryParams) -> float:
+        return self.total_charge_as / battery.capacity_as
+
+
+def flow_rate_per_s(battery: BatteryParams) -> float:
+    """k' = k_F / (omega (1 - omega))."""
+    w = battery.splitting_factor
+    return battery.rate_constant_per_s / (w * (1.0 - w))
+
+
+def _phi1(k: float, delta: FloatArray) -> FloatArray:
+    """(1 - e^{-k delta}) / k, -> delta as k -> 0."""
+    x = k * delta
+    return np.where(x > 1e-8, -np.expm1(-x) / (k if k > 0 else 1.0), delta * (1.0 - x / 2.0))
+
+
+def _phi2(k: float, delta: FloatArray) -> FloatArray:
+    """(k delta - 1 + e^{-k delta}) / k, -> 0 as k -> 0 (series below x = 1e-4)."""
+    x = k * delta
+    series = delta * x * (0.5 - x / 6.0 + x * x / 24.0)
+    exact = (x + np.expm1(-x)) / (k if k > 0 else 1.0)
+    return np.where(x > 1e-4, exact, series)
+
+
+def wells(
+    battery: BatteryParams,
+    available_charge_as: ArrayLike,
+    bound_charge_as: ArrayLike,
+    current_a: ArrayLike,
+    duration_s: ArrayLike,
+) -> tuple[FloatArray, FloatArray]:
+    """(y1, y2) after ``duration_s`` at constant signed ``current_a`` (eqs. y1, y2).
+
+    Every argument broadcasts (many packs, currents or durations at once). No clipping:
+    a negative y1 means the pack went empty inside the interval (see :func:`time_to_empty_s`).
+    """
+    y1 = np.asarray(available_charge_as, dtype=float)
+    y2 = np.asarray(bound_charge_as, dtype=float)
+    current = np.asarray(current_a, dtype=float)
+    delta = np.asarray(duration_s, dtype=float)
+    w = battery.splitting_factor
+    k = flow_rate_per_s(battery)
+    y = y1 + y2
+    decay = np.exp(-k * delta)
+    p1, p2 = _phi1(k, delta), _phi2(k, delta)
+    # (y k' w + I) phi1 written as y w (1 - e) + I phi1 keeps k -> 0 exact.
+    new_y1 = y1 * decay + y * w * (1.0 - decay) + current * p1 + current * w * p2
+    new_y2 = y2 * decay + y * (1.0 - w) * (1.0 - decay) + current * (1.0 - w) * p2
+    return new_y1, new_y2
+
+
+def wells_after(
+    battery: BatteryParams, state: KibamState, current_a: ArrayLike, duration_s: ArrayLike
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`wells` from one state, vectorised over currents and durations."""
+    return wells(battery, state.available_charge_as, state.bound_charge_as, current_a, duration_s)
+
+
+def advance(
+    battery: BatteryParams, state: KibamState, current_a: float, duration_s: float
+) -> KibamState:
+    """The state after ``duration_s`` at constant signed ``current_a`` (closed form)."""
+    if duration_s < 0 or not math.isfinite(duration_s) or not math.isfinite(current_a):
+        raise InfeasibleError(
+            f"KiBaM step needs a finite duration >= 0 and a finite current, "
+            f"got {duration_s!r} s at {current_a!r} A"
+        )
+    y1, y2 = wells_after(battery, state, current_a, duration_s)
+    return KibamState(float(y1), float(y2))
+
+
+def wells_ode(
+    battery: BatteryParams,
+    state: KibamState,
+    current_a: float,
+    duration_s: float,
+    *,
+    rtol: float = 1e-11,
+    atol: float = 1e-9,
+) -> KibamState:
+    """Integrate eqs. well1-well2 numerically (scipy, DOP853): a cross-check of the closed form."""
+    w = battery.splitting_factor
+    kf = battery.rate_constant_per_s
+
+    def rhs(_t: float, y: FloatArray) -> list[float]:
+        flow = kf * (y[1] / (1.0 - w) - y[0] / w)
+        return [current_a + flow, -flow]
+
+    sol = solve_ivp(
+        rhs,
+        (0.0, duration_s),
+        [state.available_charge_as, state.bound_charge_as],
+        method="DOP853",
+        rtol=rtol,
+        atol=atol,
+    )
+    return KibamState(float(sol.y[0, -1]), float(sol.y[1, -1]))
+
+
+@dataclass(frozen=True)
+class CurrentSegment:
+    """A constant signed current (A, positive = charging) held for ``duration_s``."""
+
+    current_a: float
+    duration_s: float
+
+
+def run_profile(
+    battery: BatteryParams, state: KibamState, profile: Sequence[CurrentSegment]
+) -> list[KibamState]:
+    """The states at the end of each segment of a piecewise-constant current profile."""
+    out = []
+    for seg in profile:
+        state = advance(battery, state, seg.current_a, seg.duration_s)
+        out.append(state)
+    return out
+
+
+def time_to_empty_s(
+    battery: BatteryParams,
+    state: KibamState,
+    current_a: float,
+    *,
+    reserve_as: float = 0.0,
+) -> float:
+    """Time until the available well y1 falls to ``reserve_as`` at a constant signed current.
+
+    Root finding (Brent) on the closed form (eq. y1). With the derivative
+    dy1/dt = e^{-k't} (k'(omega y - y1) + I (1 - omega)) + I omega, y1 has at most one
+    turning point, so the first crossing is the only one:
+
+    - discharge (I < 0): y1 reaches the reserve before the total y = y0 + I t does (y2 stays
+      positive while y1 >= 0), so the root lies in [0, (y0 - reserve)/|I|];
+    - I >= 0: y1 can only fall (towards its turning point, or towards omega y when I = 0)
+      while it is above equilibrium; the crossing, if any, lies before that point.
+
+    Returns ``inf`` when y1 never gets there, 0.0 when it is already at or below the reserve.
+    """
+    if not (math.isfinite(current_a) and math.isfinite(reserve_as)):
+        raise InfeasibleError(
+            f"time to empty needs a finite current and reserve, got {current_a!r} A"
+        )
+    target = float(reserve_as)
+    y1, y = state.available_charge_as, state.total_charge_as
+    if y1 <= target:
+        return 0.0
+
+    def excess(t: float) -> float:
+        return float(wells_after(battery, state, current_a, t)[0]) - target
+
+    if current_a < 0.0:
+        return _brent(excess, (y - target) / -current_a)
+    k = flow_rate_per_s(battery)
+    w = battery.splitting_factor
+    slope = k * (w * y - y1) + current_a * (1.0 - w)  # coefficient of e^{-k't} in dy1/dt
+    if k == 0.0 or slope >= 0.0:
+        return math.inf  # y1 never decreases
+    if current_a == 0.0:
+        floor = w * y  # y1 relaxes monotonically towards omega y
+        if floor >= target:
+            return math.inf
+        return math.log((y1 - floor) / (target - floor)) / k
+    decay_at_turn = current_a * w / -slope
+    if decay_at_turn >= 1.0:
+        return math.inf
+    t_turn = -math.log(decay_at_turn) / k
+    if excess(t_turn) > 0.0:
+        return math.inf
+    return _brent(excess, t_turn)
+
+
+def _brent(f: Callable[[float], float], hi: float) -> float:
+    if f(hi) > 0.0:  # only by rounding at the exact bound
+        return hi
+    return float(brentq(f, 0.0, hi, xtol=1e-9, rtol=4 * np.finfo(float).eps, maxiter=200))
+
+
+def time_to_empty_profile_s(
+    battery: BatteryParams,
+    state: KibamState,
+    profile: Sequence[CurrentSegment],
+    *,
+    reserve_as: float = 0.0,
+) -> float:
+    """Time until y1 reaches ``reserve_as`` along a piecewise-constant profile (inf if it doesn't)."""
+    elapsed = 0.0
+    for seg in profile:
+        t = time_to_empty_s(battery, state, seg.current_a, reserve_as=reserve_as)
+        if t <= seg.duration_s:
+            return elapsed + t
+        state = advance(battery, state, seg.current_a, seg.duration_s)
+        elapsed += seg.duration_s
+    return math.inf
+
+
+def consumed_fraction(initial: KibamState, final: KibamState) -> float:
+    """gamma = 1 - (y1(t_f) + y2(t_f)) / (y1(t_0) + y2(t_0)) (Fig. 5); negative = gained."""
+    return 1.0 - final.total_charge_as / initial.total_charge_as

@@ -1,0 +1,64 @@
+"""Battery load from the rotors and the radio (Section IV, i_dis = i_cont + i_comm).
+
+Two modes, because with Table I the motor terminal voltage at hover (~14.8 V) exceeds
+the 11.1 V pack and the paper's sum of phase currents is not what the pack delivers:
+
+- ``"paper"``: i_dis = sum_r i_r + P_U / e_tr (motor phase currents, eq. current);
+- ``"power_balance"``: i_dis = (sum_r e_r i_r + P_U) / V_pack (energy conservation through
+  ideal ESCs), with V_pack the measured pack voltage or e_nom.
+
+Charging from DLC: the pack accepts i_ch = min(P0, P_ch) / e_nom (constant-current phase).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from uav_energy.model.motor import rotor_current_a, rotor_power_w
+from uav_energy.model.params import VehicleParams
+
+CurrentMode = Literal["paper", "power_balance"]
+CURRENT_MODES: tuple[CurrentMode, ...] = ("paper", "power_balance")
+
+FloatArray = NDArray[np.float64]
+
+
+def check_current_mode(mode: str) -> CurrentMode:
+    if mode not in CURRENT_MODES:
+        from uav_energy.errors import ParameterError
+
+        raise ParameterError(
+            "current_mode", f"must be one of {', '.join(CURRENT_MODES)}, got {mode!r}"
+        )
+    return mode  # type: ignore[return-value,unused-ignore]
+
+
+def discharge_current_a(
+    vehicle: VehicleParams,
+    rotor_speeds_rad_s: ArrayLike,
+    rotor_accels_rad_s2: ArrayLike = 0.0,
+    comm_power_w: ArrayLike = 0.0,
+    mode: CurrentMode = "paper",
+    pack_voltage_v: ArrayLike | None = None,
+) -> FloatArray:
+    """i_dis for rotor speeds of shape (..., n_rotors); the last axis is summed."""
+    check_current_mode(mode)
+    v = np.asarray(rotor_speeds_rad_s, dtype=float)
+    a = np.asarray(rotor_accels_rad_s2, dtype=float)
+    p_u = np.asarray(comm_power_w, dtype=float)
+    if mode == "paper":
+        motors = np.sum(rotor_current_a(vehicle.motor, v, a), axis=-1)
+        return motors + p_u / vehicle.comm.transceiver_voltage_v
+    volts = vehicle.battery.nominal_voltage_v if pack_voltage_v is None else pack_voltage_v
+    power = np.sum(rotor_power_w(vehicle.motor, v, a), axis=-1) + p_u
+    return power / np.asarray(volts, dtype=float)
+
+
+def charge_current_a(vehicle: VehicleParams, harvested_power_w: ArrayLike) -> FloatArray:
+    """i_ch = min(P0, P_ch) / e_nom: what DLC puts into the charging pack."""
+    b = vehicle.battery
+    p0 = np.clip(np.asarray(harvested_power_w, dtype=float), 0.0, b.max_charge_power_w)
+    return p0 / b.nominal_voltage_v

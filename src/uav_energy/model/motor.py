@@ -1,0 +1,141 @@
+"""Motor electrical model (paper eqs. DCmotor, current, energy2).
+
+For one rotor at speed v (rad/s) with acceleration a = dv/dt (rad/s^2):
+
+    i = (T_f + kappa_0 v^2 + D_f v + J a) / kappa_T      (eq. current)
+    e = R i + kappa_E v                                  (eq. DCmotor)
+    P = e i = sum_{k=0..4} c_{k+1} v^k + a (c6 + c7 a + c8 v + c9 v^2)   (eq. energy2)
+
+A stopped rotor (v <= 0) draws no current: Coulomb friction T_f needs no drive
+current at rest (MODEL_NOTES erratum 8). The rule holds here, in the polynomial
+form and in every caller (six-stage attitude stages, online estimation).
+
+Erratum 1: the paper prints c9 = (kappa_T/T_f) c6; expanding e i gives
+c9 = (kappa_0/T_f) c6 = 2 R kappa_0 J / kappa_T^2. ``variant="as_printed"`` keeps the
+printed value (about 5e5 times too large with Table I).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from uav_energy.model.params import MotorParams
+
+Variant = Literal["corrected", "as_printed"]
+VARIANTS: tuple[Variant, ...] = ("corrected", "as_printed")
+
+FloatArray = NDArray[np.float64]
+
+
+def check_variant(variant: str) -> Variant:
+    if variant not in VARIANTS:
+        from uav_energy.errors import ParameterError
+
+        raise ParameterError("variant", f"must be one of {', '.join(VARIANTS)}, got {variant!r}")
+    return variant  # type: ignore[return-value,unused-ignore]
+
+
+@dataclass(frozen=True)
+class MotorCoefficients:
+    """c1..c9 of eq. energy2, in W/(rad/s)^k and the matching acceleration units."""
+
+    c1: float
+    c2: float
+    c3: float
+    c4: float
+    c5: float
+    c6: float
+    c7: float
+    c8: float
+    c9: float
+
+    def as_tuple(self) -> tuple[float, ...]:
+        return (self.c1, self.c2, self.c3, self.c4, self.c5, self.c6, self.c7, self.c8, self.c9)
+
+    def as_dict(self) -> dict[str, float]:
+        return {f"c{k + 1}": v for k, v in enumerate(self.as_tuple())}
+
+
+def coefficients(motor: MotorParams, variant: Variant = "corrected") -> MotorCoefficients:
+    """c1..c9 from the motor parameters (the paper's 'constants' block)."""
+    check_variant(variant)
+    R = motor.resistance_ohm
+    kE = motor.back_emf_constant_v_s_rad
+    kT = motor.torque_constant_n_m_a
+    Tf = motor.friction_torque_n_m
+    k0 = motor.drag_coefficient_n_m_s2_rad2
+    Df = motor.viscous_damping_n_m_s_rad
+    J = motor.rotor_inertia_kg_m2
+    c1 = R * Tf**2 / kT**2
+    c2 = (Tf / kT) * (kE + 2.0 * R * Df / kT)
+    c3 = (Df / kT) * (R * Df / kT + kE) + 2.0 * R * Tf * k0 / kT**2
+    c4 = (k0 / Tf) * c2
+    c5 = (k0**2 / Tf**2) * c1
+    c6 = (2.0 * J / Tf) * c1
+    c7 = (J**2 / Tf**2) * c1
+    c8 = (J / Tf) * c2
+    c9 = (kT / Tf) * c6 if variant == "as_printed" else (k0 / Tf) * c6
+    return MotorCoefficients(c1, c2, c3, c4, c5, c6, c7, c8, c9)
+
+
+def _spinning(speed: FloatArray) -> NDArray[np.bool_]:
+    return speed > 0.0
+
+
+def rotor_current_a(
+    motor: MotorParams, speed_rad_s: ArrayLike, accel_rad_s2: ArrayLike = 0.0
+) -> FloatArray:
+    """Phase current of one motor, eq. current; 0 for a stopped rotor (v <= 0)."""
+    v = np.asarray(speed_rad_s, dtype=float)
+    a = np.asarray(accel_rad_s2, dtype=float)
+    torque = (
+        motor.friction_torque_n_m
+        + motor.drag_coefficient_n_m_s2_rad2 * v**2
+        + motor.viscous_damping_n_m_s_rad * v
+        + motor.rotor_inertia_kg_m2 * a
+    )
+    return np.where(_spinning(v), torque / motor.torque_constant_n_m_a, 0.0)
+
+
+def rotor_voltage_v(
+    motor: MotorParams, speed_rad_s: ArrayLike, accel_rad_s2: ArrayLike = 0.0
+) -> FloatArray:
+    """Terminal voltage of one motor, eq. DCmotor: e = R i + kappa_E v (0 when stopped)."""
+    v = np.asarray(speed_rad_s, dtype=float)
+    i = rotor_current_a(motor, v, accel_rad_s2)
+    return np.where(
+        _spinning(v), motor.resistance_ohm * i + motor.back_emf_constant_v_s_rad * v, 0.0
+    )
+
+
+def rotor_power_w(
+    motor: MotorParams, speed_rad_s: ArrayLike, accel_rad_s2: ArrayLike = 0.0
+) -> FloatArray:
+    """Electrical power e i of one motor, computed directly from eqs. DCmotor and current."""
+    i = rotor_current_a(motor, speed_rad_s, accel_rad_s2)
+    e = rotor_voltage_v(motor, speed_rad_s, accel_rad_s2)
+    return e * i
+
+
+def rotor_power_poly_w(
+    coeffs: MotorCoefficients, speed_rad_s: ArrayLike, accel_rad_s2: ArrayLike = 0.0
+) -> FloatArray:
+    """Electrical power of one motor from the c1..c9 polynomial (integrand of eq. energy2).
+
+    Equal to :func:`rotor_power_w` for the corrected coefficients; 0 for a stopped rotor.
+    """
+    v = np.asarray(speed_rad_s, dtype=float)
+    a = np.asarray(accel_rad_s2, dtype=float)
+    c1, c2, c3, c4, c5, c6, c7, c8, c9 = coeffs.as_tuple()
+    steady = c1 + v * (c2 + v * (c3 + v * (c4 + v * c5)))
+    transient = a * (c6 + c7 * a + c8 * v + c9 * v**2)
+    return np.where(_spinning(v), steady + transient, 0.0)
+
+
+def steady_power_w(coeffs: MotorCoefficients, speed_rad_s: ArrayLike) -> FloatArray:
+    """sum_{k=1..5} c_k v^{k-1}: one rotor's power at constant speed (0 when stopped)."""
+    return rotor_power_poly_w(coeffs, speed_rad_s, 0.0)

@@ -1,0 +1,36 @@
+"""Packs with roles: one powers the flight while WPT charges another; roles swap."""
+
+import pytest
+
+from uav_energy.errors import InfeasibleError
+from uav_energy.model.pack import PackBank, PackRole
+from uav_energy.model.params import PHANTOM2_E300
+
+B = PHANTOM2_E300.battery
+
+
+def test_discharge_one_charge_the_other_then_swap():
+    bank = PackBank.full(B, 2).step(100.0, 0.0, 60.0)
+    assert bank.packs[0].state.total_charge_as == pytest.approx(B.capacity_as - 6000.0)
+    bank = bank.swapped().step(50.0, 10.0, 30.0)
+    assert bank.packs[0].role is PackRole.CHARGING and bank.packs[1].role is PackRole.DISCHARGING
+    assert bank.packs[0].state.total_charge_as == pytest.approx(B.capacity_as - 6000.0 + 300.0)
+    assert bank.packs[1].state.total_charge_as == pytest.approx(B.capacity_as - 1500.0)
+
+
+def test_charging_is_capped_at_i_ch_and_stops_when_full():
+    bank = PackBank.full(B, 2).step(100.0, 0.0, 10.0).swapped().step(0.0, 25.0, 10.0)
+    # pack 0 charged at I_ch = 10 A, not 25 A; pack 1 (full) charges nothing
+    assert bank.packs[0].state.total_charge_as == pytest.approx(B.capacity_as - 1000.0 + 100.0)
+
+
+def test_time_to_empty_follows_the_discharging_pack():
+    bank = PackBank.full(B, 2)
+    assert bank.time_to_empty_s(100.0) == pytest.approx(bank.swapped().time_to_empty_s(100.0))
+    drained = bank.step(100.0, 0.0, 100.0)
+    assert drained.time_to_empty_s(100.0) < bank.time_to_empty_s(100.0)
+
+
+def test_two_discharging_packs_are_refused():
+    with pytest.raises(InfeasibleError):
+        PackBank.full(B, 2).with_roles({1: PackRole.DISCHARGING})
