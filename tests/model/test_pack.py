@@ -34,3 +34,20 @@ def test_time_to_empty_follows_the_discharging_pack():
 def test_two_discharging_packs_are_refused():
     with pytest.raises(InfeasibleError):
         PackBank.full(B, 2).with_roles({1: PackRole.DISCHARGING})
+
+
+def test_single_pack_takes_the_harvest_as_a_net_current():
+    bank = PackBank.full(B, 1).step(100.0, 0.0, 10.0).step(30.0, 10.0, 10.0)
+    assert bank.packs[0].state.total_charge_as == pytest.approx(B.capacity_as - 1000.0 - 200.0)
+
+
+def test_empty_pack_hands_over_to_the_fullest_other_pack():
+    bank = PackBank.full(B, 2)
+    t = bank.time_to_empty_s(100.0)
+    drained = bank.step(100.0, 0.0, t)
+    assert drained.packs[0].state.available_charge_as == pytest.approx(0.0, abs=1e-6)
+    nxt = drained.next_discharging()
+    assert nxt is not None
+    assert nxt.packs[1].role is PackRole.DISCHARGING and nxt.packs[0].role is PackRole.CHARGING
+    both_empty = nxt.step(100.0, 0.0, nxt.time_to_empty_s(100.0))
+    assert both_empty.next_discharging() is None

@@ -30,6 +30,25 @@ def external_force_n(
     return np.asarray(wind_force_n, dtype=float) + gravity_force_n(airframe)
 
 
+AIR_DENSITY_KG_M3 = 1.225
+
+
+def wind_force_from_speed_n(airframe: AirframeParams, wind_velocity_m_s: ArrayLike) -> FloatArray:
+    """Drag force of a wind blowing with velocity u (ENU, m/s): 0.5 rho_air C_d A |u| u."""
+    u = np.asarray(wind_velocity_m_s, dtype=float)
+    speed = np.linalg.norm(u, axis=-1, keepdims=True)
+    return 0.5 * AIR_DENSITY_KG_M3 * airframe.drag_area_m2 * speed * u
+
+
+def wind_speed_from_force_m_s(airframe: AirframeParams, wind_force: ArrayLike) -> FloatArray:
+    """Inverse of :func:`wind_force_from_speed_n`: the wind velocity (m/s) giving F_w."""
+    f = np.asarray(wind_force, dtype=float)
+    mag = np.linalg.norm(f, axis=-1, keepdims=True)
+    k = 0.5 * AIR_DENSITY_KG_M3 * airframe.drag_area_m2
+    speed = np.sqrt(mag / k)
+    return np.where(mag > 0, f / np.where(mag > 0, mag, 1.0) * speed, 0.0)
+
+
 def hover_rotor_speed_rad_s(airframe: AirframeParams, external_force: ArrayLike) -> FloatArray:
     """v_h = sqrt(|F_e| / (4 rho)), eq. sub6; raises if the UAV cannot hold against F_e."""
     fe = np.linalg.norm(np.asarray(external_force, dtype=float), axis=-1)

@@ -45,15 +45,34 @@ def discharge_current_a(
     pack_voltage_v: ArrayLike | None = None,
 ) -> FloatArray:
     """i_dis for rotor speeds of shape (..., n_rotors); the last axis is summed."""
-    check_current_mode(mode)
     v = np.asarray(rotor_speeds_rad_s, dtype=float)
     a = np.asarray(rotor_accels_rad_s2, dtype=float)
+    return battery_current_from_rotors_a(
+        vehicle,
+        rotor_current_a(vehicle.motor, v, a),
+        rotor_power_w(vehicle.motor, v, a),
+        comm_power_w,
+        mode,
+        pack_voltage_v,
+    )
+
+
+def battery_current_from_rotors_a(
+    vehicle: VehicleParams,
+    rotor_currents_a: ArrayLike,
+    rotor_powers_w: ArrayLike,
+    comm_power_w: ArrayLike = 0.0,
+    mode: CurrentMode = "paper",
+    pack_voltage_v: ArrayLike | None = None,
+) -> FloatArray:
+    """i_dis from per-rotor currents and powers already computed (last axis = rotors)."""
+    check_current_mode(mode)
     p_u = np.asarray(comm_power_w, dtype=float)
     if mode == "paper":
-        motors = np.sum(rotor_current_a(vehicle.motor, v, a), axis=-1)
+        motors = np.sum(np.asarray(rotor_currents_a, dtype=float), axis=-1)
         return motors + p_u / vehicle.comm.transceiver_voltage_v
     volts = vehicle.battery.nominal_voltage_v if pack_voltage_v is None else pack_voltage_v
-    power = np.sum(rotor_power_w(vehicle.motor, v, a), axis=-1) + p_u
+    power = np.sum(np.asarray(rotor_powers_w, dtype=float), axis=-1) + p_u
     return power / np.asarray(volts, dtype=float)
 
 

@@ -70,27 +70,58 @@ class PackBank:
             raise InfeasibleError("swap needs one discharging and one charging pack")
         return self.with_roles({d: PackRole.CHARGING, c: PackRole.DISCHARGING})
 
-    def step(
-        self, discharge_current_a: float, charge_current_a: float, duration_s: float
-    ) -> PackBank:
+    def step(self, discharge_current_a: float, charge_current_a: float, duration_s: float) -> PackBank:
         """Advance every pack by ``duration_s``: the discharging pack at -discharge current,
-        the charging pack at +charge current (capped at its I_ch), idle packs at rest."""
-        if discharge_current_a < 0 or charge_current_a < 0:
-            raise InfeasibleError(
-                "step takes magnitudes: discharge and charge currents must be >= 0 "
-                f"(got {discharge_current_a!r} A, {charge_current_a!r} A)"
-            )
+        the charging pack at +charge current (capped at its I_ch, 0 once full), idle packs at
+        rest. With no charging pack, the harvested charge goes into the discharging pack
+        (net current charge - discharge), as with a single pack under DLC. A negative
+        discharge current (a decelerating rotor's J dv/dt term) charges the pack."""
+        if charge_current_a < 0:
+            raise InfeasibleError(f"charge current must be >= 0, got {charge_current_a!r} A")
         out = []
-        for p in self.packs:
-            if p.role is PackRole.DISCHARGING:
-                current = -discharge_current_a
-            elif p.role is PackRole.CHARGING:
-                full = p.state.total_charge_as >= p.battery.capacity_as
-                current = 0.0 if full else min(charge_current_a, p.battery.max_charge_current_a)
-            else:
-                current = 0.0
+        for i, p in enumerate(self.packs):
+            current = self.signed_current_a(i, discharge_current_a, charge_current_a)
             out.append(replace(p, state=advance(p.battery, p.state, current, duration_s)))
         return PackBank(tuple(out))
+
+    @staticmethod
+    def _accepted_charge_a(pack: Pack, offered_a: float) -> float:
+        if pack.state.total_charge_as >= pack.battery.capacity_as:
+            return 0.0
+        return min(offered_a, pack.battery.max_charge_current_a)
+
+    def signed_current_a(self, index: int, discharge_current_a: float, charge_current_a: float) -> float:
+        """The signed current (positive = charging) pack ``index`` sees under :meth:`step`."""
+        p = self.packs[index]
+        charge = self._accepted_charge_a(p, charge_current_a)
+        if p.role is PackRole.DISCHARGING:
+            has_charging = self.index_of(PackRole.CHARGING) is not None
+            return -discharge_current_a + (0.0 if has_charging else charge)
+        return charge if p.role is PackRole.CHARGING else 0.0
+
+    def next_discharging(self, min_available_fraction: float = 0.01) -> PackBank | None:
+        """After the discharging pack empties: the bank with the fullest other pack
+        discharging and the empty one charging (if that pack was charging) or idle.
+
+        None when no other pack holds more than ``min_available_fraction`` of its available
+        well (omega B): a rested empty pack recovers a little charge from its bound well
+        (the KiBaM recovery effect), not enough to fly on.
+        """
+        d = self.index_of(PackRole.DISCHARGING)
+        candidates = [
+            i
+            for i, p in enumerate(self.packs)
+            if i != d
+            and p.state.available_charge_as
+            > min_available_fraction * p.battery.splitting_factor * p.battery.capacity_as
+        ]
+        if d is None or not candidates:
+            return None
+        best = max(candidates, key=lambda i: self.packs[i].state.available_charge_as)
+        was_charging = self.packs[best].role is PackRole.CHARGING
+        return self.with_roles(
+            {d: PackRole.IDLE, best: PackRole.DISCHARGING}
+        ).with_roles({d: PackRole.CHARGING if was_charging else PackRole.IDLE})
 
     def time_to_empty_s(self, discharge_current_a: float, reserve_as: float = 0.0) -> float:
         """Time until the discharging pack's available well reaches the reserve."""

@@ -72,6 +72,9 @@ class AirframeParams:
     """rho (varrho in the paper): thrust per rotor = rho v^2, in N/(rad/s)^2."""
     max_rotor_speed_rad_s: float = 1047.197
     """v_max: 10,000 rpm."""
+    drag_area_m2: float = 0.1
+    """C_d A for converting wind speed to wind force, F_w = 0.5 rho_air C_d A |u| u (not in
+    the paper; 0.1 m^2 makes the paper's 5.8 N horizontal wind a 9.8 m/s wind)."""
 
     def __post_init__(self) -> None:
         _positive(self, *(f.name for f in fields(self)))
