@@ -6,12 +6,13 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: demo test test-slow lint bench figures clean
+.PHONY: demo test test-slow lint bench figures replay-logs clean
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[test,dev]'
+	$(PY) -m pip install --quiet --no-deps 'MAVProxy==1.8.75'
 	@touch $(STAMP)
 
 demo: $(STAMP)
@@ -29,6 +30,9 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) tools/bench_model.py
+
+replay-logs: $(STAMP)
+	$(PY) tools/make_replay_logs.py
 
 figures: $(STAMP)
 	$(VENV)/bin/uav-energy paper --figures docs/figures

@@ -66,7 +66,10 @@ def loop_fig5(sizes):
 
     res = run_experiment()
     stage_i = stage_battery_currents_a(V, float(res.plan.rotor_speed_rad_s), E.current_mode)
-    profile = [kibam.CurrentSegment(-float(i), float(t)) for i, t in zip(stage_i, res.plan.stage_durations_s, strict=True)]
+    profile = [
+        kibam.CurrentSegment(-float(i), float(t))
+        for i, t in zip(stage_i, res.plan.stage_durations_s, strict=True)
+    ]
     profile.append(kibam.CurrentSegment(-res.discharge_current_hover_a, E.hover_duration_s))
     out = []
     for b in sizes:
@@ -88,16 +91,30 @@ def timed(fn, *args, repeat=3):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=10_000)
-    ap.add_argument("--loop-points", type=int, default=None,
-                    help="points for the plain loop (default: the same points; a smaller "
-                    "number is scaled linearly to --points, for a quick look)")
+    ap.add_argument(
+        "--loop-points",
+        type=int,
+        default=None,
+        help="points for the plain loop (default: the same points; a smaller "
+        "number is scaled linearly to --points, for a quick look)",
+    )
     args = ap.parse_args()
     n = args.points
     m = n if args.loop_points is None else args.loop_points
     v_h = float(hover.hover_rotor_speed_rad_s(V.airframe, FE))
     cases = [
-        ("fig1 rotor speed", lambda: sweeps.fig1_rotor_speed(n=n), loop_fig1, np.linspace(v_h * 1.0005, 1047.197, m)),
-        ("fig2 distance x3", lambda: sweeps.fig2_distance(n=n), loop_fig2, np.linspace(0.5, 200, m)),
+        (
+            "fig1 rotor speed",
+            lambda: sweeps.fig1_rotor_speed(n=n),
+            loop_fig1,
+            np.linspace(v_h * 1.0005, 1047.197, m),
+        ),
+        (
+            "fig2 distance x3",
+            lambda: sweeps.fig2_distance(n=n),
+            loop_fig2,
+            np.linspace(0.5, 200, m),
+        ),
         ("fig3 wind x3", lambda: sweeps.fig3_wind(n=n), loop_fig3, m),
         ("fig4 DLC x4", lambda: sweeps.fig4_dlc(n=n), loop_fig4, np.linspace(0, 3000, m)),
         ("fig5 gamma", lambda: sweeps.fig5_gamma(n=n), loop_fig5, np.linspace(3600, 36000, m)),

@@ -49,6 +49,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--figures", metavar="DIR", help="write Figs. 1-5 as PNG into DIR")
     p.add_argument("--profile", metavar="FILE.toml", help="vehicle profile overriding Table I")
     p.set_defaults(func=cmd_paper)
+
+    from uav_energy.commands import sim_cmd
+
+    sim_cmd.add_parser(sub)
     return parser
 
 

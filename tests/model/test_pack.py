@@ -51,3 +51,17 @@ def test_empty_pack_hands_over_to_the_fullest_other_pack():
     assert nxt.packs[1].role is PackRole.DISCHARGING and nxt.packs[0].role is PackRole.CHARGING
     both_empty = nxt.step(100.0, 0.0, nxt.time_to_empty_s(100.0))
     assert both_empty.next_discharging() is None
+
+
+def test_flight_time_of_a_bank_adds_the_packs_in_turn():
+    from uav_energy.model.pack import flight_time_s
+
+    one = PackBank.full(B, 1)
+    two = PackBank.full(B, 2, charging=False)
+    t1 = flight_time_s(one, 100.0)
+    t2 = flight_time_s(two, 100.0)
+    assert t1 == pytest.approx(one.time_to_empty_s(100.0), rel=1e-12)
+    # the second pack rested meanwhile (no change at equilibrium): the time doubles
+    assert t2 == pytest.approx(2 * t1, rel=1e-9)
+    assert flight_time_s(one, 100.0, reserve_as=2880.0) < t1
+    assert flight_time_s(one, 5.0, charge_current_a=10.0) == float("inf")

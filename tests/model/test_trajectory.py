@@ -1,5 +1,7 @@
 """The six-stage control law in time: commands, kinematics and energy agree with the plan."""
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -25,7 +27,7 @@ def timeline():
 def test_integrating_the_commanded_rotor_power_gives_e_trav(timeline):
     edges = timeline.switch_times
     energy = 0.0
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
+    for a, b in itertools.pairwise(edges):
         cmd = np.array(timeline.rotor_command(0.5 * (a + b)))
         energy += (b - a) * float(np.sum(steady_power_w(C, cmd)))
     assert energy == pytest.approx(float(timeline.plan.travel_energy_j), rel=1e-12)

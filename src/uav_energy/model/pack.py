@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 from enum import Enum
 
 from uav_energy.errors import InfeasibleError
-from uav_energy.model.kibam import KibamState, advance, time_to_empty_s
+from uav_energy.model.kibam import KibamState, advance, time_to_empty_s, wells_after
 from uav_energy.model.params import BatteryParams
 
 
@@ -70,7 +70,9 @@ class PackBank:
             raise InfeasibleError("swap needs one discharging and one charging pack")
         return self.with_roles({d: PackRole.CHARGING, c: PackRole.DISCHARGING})
 
-    def step(self, discharge_current_a: float, charge_current_a: float, duration_s: float) -> PackBank:
+    def step(
+        self, discharge_current_a: float, charge_current_a: float, duration_s: float
+    ) -> PackBank:
         """Advance every pack by ``duration_s``: the discharging pack at -discharge current,
         the charging pack at +charge current (capped at its I_ch, 0 once full), idle packs at
         rest. With no charging pack, the harvested charge goes into the discharging pack
@@ -84,20 +86,24 @@ class PackBank:
             out.append(replace(p, state=advance(p.battery, p.state, current, duration_s)))
         return PackBank(tuple(out))
 
-    @staticmethod
-    def _accepted_charge_a(pack: Pack, offered_a: float) -> float:
-        if pack.state.total_charge_as >= pack.battery.capacity_as:
-            return 0.0
-        return min(offered_a, pack.battery.max_charge_current_a)
+    def signed_current_a(
+        self, index: int, discharge_current_a: float, charge_current_a: float
+    ) -> float:
+        """The signed current (positive = charging) pack ``index`` sees under :meth:`step`.
 
-    def signed_current_a(self, index: int, discharge_current_a: float, charge_current_a: float) -> float:
-        """The signed current (positive = charging) pack ``index`` sees under :meth:`step`."""
+        Charging is capped at I_ch; a full pack takes no net charge. With no charging pack
+        the harvest offsets the discharging pack's load.
+        """
         p = self.packs[index]
-        charge = self._accepted_charge_a(p, charge_current_a)
+        offered = min(charge_current_a, p.battery.max_charge_current_a)
+        full = p.state.total_charge_as >= p.battery.capacity_as
         if p.role is PackRole.DISCHARGING:
             has_charging = self.index_of(PackRole.CHARGING) is not None
-            return -discharge_current_a + (0.0 if has_charging else charge)
-        return charge if p.role is PackRole.CHARGING else 0.0
+            net = -discharge_current_a + (0.0 if has_charging else offered)
+            return 0.0 if (full and net > 0) else net
+        if p.role is PackRole.CHARGING:
+            return 0.0 if full else offered
+        return 0.0
 
     def next_discharging(self, min_available_fraction: float = 0.01) -> PackBank | None:
         """After the discharging pack empties: the bank with the fullest other pack
@@ -119,9 +125,9 @@ class PackBank:
             return None
         best = max(candidates, key=lambda i: self.packs[i].state.available_charge_as)
         was_charging = self.packs[best].role is PackRole.CHARGING
-        return self.with_roles(
-            {d: PackRole.IDLE, best: PackRole.DISCHARGING}
-        ).with_roles({d: PackRole.CHARGING if was_charging else PackRole.IDLE})
+        return self.with_roles({d: PackRole.IDLE, best: PackRole.DISCHARGING}).with_roles(
+            {d: PackRole.CHARGING if was_charging else PackRole.IDLE}
+        )
 
     def time_to_empty_s(self, discharge_current_a: float, reserve_as: float = 0.0) -> float:
         """Time until the discharging pack's available well reaches the reserve."""
@@ -130,3 +136,75 @@ class PackBank:
             return math.inf
         p = self.packs[d]
         return time_to_empty_s(p.battery, p.state, -discharge_current_a, reserve_as=reserve_as)
+
+
+def flight_time_s(
+    bank: PackBank,
+    discharge_current_a: float,
+    charge_current_a: float = 0.0,
+    reserve_as: float = 0.0,
+) -> float:
+    """Time until no pack can power the flight at a constant load, with the bank's rules:
+    the discharging pack runs until its available well reaches ``reserve_as`` (0 = empty),
+    then the fullest other pack takes over (:meth:`PackBank.next_discharging`).
+
+    ``charge_current_a`` (DLC) goes to the charging pack, or into the discharging pack when
+    none is charging. Returns ``inf`` if the load never empties the packs.
+    """
+    total = 0.0
+    for _ in range(len(bank.packs) + 1):
+        d = bank.index_of(PackRole.DISCHARGING)
+        if d is None:
+            return total
+        p = bank.packs[d]
+        signed = bank.signed_current_a(d, discharge_current_a, charge_current_a)
+        t = time_to_empty_s(p.battery, p.state, signed, reserve_as=reserve_as)
+        if math.isinf(t):
+            return math.inf
+        total += t
+        bank = bank.step(discharge_current_a, charge_current_a, t)
+        nxt = bank.next_discharging()
+        if nxt is None:
+            return total
+        bank = nxt
+    return total
+
+
+@dataclass(frozen=True)
+class BankEvent:
+    offset_s: float
+    kind: str  # "swap" (another pack now discharging) | "empty" (no pack left)
+    pack_index: int = -1
+
+
+def advance_flight(
+    bank: PackBank, discharge_current_a: float, charge_current_a: float, duration_s: float
+) -> tuple[PackBank, list[BankEvent]]:
+    """Advance the bank by ``duration_s`` at a constant load, handing over to the next pack
+    where the discharging one empties (exactly, by root finding) and stopping the load when
+    none is left. Returns the new bank and what happened, with offsets into the interval."""
+    events: list[BankEvent] = []
+    done = 0.0
+    load = discharge_current_a
+    while done < duration_s:
+        step = duration_s - done
+        d = bank.index_of(PackRole.DISCHARGING)
+        if d is None or load == 0.0:
+            return bank.step(load, charge_current_a, step), events
+        p = bank.packs[d]
+        signed = bank.signed_current_a(d, load, charge_current_a)
+        # y1 has no interior minimum under discharge: positive at the end = positive throughout
+        y1_end, _ = wells_after(p.battery, p.state, signed, step)
+        if y1_end > 0.0:
+            return bank.step(load, charge_current_a, step), events
+        t = min(time_to_empty_s(p.battery, p.state, signed), step)
+        bank = bank.step(load, charge_current_a, t)
+        done += t
+        nxt = bank.next_discharging()
+        if nxt is None:
+            events.append(BankEvent(done, "empty"))
+            load = 0.0
+        else:
+            bank = nxt
+            events.append(BankEvent(done, "swap", nxt.index_of(PackRole.DISCHARGING) or 0))
+    return bank, events

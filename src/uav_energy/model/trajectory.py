@@ -140,26 +140,26 @@ class LegTimeline:
         zero = (0.0, 0.0, 0.0)
         if t >= self.duration_s:
             p, r = self._att[3]
-            return LegState(6, tuple(self.end.tolist()), zero, p, r, cmd)  # type: ignore[arg-type]
+            return LegState(6, tuple(self.end.tolist()), zero, p, r, cmd)
         if t <= st[4]:
             p, r = self._attitude(0, t)
-            return LegState(1, tuple(self.start.tolist()), zero, p, r, cmd)  # type: ignore[arg-type]
+            return LegState(1, tuple(self.start.tolist()), zero, p, r, cmd)
         if t <= st[5]:
             s = t - st[4]
             pos = self.start + w * (0.5 * self.a2 * s * s)
             vel = w * (self.a2 * s)
             p, r = self._att[1]
-            return LegState(2, tuple(pos.tolist()), tuple(vel.tolist()), p, r, cmd)  # type: ignore[arg-type]
+            return LegState(2, tuple(pos.tolist()), tuple(vel.tolist()), p, r, cmd)
         if t <= st[9]:
             p, r = self._attitude(5, t)
             pos = self.start + w * self.d2
-            return LegState(3, tuple(pos.tolist()), zero, p, r, cmd)  # type: ignore[arg-type]
+            return LegState(3, tuple(pos.tolist()), zero, p, r, cmd)
         if t <= st[10]:
             s = t - st[9]
             along = self.d2 + self.v_peak * s - 0.5 * self.a4 * s * s
             pos = self.start + w * along
             vel = w * (self.v_peak - self.a4 * s)
             p, r = self._att[2]
-            return LegState(4, tuple(pos.tolist()), tuple(vel.tolist()), p, r, cmd)  # type: ignore[arg-type]
+            return LegState(4, tuple(pos.tolist()), tuple(vel.tolist()), p, r, cmd)
         p, r = self._attitude(10, t)
-        return LegState(5, tuple(self.end.tolist()), zero, p, r, cmd)  # type: ignore[arg-type]
+        return LegState(5, tuple(self.end.tolist()), zero, p, r, cmd)

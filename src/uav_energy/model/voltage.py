@@ -28,7 +28,9 @@ def available_fraction(battery: BatteryParams, state: KibamState) -> float:
     return min(max(state.available_charge_as / full, 0.0), 1.0)
 
 
-def terminal_voltage_v(battery: BatteryParams, state: KibamState, discharge_current_a: float = 0.0) -> float:
+def terminal_voltage_v(
+    battery: BatteryParams, state: KibamState, discharge_current_a: float = 0.0
+) -> float:
     """Open-circuit voltage from the available well's fill, minus the I R_int sag."""
     f = available_fraction(battery, state)
     ocv = cell_count(battery) * (CELL_EMPTY_V + (CELL_FULL_V - CELL_EMPTY_V) * f)

@@ -1,0 +1,53 @@
+"""Helpers shared by subcommands: profiles, missions, signals, progress lines."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+from typing import Any
+
+from uav_energy.model.params import PHANTOM2_E300, VehicleParams, load_profile
+
+
+def add_profile_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--profile", metavar="FILE.toml", help="vehicle profile overriding Table I")
+
+
+def vehicle_from(args: argparse.Namespace) -> VehicleParams:
+    return load_profile(args.profile) if getattr(args, "profile", None) else PHANTOM2_E300
+
+
+def terminate_as_exit() -> None:
+    """SIGTERM -> SystemExit, so `with` blocks (log writers) finish their files."""
+
+    def _raise(signum: int, _frame: Any) -> None:
+        raise SystemExit(128 + signum)
+
+    signal.signal(signal.SIGTERM, _raise)
+
+
+class Progress:
+    """One updating line on a terminal; occasional plain lines otherwise."""
+
+    def __init__(self, enabled: bool = True, stream: Any = None) -> None:
+        self.stream = stream or sys.stderr
+        self.enabled = enabled
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._last_plain = -1e9
+
+    def update(self, text: str, t: float = 0.0, plain_every: float = 30.0) -> None:
+        if not self.enabled:
+            return
+        if self.tty:
+            self.stream.write("\r\x1b[2K" + text)
+            self.stream.flush()
+        elif t - self._last_plain >= plain_every:
+            self._last_plain = t
+            self.stream.write(text + "\n")
+            self.stream.flush()
+
+    def done(self) -> None:
+        if self.enabled and self.tty:
+            self.stream.write("\n")
+            self.stream.flush()

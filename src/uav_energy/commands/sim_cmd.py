@@ -1,0 +1,197 @@
+"""`uav-energy sim`: the synthetic MAVLink vehicle."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from contextlib import nullcontext
+from dataclasses import asdict
+from pathlib import Path
+
+from uav_energy.commands.common import Progress, add_profile_arg, terminate_as_exit, vehicle_from
+from uav_energy.errors import InputError
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "sim",
+        help="run the synthetic MAVLink vehicle",
+        description="A synthetic quadrotor flying a mission with the paper's model, "
+        "speaking MAVLink 2 (ardupilotmega) over UDP/TCP like an autopilot.",
+    )
+    p.add_argument(
+        "--connect",
+        default="udpout:127.0.0.1:14550",
+        help="pymavlink connection string (udpout:, udpin:, tcp:, tcpin:); default %(default)s",
+    )
+    p.add_argument(
+        "--mission", default="paper", help="a .plan or .toml file, or a built-in: paper, survey"
+    )
+    add_profile_arg(p)
+    p.add_argument("--speed", type=float, default=1.0, help="x real time; 0 = as fast as possible")
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        metavar="S",
+        help="stop after S sim seconds (default: 5 s after the pack is empty)",
+    )
+    p.add_argument(
+        "--record", type=Path, default=None, metavar="FILE.mcap", help="record the emitted stream"
+    )
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--packs", type=int, default=None, help="number of packs (default: the profile's)"
+    )
+    p.add_argument("--current-mode", default="paper", choices=["paper", "power_balance"])
+    p.add_argument(
+        "--motor-lag", type=float, default=0.0, metavar="S", help="first-order motor time constant"
+    )
+    p.add_argument(
+        "--rpm-noise",
+        type=float,
+        default=0.0,
+        metavar="RAD_S",
+        help="rpm measurement noise (1 sigma)",
+    )
+    p.add_argument(
+        "--pole-pairs", type=int, default=1, help="ESC rpm = mechanical rpm x this (eRPM)"
+    )
+    p.add_argument("--physics-dt", type=float, default=0.02, metavar="S")
+    p.add_argument(
+        "--rate",
+        action="append",
+        default=[],
+        metavar="MSG=HZ",
+        help="telemetry rate, e.g. ESC_TELEMETRY_1_TO_4=50 (repeatable)",
+    )
+    p.add_argument("--loss", type=float, default=0.0, help="drop probability per frame")
+    p.add_argument("--duplicate", type=float, default=0.0, help="duplicate probability per frame")
+    p.add_argument("--reorder", type=float, default=0.0, help="reorder probability per frame")
+    p.add_argument("--dropout", type=float, default=0.0, metavar="S", help="link dropout length")
+    p.add_argument(
+        "--dropout-at", type=float, default=30.0, metavar="S", help="dropout start (sim time)"
+    )
+    p.add_argument("--gusts", type=float, default=0.0, metavar="N", help="gust force amplitude")
+    p.add_argument("--gust-period", type=float, default=8.0, metavar="S")
+    p.add_argument(
+        "--signing-key", default=None, help="64 hex digits or a passphrase: sign every frame"
+    )
+    p.add_argument("--sysid", type=int, default=1)
+    p.add_argument("--allow-remote", action="store_true", help="allow non-loopback addresses")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.set_defaults(func=run)
+
+
+def _rates(items: list[str]) -> dict[str, float]:
+    from uav_energy.sim.telemetry import DEFAULT_RATES_HZ
+
+    out: dict[str, float] = {}
+    for item in items:
+        name, _, hz = item.partition("=")
+        name = name.strip().upper()
+        if name not in DEFAULT_RATES_HZ:
+            raise InputError(
+                f"--rate {item!r}: unknown message (known: {', '.join(DEFAULT_RATES_HZ)})"
+            )
+        try:
+            out[name] = float(hz)
+        except ValueError:
+            raise InputError(f"--rate {item!r}: rate must be a number of Hz") from None
+        if not (out[name] >= 0 and math.isfinite(out[name])):
+            raise InputError(f"--rate {item!r}: rate must be >= 0 Hz")
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    from uav_energy.logfile.writer import LogWriter
+    from uav_energy.mavlink.connection import signing_key_from
+    from uav_energy.missions import load_mission
+    from uav_energy.sim.faults import FaultConfig
+    from uav_energy.sim.flight import SimOptions
+    from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
+
+    terminate_as_exit()
+    vehicle = vehicle_from(args)
+    mission = load_mission(args.mission)
+    try:
+        faults = FaultConfig(
+            loss=args.loss,
+            duplicate=args.duplicate,
+            reorder=args.reorder,
+            dropout_start_s=args.dropout_at if args.dropout else None,
+            dropout_s=args.dropout,
+            seed=args.seed,
+        )
+    except ValueError as err:
+        raise InputError(str(err)) from None
+    options = SimOptions(
+        physics_dt_s=args.physics_dt,
+        motor_lag_s=args.motor_lag,
+        current_mode=args.current_mode,
+        pack_count=args.packs,
+        gust_amplitude_n=args.gusts,
+        gust_period_s=args.gust_period,
+        seed=args.seed,
+    )
+    config = VehicleConfig(
+        connect=args.connect,
+        speed=args.speed,
+        duration_s=args.duration,
+        record=args.record,
+        system_id=args.sysid,
+        rates_hz=_rates(args.rate),
+        pole_pairs=(args.pole_pairs,) * 4,
+        rpm_noise_rad_s=args.rpm_noise,
+        seed=args.seed,
+        signing_key=signing_key_from(args.signing_key) if args.signing_key else None,
+        allow_remote=args.allow_remote,
+        faults=faults,
+    )
+    sim = SyntheticVehicle(vehicle, mission, options, config)
+    progress = Progress(enabled=not args.quiet)
+
+    def show(s) -> None:
+        pack = s.packs[max(s.active_pack, 0)]
+        frac = pack.available_charge_as / (
+            vehicle.battery.splitting_factor * vehicle.battery.capacity_as
+        )
+        progress.update(
+            f"sim t={s.time_s:7.1f} s  {s.phase:<6} wp {s.target_index + 1}/{len(mission.waypoints)}"
+            f"  I={s.discharge_current_a:6.1f} A  y1={100 * frac:5.1f}%",
+            s.time_s,
+        )
+
+    writer_cm = (
+        LogWriter(
+            args.record,
+            source="uav-energy sim",
+            metadata={"mission": mission.name, "vehicle": vehicle.name},
+        )
+        if args.record
+        else nullcontext()
+    )
+    try:
+        with writer_cm as writer:
+            sim.writer = writer
+            try:
+                summary = sim.run(progress=show)
+            except KeyboardInterrupt:
+                summary = sim._summary(0.0)
+            sim.write_truth_summary(summary)
+    finally:
+        progress.done()
+        sim.link.close()
+    if args.json:
+        print(json.dumps(asdict(summary), indent=2))
+    else:
+        empty = "not reached" if summary.empty_time_s is None else f"{summary.empty_time_s:.2f} s"
+        print(
+            f"sim: {summary.sim_time_s:.1f} s simulated in {summary.wall_time_s:.1f} s; "
+            f"pack empty at {empty}; {summary.frames_sent} frames sent, "
+            f"{summary.received} received, {summary.rejected_input} rejected"
+            + (f"; recorded {summary.record}" if summary.record else "")
+        )
+    return 0

@@ -1,0 +1,337 @@
+"""Write the project's MCAP log: raw MAVLink frames, decoded MAVLink as JSON, project topics.
+
+The file is chunked and compressed (zstd by default; lz4 or none on request: both
+codecs are dependencies of the ``mcap`` package itself). For crash safety the writer
+closes the chunk in progress and flushes the file whenever ``flush_interval_s`` of
+``clock`` time has passed since the last flush, checked on every write; after a SIGKILL
+everything up to the last flush reads back with :class:`~uav_energy.logfile.reader.LogReader`.
+A caller whose message stream can stall should call :meth:`LogWriter.flush` from its idle
+tick as well. The writer is not thread-safe: one writer, one thread.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Mapping
+from types import MappingProxyType, TracebackType
+from typing import IO, Any
+
+from mcap.writer import LIBRARY_IDENTIFIER, CompressionType
+from mcap.writer import Writer as McapWriter
+
+from uav_energy import __version__
+from uav_energy.errors import InputError, UavEnergyError
+from uav_energy.logfile import format as fmt
+from uav_energy.mavlink.json_codec import is_known, json_schema_for, message_to_dict, schema_name
+
+_COMPRESSION = {
+    "zstd": CompressionType.ZSTD,
+    "lz4": CompressionType.LZ4,
+    "none": CompressionType.NONE,
+}
+_MAX_TIME_NS = 2**64 - 1
+_MAVLINK_MAGICS = (0xFD, 0xFE)  # MAVLink 2, MAVLink 1 start-of-frame bytes
+
+
+def _timestamp(name: str, value: object) -> int:
+    """A timestamp as given, if it is a non-negative int of at most 64 bits (ns)."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise InputError(
+            f"{name} must be an int of Unix-epoch nanoseconds, got {type(value).__name__} {value!r}",
+            hint="convert seconds with int(t_s * 1e9), or use time.time_ns()",
+        )
+    if not 0 <= value <= _MAX_TIME_NS:
+        raise InputError(f"{name} must be in [0, 2**64) ns, got {value}")
+    return value
+
+
+def _json_bytes(payload: Any) -> bytes:
+    """Compact ASCII JSON; NaN and +-inf (not JSON) are written as null."""
+    try:
+        text = json.dumps(payload, separators=(",", ":"), allow_nan=False)
+    except ValueError:
+        text = json.dumps(_finite(payload), separators=(",", ":"), allow_nan=False)
+    return text.encode("ascii")
+
+
+def _finite(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, Mapping):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    return value
+
+
+def _close_chunk(writer: McapWriter) -> None:
+    """Write out the chunk in progress (if it holds a message) and flush the stream.
+
+    mcap >= 1.6 has the public ``Writer.flush()`` for this. Older versions have no public
+    way; the smallest approach there is the writer's own private chunk finaliser.
+    """
+    flush = getattr(writer, "flush", None)
+    if flush is not None:
+        flush()
+    else:  # pragma: no cover - mcap < 1.6
+        writer._Writer__finalize_chunk()  # type: ignore[attr-defined]
+
+
+class LogWriter:
+    """Writes one log file; a context manager that finishes the file on every exit path.
+
+    ``output`` is a path (the file is created, and closed by :meth:`finish`) or a binary
+    stream (left open). ``source`` says what produced the log (e.g. ``"udp:14550"``,
+    ``"sim"``); ``metadata`` adds string keys to the file's ``uav_energy`` metadata record.
+    ``clock`` returns Unix-epoch nanoseconds; it stamps ``publish_time`` and paces the
+    flushes. ``chunk_size_bytes`` bounds a chunk's uncompressed size.
+    """
+
+    def __init__(
+        self,
+        output: str | os.PathLike[str] | IO[bytes],
+        *,
+        source: str,
+        metadata: Mapping[str, str] | None = None,
+        flush_interval_s: float = 1.0,
+        clock: Callable[[], int] = time.time_ns,
+        compression: str = "zstd",
+        chunk_size_bytes: int = 1024 * 1024,
+    ) -> None:
+        extra = dict(metadata or {})
+        if not isinstance(source, str) or not source:
+            raise InputError(f"log source must be a non-empty string, got {source!r}")
+        bad = {k: v for k, v in extra.items() if not isinstance(k, str) or not isinstance(v, str)}
+        if bad:
+            raise InputError(f"log metadata keys and values must be strings, got {bad!r}")
+        reserved = sorted(fmt.METADATA_RESERVED_KEYS & extra.keys())
+        if reserved:
+            raise InputError(f"log metadata keys {reserved} are reserved by the log format")
+        if not (isinstance(flush_interval_s, int | float) and 0 < flush_interval_s < math.inf):
+            raise InputError(
+                f"flush_interval_s must be a finite number > 0 s, got {flush_interval_s!r}"
+            )
+        if compression not in _COMPRESSION:
+            raise InputError(f"compression must be one of {fmt.COMPRESSIONS}, got {compression!r}")
+        if (
+            isinstance(chunk_size_bytes, bool)
+            or not isinstance(chunk_size_bytes, int)
+            or chunk_size_bytes < 1
+        ):
+            raise InputError(f"chunk_size_bytes must be an int >= 1, got {chunk_size_bytes!r}")
+
+        self._stream: IO[bytes]
+        if isinstance(output, str | os.PathLike):
+            self.name = os.fspath(output)
+            self._stream = open(output, "wb")  # noqa: SIM115 - closed by finish()
+            self._owns_stream = True
+        else:
+            self.name = str(getattr(output, "name", "<stream>"))
+            self._stream = output
+            self._owns_stream = False
+        self._clock = clock
+        self._flush_interval_ns = int(flush_interval_s * 1e9)
+        self._finished = False
+        self._channels: dict[str, tuple[int, str]] = {}  # topic -> (channel id, schema name)
+        self._schemas: dict[tuple[str, bytes], int] = {}
+        self._counts: dict[str, int] = {}
+        try:
+            self._mcap = McapWriter(
+                self._stream,
+                chunk_size=chunk_size_bytes,
+                compression=_COMPRESSION[compression],
+                enable_data_crcs=True,
+            )
+            self._mcap.start(profile="", library=f"uav-energy/{__version__} {LIBRARY_IDENTIFIER}")
+            self._mcap.add_metadata(
+                fmt.METADATA_NAME,
+                {
+                    "format": fmt.FORMAT,
+                    "format_version": fmt.FORMAT_VERSION,
+                    "dialect": fmt.DIALECT,
+                    "source": source,
+                    **extra,
+                },
+            )
+            self.flush()
+        except BaseException:
+            if self._owns_stream:
+                self._stream.close()
+            raise
+
+    # --- lifecycle ---------------------------------------------------------------------
+
+    def __enter__(self) -> LogWriter:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.finish()
+
+    @property
+    def finished(self) -> bool:
+        """True once :meth:`finish` has run."""
+        return self._finished
+
+    def finish(self) -> None:
+        """Write the summary and footer and close a file the writer opened. Idempotent."""
+        if self._finished:
+            return
+        self._finished = True
+        try:
+            self._mcap.finish()
+            self._stream.flush()
+        finally:
+            if self._owns_stream:
+                self._stream.close()
+
+    def flush(self) -> None:
+        """Close the chunk in progress and flush the file, so a crash cannot lose it."""
+        self._check_open()
+        _close_chunk(self._mcap)
+        self._stream.flush()
+        self._last_flush_ns = self._clock()
+
+    @property
+    def counts(self) -> Mapping[str, int]:
+        """Messages written so far, per topic (read-only view)."""
+        return MappingProxyType(self._counts)
+
+    # --- writing -----------------------------------------------------------------------
+
+    def write_mavlink(
+        self,
+        frame: bytes | bytearray | memoryview,
+        msg: Any,
+        log_time_ns: int,
+        *,
+        decoded: bool = True,
+        publish_time_ns: int | None = None,
+    ) -> None:
+        """Log one MAVLink wire frame and, if ``decoded``, its message as JSON.
+
+        ``msg`` is the pymavlink message parsed from ``frame`` (or None); a message the
+        dialect does not define (unknown id, bad data) is logged as a raw frame only.
+        ``log_time_ns`` is when the frame was received or sent, Unix-epoch ns.
+        """
+        self._check_open()
+        log_time_ns = _timestamp("log_time_ns", log_time_ns)
+        publish = self._publish_time(publish_time_ns)
+        data = bytes(frame)
+        if len(data) < 8 or data[0] not in _MAVLINK_MAGICS:
+            raise InputError(
+                f"not a MAVLink frame: {len(data)} bytes starting {data[:1].hex() or 'with nothing'}"
+            )
+        raw = self._channel(
+            fmt.RAW_TOPIC,
+            fmt.RAW_SCHEMA_NAME,
+            fmt.RAW_SCHEMA_ENCODING,
+            fmt.DIALECT.encode(),
+            fmt.RAW_MESSAGE_ENCODING,
+            {"dialect": fmt.DIALECT, "mavlink_version": fmt.MAVLINK_VERSION},
+        )
+        self._add(fmt.RAW_TOPIC, raw, log_time_ns, publish, data)
+        if decoded and msg is not None and is_known(msg):
+            topic = fmt.mavlink_topic(msg.get_type())
+            channel = self._json_channel(topic, schema_name(msg.get_type()), type(msg))
+            self._add(topic, channel, log_time_ns, publish, _json_bytes(message_to_dict(msg)))
+        self._maybe_flush()
+
+    def write_json(
+        self,
+        topic: str,
+        schema_name: str,
+        schema: Mapping[str, Any],
+        payload: Mapping[str, Any],
+        log_time_ns: int,
+        *,
+        publish_time_ns: int | None = None,
+    ) -> None:
+        """Log one JSON object on a project topic (predictions, truth, alerts, ...).
+
+        ``schema`` is the topic's JSON Schema, stored once, on the topic's first message;
+        one topic has one schema name. NaN and +-inf in ``payload`` are written as null.
+        """
+        self._check_open()
+        log_time_ns = _timestamp("log_time_ns", log_time_ns)
+        publish = self._publish_time(publish_time_ns)
+        if not isinstance(topic, str) or not topic:
+            raise InputError(f"topic must be a non-empty string, got {topic!r}")
+        if topic.startswith(fmt.MAVLINK_TOPIC_PREFIX):
+            raise InputError(
+                f"topic {topic!r}: {fmt.MAVLINK_TOPIC_PREFIX}* topics are written by write_mavlink only"
+            )
+        if not isinstance(schema, Mapping) or not isinstance(payload, Mapping):
+            raise InputError(f"topic {topic!r}: schema and payload must be JSON objects (mappings)")
+        try:
+            channel = self._json_channel(topic, schema_name, schema)
+            data = _json_bytes(payload)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"topic {topic!r}: not representable as JSON: {exc}") from None
+        self._add(topic, channel, log_time_ns, publish, data)
+        self._maybe_flush()
+
+    # --- internals ---------------------------------------------------------------------
+
+    def _check_open(self) -> None:
+        if self._finished:
+            raise UavEnergyError(f"log {self.name}: already finished; nothing more can be written")
+
+    def _publish_time(self, publish_time_ns: int | None) -> int:
+        if publish_time_ns is None:
+            return _timestamp("clock()", self._clock())
+        return _timestamp("publish_time_ns", publish_time_ns)
+
+    def _json_channel(self, topic: str, name: str, schema: Mapping[str, Any] | type) -> int:
+        known = self._channels.get(topic)
+        if known is not None:
+            if known[1] != name:
+                raise InputError(f"topic {topic!r} has schema {known[1]!r}, not {name!r}")
+            return known[0]
+        schema_dict = json_schema_for(schema) if isinstance(schema, type) else schema
+        data = json.dumps(schema_dict, separators=(",", ":"), allow_nan=False).encode()
+        return self._channel(
+            topic, name, fmt.JSON_SCHEMA_ENCODING, data, fmt.JSON_MESSAGE_ENCODING, {}
+        )
+
+    def _channel(
+        self,
+        topic: str,
+        name: str,
+        schema_encoding: str,
+        schema_data: bytes,
+        message_encoding: str,
+        metadata: dict[str, str],
+    ) -> int:
+        known = self._channels.get(topic)
+        if known is not None:
+            return known[0]
+        schema_id = self._schemas.get((name, schema_data))
+        if schema_id is None:
+            schema_id = self._mcap.register_schema(name, schema_encoding, schema_data)
+            self._schemas[(name, schema_data)] = schema_id
+        channel_id = self._mcap.register_channel(topic, message_encoding, schema_id, metadata)
+        self._channels[topic] = (channel_id, name)
+        return channel_id
+
+    def _add(
+        self, topic: str, channel_id: int, log_time_ns: int, publish_ns: int, data: bytes
+    ) -> None:
+        count = self._counts.get(topic, 0)
+        self._mcap.add_message(channel_id, log_time_ns, data, publish_ns, sequence=count % 2**32)
+        self._counts[topic] = count + 1
+
+    def _maybe_flush(self) -> None:
+        elapsed_ns = self._clock() - self._last_flush_ns
+        if elapsed_ns >= self._flush_interval_ns or elapsed_ns < 0:  # < 0: the clock stepped back
+            self.flush()
+
+
+__all__ = ["LogWriter"]

@@ -1,0 +1,230 @@
+"""A MAVLink link over pymavlink's transports, with the project's errors and counters.
+
+pymavlink's ``mavutil`` swallows socket errors, picks dialects from the environment and
+returns None on timeouts; here a :class:`Link` has an explicit dialect (ardupilotmega,
+MAVLink 2), loopback-only addresses unless the caller allows others, counted (never
+raised) garbage on input, optional MAVLink 2 signing, and frames as bytes so that callers
+can record exactly what crossed the wire.
+
+Connection strings are pymavlink's: ``udpout:HOST:PORT`` (send to a listener, as an
+autopilot sends to 14550), ``udpin:HOST:PORT`` (bind and learn the peer), ``tcp:HOST:PORT``,
+``tcpin:HOST:PORT``, or a serial device path.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import ipaddress
+import socket
+import time
+from dataclasses import dataclass, field
+
+from pymavlink import mavutil
+
+from uav_energy.errors import InputError, UavEnergyError
+from uav_energy.mavlink.dialect import DIALECT, mavlink
+
+NETWORK_SCHEMES = ("udpout", "udpin", "udp", "udpbcast", "tcp", "tcpin")
+RECEIVE_BUFFER_BYTES = 8 * 1024 * 1024
+
+
+class LinkError(UavEnergyError):
+    """A link could not be opened (bad connection string, address refused, port in use)."""
+
+    exit_code = 4
+
+
+def parse_endpoint(url: str) -> tuple[str, str, int] | None:
+    """(scheme, host, port) of a network connection string; None for a serial device."""
+    parts = url.split(":")
+    if parts[0] not in NETWORK_SCHEMES:
+        return None
+    if len(parts) != 3:
+        raise LinkError(
+            f"connection string {url!r} must be SCHEME:HOST:PORT, e.g. udpout:127.0.0.1:14550"
+        )
+    scheme, host, port_s = parts
+    try:
+        port = int(port_s)
+    except ValueError:
+        raise LinkError(f"connection string {url!r}: port {port_s!r} is not a number") from None
+    if not 0 <= port <= 65535:
+        raise LinkError(f"connection string {url!r}: port {port} is outside 0..65535")
+    return scheme, host, port
+
+
+def is_loopback(host: str) -> bool:
+    if host in ("localhost", ""):
+        return host == "localhost"
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        try:
+            return ipaddress.ip_address(socket.gethostbyname(host)).is_loopback
+        except OSError:
+            return False
+
+
+def check_address(url: str, allow_remote: bool) -> None:
+    """Listeners bind and senders send to loopback unless the user names another address."""
+    ep = parse_endpoint(url)
+    if ep is None or allow_remote:
+        return
+    _, host, _ = ep
+    if not is_loopback(host):
+        raise LinkError(
+            f"{url!r} is not a loopback address; pass --allow-remote to bind or send to {host!r}",
+            hint="by default uav-energy only talks to 127.0.0.1",
+        )
+
+
+def signing_key_from(text: str) -> bytes:
+    """A 32-byte MAVLink 2 signing key from 64 hex digits, or the SHA-256 of a passphrase
+    (the same derivation as MAVProxy's ``signing setup PASSPHRASE``)."""
+    t = text.strip()
+    if len(t) == 64:
+        try:
+            return bytes.fromhex(t)
+        except ValueError:
+            pass
+    if not t:
+        raise InputError("signing key is empty; give 64 hex digits or a passphrase")
+    return hashlib.sha256(t.encode("utf-8")).digest()
+
+
+@dataclass
+class LinkStats:
+    frames_in: int = 0
+    bytes_in: int = 0
+    frames_out: int = 0
+    bytes_out: int = 0
+    bad_data: int = 0
+    """Garbage, truncated frames, wrong CRC, unknown message ids."""
+    bad_signature: int = 0
+    """Unsigned or wrongly signed frames rejected while signing is required."""
+    write_errors: int = 0
+    reasons: dict[str, int] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Received:
+    frame: bytes
+    msg: mavlink.MAVLink_message
+    time_s: float
+    """Wall clock (time.time()) when read."""
+
+
+class Link:
+    """One MAVLink endpoint. ``send``/``write`` never raise on a dead peer (counted);
+    ``poll`` never raises on bad input (counted)."""
+
+    def __init__(
+        self,
+        url: str,
+        *,
+        source_system: int,
+        source_component: int,
+        allow_remote: bool = False,
+        signing_key: bytes | None = None,
+        sign_outgoing: bool = True,
+        accept_unsigned: bool = False,
+    ) -> None:
+        check_address(url, allow_remote)
+        try:
+            self.conn = mavutil.mavlink_connection(
+                url,
+                source_system=source_system,
+                source_component=source_component,
+                dialect=DIALECT,
+                autoreconnect=True,
+            )
+        except (OSError, ValueError) as err:
+            raise LinkError(f"cannot open {url!r}: {err}") from None
+        self.url = url
+        ep = parse_endpoint(url)
+        self.datagrams = ep is not None and ep[0].startswith("udp")
+        if self.datagrams:
+            # bursts of small datagrams overflow the default ~200 kB buffer (~270 frames)
+            with contextlib.suppress(OSError):
+                self.conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
+        self.mav = self.conn.mav
+        self.mav.robust_parsing = True
+        self.stats = LinkStats()
+        self.signing = signing_key is not None
+        if signing_key is not None:
+            if len(signing_key) != 32:
+                raise InputError("a MAVLink 2 signing key has 32 bytes")
+            allow = (lambda _mav, _msgid: True) if accept_unsigned else None
+            self.conn.setup_signing(
+                signing_key, sign_outgoing=sign_outgoing, allow_unsigned_callback=allow
+            )
+
+    def pack(self, msg: mavlink.MAVLink_message) -> bytes:
+        """The wire frame for ``msg`` (sequence number and signature applied)."""
+        return bytes(msg.pack(self.mav))
+
+    def write(self, frame: bytes) -> None:
+        try:
+            self.conn.write(frame)
+        except OSError:
+            self.stats.write_errors += 1
+            return
+        self.stats.frames_out += 1
+        self.stats.bytes_out += len(frame)
+
+    def send(self, msg: mavlink.MAVLink_message) -> bytes:
+        frame = self.pack(msg)
+        self.write(frame)
+        return frame
+
+    def _count_bad(self, reason: str) -> None:
+        key = reason.split(":")[0][:40] or "bad data"
+        self.stats.reasons[key] = self.stats.reasons.get(key, 0) + 1
+        if "signature" in reason.lower() or "unsigned" in reason.lower():
+            self.stats.bad_signature += 1
+        else:
+            self.stats.bad_data += 1
+
+    def poll(self, max_reads: int = 1000) -> list[Received]:
+        """Everything that arrived since the last poll, decoded; garbage is counted."""
+        out: list[Received] = []
+        for _ in range(max_reads):
+            try:
+                data = self.conn.recv()
+            except OSError:
+                break
+            if not data:
+                break
+            self.stats.bytes_in += len(data)
+            now = time.time()
+            try:
+                msgs = self.mav.parse_buffer(
+                    bytes(data) if isinstance(data, bytearray | bytes) else data.encode("latin-1")
+                )
+            except Exception as err:  # pymavlink raises bare MAVError/struct errors
+                self._count_bad(str(err))
+                continue
+            for m in msgs or []:
+                if m.get_type() == "BAD_DATA":
+                    self._count_bad(getattr(m, "reason", "bad data"))
+                    continue
+                self.stats.frames_in += 1
+                out.append(Received(bytes(m.get_msgbuf()), m, now))
+            if self.datagrams:
+                self._drop_partial()
+        return out
+
+    def _drop_partial(self) -> None:
+        """A datagram holds whole frames: bytes left over are a truncated frame, not the
+        start of the next datagram (pymavlink's stream parser would glue them on)."""
+        mav = self.mav
+        if len(mav.buf) - mav.buf_index > 0:
+            self._count_bad("truncated frame")
+        mav.buf = bytearray()
+        mav.buf_index = 0
+        mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+
+    def close(self) -> None:
+        with contextlib.suppress(OSError):
+            self.conn.close()

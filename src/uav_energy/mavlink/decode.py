@@ -1,0 +1,247 @@
+"""MAVLink messages in, typed SI samples out: every conversion of the incoming side, once.
+
+Units converted here: cV/mV -> V, cA -> A, mAh -> As, hJ -> J, degE7 -> deg, mm -> m,
+cm/s -> m/s, NED -> ENU, (e)rpm -> mechanical rad/s (``pole_pairs``). MAVLink's "unknown"
+sentinels (UINT16_MAX, -1, INT16_MAX, NaN) become NaN, never a number. Values that cannot be
+true (rotor speeds above ``max_plausible_rad_s``, negative voltages) become NaN too, and
+every such rejection is counted by message type and reason in :attr:`Decoder.rejects`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Callable
+from typing import Any
+
+from uav_energy.mavlink.mission_protocol import message_to_item
+from uav_energy.samples import (
+    BatterySample,
+    HeartbeatSample,
+    HomeSample,
+    MissionItemSample,
+    MissionProgressSample,
+    PositionSample,
+    RotorSample,
+    Sample,
+    TimeSample,
+    WindSample,
+)
+
+NAN = float("nan")
+UINT16_MAX = 65535
+INT16_MAX = 32767
+RAD_S_PER_RPM = 2.0 * math.pi / 60.0
+MAV_TYPE_GCS = 6
+
+
+def _nan_if(value: float, *sentinels: float) -> float:
+    v = float(value)
+    if not math.isfinite(v) or v in sentinels:
+        return NAN
+    return v
+
+
+class Decoder:
+    """Stateless per message except for counters. ``pole_pairs``: ESC rpm fields are
+    electrical rpm = mechanical x pole pairs (1 = already mechanical)."""
+
+    def __init__(self, *, pole_pairs: int = 1, max_plausible_rad_s: float = 5000.0) -> None:
+        if pole_pairs < 1:
+            raise ValueError(f"pole pairs must be >= 1, got {pole_pairs}")
+        self.pole_pairs = pole_pairs
+        self.max_plausible_rad_s = max_plausible_rad_s
+        self.rejects: Counter[str] = Counter()
+        self.decoded: Counter[str] = Counter()
+        self._handlers: dict[str, Callable[[Any, int], list[Sample]]] = {
+            "ESC_TELEMETRY_1_TO_4": lambda m, t: self._esc_telemetry(m, t, 0),
+            "ESC_TELEMETRY_5_TO_8": lambda m, t: self._esc_telemetry(m, t, 4),
+            "ESC_STATUS": self._esc_status,
+            "RPM": self._rpm,
+            "RAW_RPM": self._raw_rpm,
+            "BATTERY_STATUS": self._battery_status,
+            "SYS_STATUS": self._sys_status,
+            "GLOBAL_POSITION_INT": self._global_position,
+            "LOCAL_POSITION_NED": self._local_position,
+            "HOME_POSITION": self._home,
+            "WIND": self._wind,
+            "WIND_COV": self._wind_cov,
+            "MISSION_ITEM_INT": self._mission_item,
+            "MISSION_ITEM": self._mission_item,
+            "MISSION_CURRENT": self._mission_current,
+            "MISSION_ITEM_REACHED": self._mission_reached,
+            "HEARTBEAT": self._heartbeat,
+            "SYSTEM_TIME": self._system_time,
+        }
+
+    def decode(self, msg: Any, time_ns: int) -> list[Sample]:
+        """Samples from one pymavlink message (empty for types the monitor does not use)."""
+        kind = msg.get_type()
+        handler = self._handlers.get(kind)
+        if handler is None:
+            return []
+        try:
+            out = handler(msg, time_ns)
+        except (AttributeError, TypeError, ValueError, IndexError) as err:
+            self.rejects[f"{kind}: malformed ({type(err).__name__})"] += 1
+            return []
+        self.decoded[kind] += 1
+        return out
+
+    # --- rotors -------------------------------------------------------------------------
+    def _speed(self, kind: str, rpm: float, electrical: bool) -> float:
+        if not math.isfinite(rpm):
+            return NAN
+        w = abs(rpm) * RAD_S_PER_RPM / (self.pole_pairs if electrical else 1)
+        if w > self.max_plausible_rad_s:
+            self.rejects[f"{kind}: implausible rpm {rpm:g}"] += 1
+            return NAN
+        return w
+
+    def _esc_telemetry(self, m: Any, t: int, first: int) -> list[Sample]:
+        kind = m.get_type()
+        speeds = tuple(NAN if r == UINT16_MAX else self._speed(kind, float(r), True) for r in m.rpm)
+        currents = tuple(NAN if c == UINT16_MAX else c / 100.0 for c in m.current)
+        volts = tuple(NAN if v in (0, UINT16_MAX) else v / 100.0 for v in m.voltage)
+        return [RotorSample(t, m.get_srcSystem(), first, speeds, currents, volts, kind)]
+
+    def _esc_status(self, m: Any, t: int) -> list[Sample]:
+        speeds = tuple(self._speed("ESC_STATUS", float(r), True) for r in m.rpm)
+        currents = tuple(_nan_if(c) for c in m.current)
+        volts = tuple(_nan_if(v) for v in m.voltage)
+        return [
+            RotorSample(t, m.get_srcSystem(), int(m.index), speeds, currents, volts, "ESC_STATUS")
+        ]
+
+    def _rpm(self, m: Any, t: int) -> list[Sample]:
+        speeds = tuple(
+            NAN if (not math.isfinite(r) or r < 0) else self._speed("RPM", float(r), False)
+            for r in (m.rpm1, m.rpm2)
+        )
+        return [RotorSample(t, m.get_srcSystem(), 0, speeds, source="RPM")]
+
+    def _raw_rpm(self, m: Any, t: int) -> list[Sample]:
+        r = float(m.frequency)
+        speed = NAN if (not math.isfinite(r) or r < 0) else self._speed("RAW_RPM", r, False)
+        return [RotorSample(t, m.get_srcSystem(), int(m.index), (speed,), source="RAW_RPM")]
+
+    # --- battery ------------------------------------------------------------------------
+    def _battery_status(self, m: Any, t: int) -> list[Sample]:
+        cells = [c for c in m.voltages if c not in (UINT16_MAX,)]
+        ext = [c for c in getattr(m, "voltages_ext", []) or [] if c not in (0, UINT16_MAX)]
+        # cells: per-cell mV, or the pack voltage in cell 0 (spec), UINT16_MAX = unused
+        volts = (sum(cells) + sum(ext)) / 1000.0 if cells else NAN
+        if not volts > 0:
+            volts = NAN
+        current = NAN if m.current_battery == -1 else m.current_battery / 100.0
+        consumed = NAN if m.current_consumed == -1 else m.current_consumed * 3.6
+        energy = NAN if m.energy_consumed == -1 else m.energy_consumed * 100.0
+        remaining = NAN if m.battery_remaining == -1 else m.battery_remaining / 100.0
+        return [
+            BatterySample(
+                t,
+                m.get_srcSystem(),
+                int(m.id),
+                volts,
+                current,
+                consumed,
+                energy,
+                remaining,
+                "BATTERY_STATUS",
+            )
+        ]
+
+    def _sys_status(self, m: Any, t: int) -> list[Sample]:
+        volts = NAN if m.voltage_battery in (UINT16_MAX, 0) else m.voltage_battery / 1000.0
+        current = NAN if m.current_battery == -1 else m.current_battery / 100.0
+        remaining = NAN if m.battery_remaining == -1 else m.battery_remaining / 100.0
+        return [
+            BatterySample(
+                t, m.get_srcSystem(), -1, volts, current, NAN, NAN, remaining, "SYS_STATUS"
+            )
+        ]
+
+    # --- position, home, wind -----------------------------------------------------------
+    def _global_position(self, m: Any, t: int) -> list[Sample]:
+        if m.lat == 0 and m.lon == 0:
+            return []  # no fix
+        vel = (m.vy / 100.0, m.vx / 100.0, -m.vz / 100.0)
+        return [
+            PositionSample(
+                t,
+                m.get_srcSystem(),
+                None,
+                vel,
+                m.lat / 1e7,
+                m.lon / 1e7,
+                m.relative_alt / 1000.0,
+                "GLOBAL_POSITION_INT",
+            )
+        ]
+
+    def _local_position(self, m: Any, t: int) -> list[Sample]:
+        pos = (float(m.y), float(m.x), -float(m.z))
+        vel = (float(m.vy), float(m.vx), -float(m.vz))
+        if not all(math.isfinite(v) for v in pos):
+            self.rejects["LOCAL_POSITION_NED: non-finite position"] += 1
+            return []
+        return [PositionSample(t, m.get_srcSystem(), pos, vel, source="LOCAL_POSITION_NED")]
+
+    def _home(self, m: Any, t: int) -> list[Sample]:
+        return [
+            HomeSample(
+                t, m.get_srcSystem(), m.latitude / 1e7, m.longitude / 1e7, m.altitude / 1000.0
+            )
+        ]
+
+    def _wind(self, m: Any, t: int) -> list[Sample]:
+        speed = float(m.speed)
+        if not math.isfinite(speed) or speed < 0:
+            self.rejects["WIND: invalid speed"] += 1
+            return []
+        toward = math.radians(float(m.direction) + 180.0)
+        vz = float(m.speed_z) if math.isfinite(m.speed_z) else 0.0
+        return [
+            WindSample(
+                t, m.get_srcSystem(), (speed * math.sin(toward), speed * math.cos(toward), vz)
+            )
+        ]
+
+    def _wind_cov(self, m: Any, t: int) -> list[Sample]:
+        n, e, d = float(m.wind_x), float(m.wind_y), float(m.wind_z)
+        if not (math.isfinite(n) and math.isfinite(e)):
+            return []
+        return [WindSample(t, m.get_srcSystem(), (e, n, -d if math.isfinite(d) else 0.0))]
+
+    # --- mission, heartbeat, time --------------------------------------------------------
+    def _mission_item(self, m: Any, t: int) -> list[Sample]:
+        return [MissionItemSample(t, m.get_srcSystem(), message_to_item(m))]
+
+    def _mission_current(self, m: Any, t: int) -> list[Sample]:
+        total = getattr(m, "total", None)
+        return [
+            MissionProgressSample(
+                t,
+                m.get_srcSystem(),
+                current_seq=int(m.seq),
+                total=None if total in (None, UINT16_MAX) else int(total),
+            )
+        ]
+
+    def _mission_reached(self, m: Any, t: int) -> list[Sample]:
+        return [MissionProgressSample(t, m.get_srcSystem(), reached_seq=int(m.seq))]
+
+    def _heartbeat(self, m: Any, t: int) -> list[Sample]:
+        return [
+            HeartbeatSample(
+                t,
+                m.get_srcSystem(),
+                m.get_srcComponent(),
+                int(m.type),
+                int(m.autopilot),
+                int(m.system_status),
+            )
+        ]
+
+    def _system_time(self, m: Any, t: int) -> list[Sample]:
+        return [TimeSample(t, m.get_srcSystem(), int(m.time_unix_usec), int(m.time_boot_ms))]

@@ -1,0 +1,66 @@
+"""One waypoint, and the validators every mission reader shares.
+
+A waypoint is a place in the paper's frame (ENU metres from the origin, z up) and what
+the vehicle does on arrival: hover ``hold_s`` seconds drawing ``comm_power_w`` for
+communication.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from uav_energy.errors import MissionError
+from uav_energy.missions.geo import Vector3
+
+
+def number(source: str, key: str, value: Any, *, minimum: float | None = None) -> float:
+    """``value`` as a finite float (>= ``minimum`` if given), else :class:`MissionError`."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise MissionError(
+            source, f"must be a number, got {type(value).__name__} {value!r}", key=key
+        )
+    v = float(value)
+    if not math.isfinite(v):
+        raise MissionError(source, f"must be a finite number, got {value!r}", key=key)
+    if minimum is not None and v < minimum:
+        raise MissionError(source, f"must be >= {minimum:g}, got {value!r}", key=key)
+    return v
+
+
+def vector(source: str, key: str, value: Any) -> Vector3:
+    """``value`` as three finite floats, else :class:`MissionError`."""
+    if isinstance(value, str | bytes) or not isinstance(value, Sequence) or len(value) != 3:
+        raise MissionError(
+            source, f"must be a list of 3 numbers [east, north, up], got {value!r}", key=key
+        )
+    x, y, z = (number(source, key, v) for v in value)
+    return (x, y, z)
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """One place to fly to and what to do there.
+
+    ``position_m`` is ENU, relative to the origin, z up. ``hold_s``: hover time on
+    arrival. ``comm_power_w``: P_U while hovering here (None = the mission's default).
+    ``seq``: the MAVLink mission item it came from or becomes (-1 = none); provenance
+    only, so it takes no part in equality.
+    """
+
+    position_m: Vector3
+    hold_s: float = 0.0
+    comm_power_w: float | None = None
+    seq: int = field(default=-1, compare=False)
+
+    def __post_init__(self) -> None:
+        src = "waypoint"
+        object.__setattr__(self, "position_m", vector(src, "position_m", self.position_m))
+        object.__setattr__(self, "hold_s", number(src, "hold_s", self.hold_s, minimum=0.0))
+        if self.comm_power_w is not None:
+            p = number(src, "comm_power_w", self.comm_power_w, minimum=0.0)
+            object.__setattr__(self, "comm_power_w", p)
+        if isinstance(self.seq, bool) or not isinstance(self.seq, int):
+            raise MissionError(src, f"must be an integer, got {self.seq!r}", key="seq")

@@ -1,0 +1,140 @@
+"""Typed samples: what every source (MCAP replay, live MAVLink, importers) yields, in SI.
+
+Replay and live produce the same samples from the same frames, so nothing downstream can
+tell them apart. Every sample carries ``time_ns``: the source time in Unix epoch
+nanoseconds (the MCAP log_time, or the receive time of a live frame), and the system id it
+came from. NaN means "unknown" (MAVLink's sentinels are turned into NaN at decode).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from uav_energy.missions.items import MissionItem
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class RotorSample:
+    """Rotor speeds of one ESC group (mechanical rad/s; NaN where unknown), from
+    ESC_TELEMETRY_1_TO_4/5_TO_8, ESC_STATUS, RPM or RAW_RPM."""
+
+    time_ns: int
+    system_id: int
+    first_index: int
+    speeds_rad_s: tuple[float, ...]
+    currents_a: tuple[float, ...] = ()
+    voltages_v: tuple[float, ...] = ()
+    source: str = ""
+
+
+@dataclass(frozen=True)
+class BatterySample:
+    """What the vehicle measures of a pack: BATTERY_STATUS or SYS_STATUS (NaN = not sent).
+    ``current_a`` is positive while discharging (MAVLink convention)."""
+
+    time_ns: int
+    system_id: int
+    battery_id: int
+    voltage_v: float
+    current_a: float
+    consumed_as: float
+    consumed_energy_j: float
+    remaining_fraction: float
+    source: str = ""
+
+
+@dataclass(frozen=True)
+class PositionSample:
+    """Local ENU position (m) relative to home and velocity (m/s), from LOCAL_POSITION_NED,
+    or geodetic from GLOBAL_POSITION_INT (converted with the home origin when known)."""
+
+    time_ns: int
+    system_id: int
+    position_m: Vec3 | None
+    velocity_m_s: Vec3 | None
+    lat_deg: float = float("nan")
+    lon_deg: float = float("nan")
+    rel_alt_m: float = float("nan")
+    source: str = ""
+
+
+@dataclass(frozen=True)
+class HomeSample:
+    time_ns: int
+    system_id: int
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_m: float
+
+
+@dataclass(frozen=True)
+class WindSample:
+    """Wind velocity the air moves with (ENU, m/s)."""
+
+    time_ns: int
+    system_id: int
+    velocity_m_s: Vec3
+
+
+@dataclass(frozen=True)
+class MissionItemSample:
+    time_ns: int
+    system_id: int
+    item: MissionItem
+    count: int | None = None
+
+
+@dataclass(frozen=True)
+class MissionListSample:
+    """A whole mission (downloaded with the mission protocol, or from a .plan)."""
+
+    time_ns: int
+    system_id: int
+    items: tuple[MissionItem, ...]
+
+
+@dataclass(frozen=True)
+class MissionProgressSample:
+    """MISSION_CURRENT (current seq) or MISSION_ITEM_REACHED (reached seq)."""
+
+    time_ns: int
+    system_id: int
+    current_seq: int | None = None
+    reached_seq: int | None = None
+    total: int | None = None
+
+
+@dataclass(frozen=True)
+class HeartbeatSample:
+    time_ns: int
+    system_id: int
+    component_id: int
+    vehicle_type: int
+    autopilot: int
+    system_status: int
+
+
+@dataclass(frozen=True)
+class TimeSample:
+    """SYSTEM_TIME: the vehicle's Unix clock against its boot clock."""
+
+    time_ns: int
+    system_id: int
+    unix_us: int
+    boot_ms: int
+
+
+Sample = (
+    RotorSample
+    | BatterySample
+    | PositionSample
+    | HomeSample
+    | WindSample
+    | MissionItemSample
+    | MissionListSample
+    | MissionProgressSample
+    | HeartbeatSample
+    | TimeSample
+)

@@ -1,0 +1,486 @@
+"""The synthetic vehicle's truth: a mission flown with the paper's model, step by step.
+
+Every number here comes from :mod:`uav_energy.model`: legs from ``motion.plan_leg`` and
+``trajectory.LegTimeline`` (the six-stage control law), rotor currents and voltages from
+``motor``, the battery current from ``load``, DLC harvest from ``dlc``, the packs from
+``pack``/``kibam`` (closed form), the pack voltage from ``voltage``. There is no second copy
+of the physics.
+
+Time advances in :meth:`FlightEngine.advance` by any dt; each call is split at the control
+law's switching times and at ``physics_dt_s``, so with no motor lag the rotor commands are
+constant over every sub-step and the KiBaM closed form integrates them exactly. With a
+first-order motor lag tau, the rotor speed relaxes exponentially to its command and the
+current is evaluated at the sub-step midpoint (speed and dv/dt = (command - v)/tau).
+
+An unpowered rotor (command 0) draws no current, whatever it still spins at (it coasts).
+When the discharging pack's available well empties, the fullest other pack takes over; when
+none can, the vehicle is empty: its rotors stop and the flight time is recorded.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from uav_energy.errors import InfeasibleError
+from uav_energy.missions.mission import Mission, Waypoint
+from uav_energy.model import dlc, hover, kibam, motion, voltage
+from uav_energy.model.load import CurrentMode, battery_current_from_rotors_a, charge_current_a
+from uav_energy.model.motor import (
+    Variant,
+    coefficients,
+    rotor_current_a,
+    rotor_voltage_v,
+)
+from uav_energy.model.pack import PackBank, PackRole, advance_flight
+from uav_energy.model.params import VehicleParams
+from uav_energy.model.trajectory import LegTimeline
+from uav_energy.sim.gusts import GustModel
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    physics_dt_s: float = 0.02
+    motor_lag_s: float = 0.0
+    current_mode: CurrentMode = "paper"
+    pack_count: int | None = None
+    """None: the vehicle profile's pack_count."""
+    gust_amplitude_n: float = 0.0
+    gust_period_s: float = 8.0
+    seed: int = 0
+    variant: Variant = "corrected"
+    initial_state_of_charge: tuple[float, ...] = ()
+    """Per pack, in [0, 1]; missing packs start full. Wells start at equilibrium."""
+
+    def __post_init__(self) -> None:
+        if not (self.physics_dt_s > 0 and math.isfinite(self.physics_dt_s)):
+            raise InfeasibleError(f"physics step must be > 0 s, got {self.physics_dt_s!r}")
+        if self.motor_lag_s < 0:
+            raise InfeasibleError(f"motor lag must be >= 0 s, got {self.motor_lag_s!r}")
+        if self.pack_count is not None and self.pack_count < 1:
+            raise InfeasibleError(f"pack count must be >= 1, got {self.pack_count!r}")
+
+
+@dataclass(frozen=True)
+class PackTruth:
+    available_charge_as: float
+    bound_charge_as: float
+    role: str
+    voltage_v: float
+    current_a: float
+    """Signed: positive = charging."""
+
+
+@dataclass(frozen=True)
+class TruthSample:
+    """The vehicle's true state at ``time_s`` (seconds since the simulation started)."""
+
+    time_s: float
+    phase: str
+    """"leg", "hover", "loiter" (mission done) or "empty"."""
+    stage: int
+    target_index: int
+    """Index into the mission's waypoints of the waypoint flown to or held."""
+    position_m: Vec3
+    velocity_m_s: Vec3
+    pitch_rad: float
+    roll_rad: float
+    rotor_commands_rad_s: tuple[float, ...]
+    rotor_speeds_rad_s: tuple[float, ...]
+    rotor_accels_rad_s2: tuple[float, ...]
+    rotor_currents_a: tuple[float, ...]
+    rotor_voltages_v: tuple[float, ...]
+    comm_power_w: float
+    discharge_current_a: float
+    charge_current_a: float
+    harvested_power_w: float
+    dlc_distance_m: float
+    dlc_source_power_w: float
+    wind_force_n: Vec3
+    external_force_n: Vec3
+    packs: tuple[PackTruth, ...]
+    active_pack: int
+    consumed_charge_as: float
+    consumed_energy_j: float
+    empty_time_s: float | None
+
+
+@dataclass
+class _Segment:
+    kind: str  # "leg" | "hover" | "loiter"
+    index: int
+    duration_s: float
+    timeline: LegTimeline | None = None
+    comm_power_w: float = 0.0
+    elapsed_s: float = 0.0
+
+    def next_switch_after(self, t: float) -> float:
+        if self.timeline is not None:
+            return min(self.timeline.next_switch_after(t), self.duration_s)
+        return self.duration_s
+
+
+@dataclass
+class Event:
+    time_s: float
+    kind: str  # "reached" | "current" | "swap" | "empty" | "mission_replaced"
+    index: int = -1
+
+
+@dataclass
+class _Accum:
+    consumed_charge_as: float = 0.0
+    consumed_energy_j: float = 0.0
+    events: list[Event] = field(default_factory=list)
+
+
+class FlightEngine:
+    """Flies ``mission`` with ``vehicle``; :meth:`advance` moves time, :meth:`sample` reads it."""
+
+    def __init__(
+        self, vehicle: VehicleParams, mission: Mission, options: SimOptions | None = None
+    ) -> None:
+        self.vehicle = vehicle
+        self.options = options or SimOptions()
+        self.coeffs = coefficients(vehicle.motor, self.options.variant)
+        self.gusts = GustModel(
+            self.options.gust_amplitude_n, self.options.gust_period_s, self.options.seed
+        )
+        count = self.options.pack_count or vehicle.pack_count
+        self.bank = PackBank.full(vehicle.battery, count, charging=count > 1)
+        if self.options.initial_state_of_charge:
+            from dataclasses import replace as _replace
+
+            packs = list(self.bank.packs)
+            for i, soc in enumerate(self.options.initial_state_of_charge[:count]):
+                packs[i] = _replace(packs[i], state=kibam.KibamState.full(vehicle.battery, soc))
+            self.bank = PackBank(tuple(packs))
+        self.mission = mission
+        self.t = 0.0
+        self.position = np.asarray(mission.start_m, dtype=float)
+        self._acc = _Accum()
+        self._pending: Mission | None = None
+        self.empty_time_s: float | None = None
+        self._check_feasible(mission)
+        self._queue: deque[_Segment] = deque(self._segments_for(mission))
+        self._current: _Segment | None = None
+        f_e = self.external_force_n(0.0)
+        v_h = float(hover.hover_rotor_speed_rad_s(vehicle.airframe, f_e))
+        self.rotor_speeds = np.full(4, v_h)
+        self._last: dict[str, object] = {}
+        self._start_next()
+        self._evaluate(0.0, 0.0)
+
+    # --- forces -------------------------------------------------------------------------
+    def wind_force_n(self, t: float) -> np.ndarray:
+        base = np.asarray(self.mission.wind_force_n, dtype=float)
+        return base + self.gusts.force_n(t)
+
+    def external_force_n(self, t: float) -> np.ndarray:
+        if self.mission.external_force_n is not None:
+            return np.asarray(self.mission.external_force_n, dtype=float) + self.gusts.force_n(t)
+        return hover.external_force_n(self.vehicle.airframe, self.wind_force_n(t))
+
+    # --- mission ------------------------------------------------------------------------
+    def _check_feasible(self, mission: Mission) -> None:
+        """Plan every leg once with the nominal force, so a mission the UAV cannot fly is
+        refused before anything is sent."""
+        start = np.asarray(mission.start_m, dtype=float)
+        ends = np.array([w.position_m for w in mission.waypoints], dtype=float)
+        starts = np.vstack([start[None, :], ends[:-1]])
+        f_e = self.external_force_n(0.0)
+        hover.check_can_hold(
+            self.vehicle.airframe, float(np.linalg.norm(f_e)) + self.gusts.amplitude_n
+        )
+        motion.plan_leg(
+            self.vehicle.airframe,
+            self.coeffs,
+            starts,
+            ends,
+            f_e,
+            rotor_speed_rad_s=self._rotor_speed(mission),
+            variant=self.options.variant,
+        )
+
+    def _rotor_speed(self, mission: Mission) -> float:
+        return mission.rotor_speed_rad_s or self.vehicle.airframe.max_rotor_speed_rad_s
+
+    def _segments_for(self, mission: Mission) -> list[_Segment]:
+        segs: list[_Segment] = []
+        for i, wp in enumerate(mission.waypoints):
+            segs.append(_Segment("leg", i, math.nan, comm_power_w=mission.travel_comm_power_w))
+            if wp.hold_s > 0:
+                segs.append(
+                    _Segment("hover", i, wp.hold_s, comm_power_w=self._hover_power(mission, wp))
+                )
+        last = len(mission.waypoints) - 1
+        segs.append(_Segment("loiter", last, math.inf, comm_power_w=mission.comm_power_w))
+        return segs
+
+    @staticmethod
+    def _hover_power(mission: Mission, wp: Waypoint) -> float:
+        return mission.comm_power_w if wp.comm_power_w is None else wp.comm_power_w
+
+    def replace_mission(self, mission: Mission) -> None:
+        """Fly ``mission`` from where the vehicle is once the current leg ends (at once if
+        hovering or loitering); raises InfeasibleError (keeping the old one) if it cannot."""
+        probe = Mission(**{**mission.__dict__, "start_m": tuple(self.position.tolist())})
+        self._check_feasible(probe)
+        self._pending = mission
+        if self._current is not None and self._current.kind != "leg":
+            self._current.duration_s = self._current.elapsed_s
+
+    def _start_next(self) -> None:
+        if self._pending is not None:
+            mission, self._pending = self._pending, None
+            self.mission = mission
+            self._queue = deque(self._segments_for(mission))
+            self._acc.events.append(Event(self.t, "mission_replaced"))
+        seg = self._queue.popleft()
+        if seg.kind == "leg":
+            target = np.asarray(self.mission.waypoints[seg.index].position_m, dtype=float)
+            f_e = self.external_force_n(self.t)
+            plan = motion.plan_leg(
+                self.vehicle.airframe,
+                self.coeffs,
+                self.position,
+                target,
+                f_e,
+                rotor_speed_rad_s=self._rotor_speed(self.mission),
+                variant=self.options.variant,
+            )
+            v_h = float(hover.hover_rotor_speed_rad_s(self.vehicle.airframe, f_e))
+            seg.timeline = LegTimeline(plan, v_h)
+            seg.duration_s = seg.timeline.duration_s
+            self._acc.events.append(Event(self.t, "current", seg.index))
+        self._current = seg
+
+    def _finish_segment(self) -> None:
+        seg = self._current
+        assert seg is not None
+        if seg.kind == "leg":
+            self.position = np.asarray(self.mission.waypoints[seg.index].position_m, dtype=float)
+            self._acc.events.append(Event(self.t, "reached", seg.index))
+        self._start_next()
+
+    def pop_events(self) -> list[Event]:
+        ev, self._acc.events = self._acc.events, []
+        return ev
+
+    # --- time ---------------------------------------------------------------------------
+    def _commands(
+        self, seg: _Segment, t_mid: float
+    ) -> tuple[np.ndarray, int, np.ndarray, float, float]:
+        """Rotor commands, stage, position, pitch, roll at segment time t_mid."""
+        if self.empty_time_s is not None:
+            return np.zeros(4), 0, self.position, 0.0, 0.0
+        if seg.timeline is not None:
+            st = seg.timeline.state(t_mid)
+            return (
+                np.asarray(st.rotor_speeds_rad_s),
+                st.stage,
+                np.asarray(st.position_m),
+                st.pitch_rad,
+                st.roll_rad,
+            )
+        f_e = self.external_force_n(self.t)
+        v_h = float(hover.hover_rotor_speed_rad_s(self.vehicle.airframe, f_e))
+        from uav_energy.model.attitude import attitude_from_thrust
+
+        att = attitude_from_thrust(-f_e)
+        return np.full(4, v_h), 6, self.position, float(att.pitch_rad), float(att.roll_rad)
+
+    def advance(self, dt: float) -> None:
+        """Move the truth forward by ``dt`` seconds."""
+        if not (dt >= 0 and math.isfinite(dt)):
+            raise InfeasibleError(f"time step must be finite and >= 0, got {dt!r}")
+        end = self.t + dt
+        while self.t < end - 1e-12:
+            seg = self._current
+            assert seg is not None
+            until_switch = seg.next_switch_after(seg.elapsed_s) - seg.elapsed_s
+            h = min(end - self.t, self._max_step(seg), max(until_switch, 0.0))
+            if until_switch <= 1e-12:
+                self._finish_segment()
+                continue
+            self._integrate(seg, h)
+            if seg.elapsed_s >= seg.duration_s - 1e-12:
+                self._finish_segment()
+
+    def _max_step(self, seg: _Segment) -> float:
+        """The physics step bounds a sub-step only where something changes within a control
+        interval: motor lag, gusts, or the DLC distance along a leg. Elsewhere the command
+        and the load are constant and the closed form is exact over any length."""
+        o = self.options
+        varying = o.motor_lag_s > 0 or o.gust_amplitude_n > 0
+        if seg.kind == "leg" and self.mission.dlc_source_m is not None:
+            varying = True
+        return o.physics_dt_s if varying else math.inf
+
+    def _integrate(self, seg: _Segment, h: float) -> None:
+        cmd, _, _, _, _ = self._commands(seg, seg.elapsed_s + 0.5 * h)
+        current = self._evaluate(seg.elapsed_s + 0.5 * h, h, cmd)
+        if self.empty_time_s is not None:
+            self.bank = self.bank.step(0.0, current["charge"], h)
+        else:
+            self.bank, events = advance_flight(
+                self.bank, current["discharge"], current["charge"], h
+            )
+            powered_s = h
+            for ev in events:
+                if ev.kind == "empty":
+                    powered_s = ev.offset_s
+                    self.empty_time_s = self.t + ev.offset_s
+                    self._acc.events.append(Event(self.empty_time_s, "empty"))
+                else:
+                    self._acc.events.append(Event(self.t + ev.offset_s, "swap", ev.pack_index))
+            self._account(current, powered_s)
+            if self.empty_time_s is not None:
+                self._evaluate(seg.elapsed_s + 0.5 * h, h, np.zeros(4))
+        self._advance_rotors(cmd if self.empty_time_s is None else np.zeros(4), h)
+        seg.elapsed_s += h
+        self.t += h
+        if seg.timeline is not None and self.empty_time_s is None:
+            t_leg = min(seg.elapsed_s, seg.duration_s)
+            self.position = np.asarray(seg.timeline.state(t_leg).position_m)
+
+    def _advance_rotors(self, cmd: np.ndarray, h: float) -> None:
+        tau = self.options.motor_lag_s
+        if tau == 0.0:
+            self.rotor_speeds = cmd.copy()
+        else:
+            self.rotor_speeds = cmd + (self.rotor_speeds - cmd) * math.exp(-h / tau)
+
+    def _account(self, current: dict[str, float], dt: float) -> None:
+        self._acc.consumed_charge_as += current["discharge"] * dt
+        self._acc.consumed_energy_j += current["discharge"] * current["pack_voltage"] * dt
+
+    def _evaluate(
+        self, t_seg_mid: float, h: float, cmd: np.ndarray | None = None
+    ) -> dict[str, float]:
+        """Electrical state over a sub-step: rotor speeds/accels at its midpoint, currents."""
+        seg = self._current
+        assert seg is not None
+        if cmd is None:
+            cmd, _, _, _, _ = self._commands(seg, t_seg_mid)
+        tau = self.options.motor_lag_s
+        if tau == 0.0 or h == 0.0:
+            v_mid, a_mid = cmd.copy(), np.zeros(4)
+        else:
+            v_mid = cmd + (self.rotor_speeds - cmd) * math.exp(-0.5 * h / tau)
+            a_mid = (cmd - v_mid) / tau
+        powered = cmd > 0.0
+        m = self.vehicle.motor
+        i_r = np.where(powered, rotor_current_a(m, v_mid, a_mid), 0.0)
+        e_r = np.where(powered, rotor_voltage_v(m, v_mid, a_mid), 0.0)
+        comm = 0.0 if self.empty_time_s is not None else seg.comm_power_w
+        idx = self.bank.index_of(PackRole.DISCHARGING)
+        pack_v = (
+            voltage.terminal_voltage_v(self.vehicle.battery, self.bank.packs[idx].state)
+            if idx is not None
+            else 0.0
+        )
+        i_dis = float(
+            battery_current_from_rotors_a(
+                self.vehicle,
+                i_r,
+                e_r * i_r,
+                comm,
+                self.options.current_mode,
+                pack_v if pack_v > 0 else None,
+            )
+        )
+        d, ps, p0 = self._dlc()
+        i_ch = float(charge_current_a(self.vehicle, p0))
+        self._last = {
+            "v_mid": v_mid,
+            "a_mid": a_mid,
+            "cmd": cmd,
+            "i_r": i_r,
+            "e_r": e_r,
+            "comm": comm,
+            "i_dis": i_dis,
+            "i_ch": i_ch,
+            "p0": p0,
+            "d": d,
+            "ps": ps,
+        }
+        return {"discharge": i_dis, "charge": i_ch, "pack_voltage": pack_v}
+
+    def _dlc(self) -> tuple[float, float, float]:
+        src = self.mission.dlc_source_m
+        if src is None:
+            return math.nan, 0.0, 0.0
+        d = float(dlc.distance_m(self.position, src))
+        nu = float(dlc.transmission_efficiency(self.vehicle.dlc, d))
+        p_ch = self.vehicle.battery.max_charge_power_w
+        ps = self.mission.dlc_source_power_w
+        if ps is None:
+            ps = float(dlc.max_source_power_w(self.vehicle.dlc, nu, p_ch))
+        p0 = float(dlc.harvested_power_w(self.vehicle.dlc, ps, nu, p_ch))
+        return d, float(ps), p0
+
+    # --- reading ------------------------------------------------------------------------
+    def sample(self) -> TruthSample:
+        seg = self._current
+        assert seg is not None
+        _cmd, stage, pos, pitch, roll = self._commands(seg, seg.elapsed_s)
+        if seg.timeline is None or self.empty_time_s is not None:
+            pos = self.position
+        vel = (0.0, 0.0, 0.0)
+        if seg.timeline is not None and self.empty_time_s is None:
+            vel = seg.timeline.state(seg.elapsed_s).velocity_m_s
+        last = self._last
+        phase = "empty" if self.empty_time_s is not None else seg.kind
+        packs = []
+        for i, p in enumerate(self.bank.packs):
+            signed = self.bank.signed_current_a(i, float(last["i_dis"]), float(last["i_ch"]))  # type: ignore[arg-type]
+            packs.append(
+                PackTruth(
+                    p.state.available_charge_as,
+                    p.state.bound_charge_as,
+                    p.role.value,
+                    voltage.terminal_voltage_v(p.battery, p.state),
+                    signed,
+                )
+            )
+        active = self.bank.index_of(PackRole.DISCHARGING)
+        f_w = self.wind_force_n(self.t)
+        f_e = self.external_force_n(self.t)
+
+        def tup(x: object) -> tuple[float, ...]:
+            return tuple(float(v) for v in np.asarray(x))
+
+        return TruthSample(
+            time_s=self.t,
+            phase=phase,
+            stage=0 if phase == "empty" else stage,
+            target_index=seg.index,
+            position_m=tup(pos),  # type: ignore[arg-type]
+            velocity_m_s=tup(vel),  # type: ignore[arg-type]
+            pitch_rad=pitch,
+            roll_rad=roll,
+            rotor_commands_rad_s=tup(last["cmd"]),
+            rotor_speeds_rad_s=tup(self.rotor_speeds),
+            rotor_accels_rad_s2=tup(last["a_mid"]),
+            rotor_currents_a=tup(last["i_r"]),
+            rotor_voltages_v=tup(last["e_r"]),
+            comm_power_w=float(last["comm"]),  # type: ignore[arg-type]
+            discharge_current_a=float(last["i_dis"]),  # type: ignore[arg-type]
+            charge_current_a=float(last["i_ch"]),  # type: ignore[arg-type]
+            harvested_power_w=float(last["p0"]),  # type: ignore[arg-type]
+            dlc_distance_m=float(last["d"]),  # type: ignore[arg-type]
+            dlc_source_power_w=float(last["ps"]),  # type: ignore[arg-type]
+            wind_force_n=tup(f_w),  # type: ignore[arg-type]
+            external_force_n=tup(f_e),  # type: ignore[arg-type]
+            packs=tuple(packs),
+            active_pack=-1 if active is None else active,
+            consumed_charge_as=self._acc.consumed_charge_as,
+            consumed_energy_j=self._acc.consumed_energy_j,
+            empty_time_s=self.empty_time_s,
+        )

@@ -1,0 +1,95 @@
+"""The simulator's truth as an MCAP topic (/truth/state, /truth/summary), with jsonschemas.
+
+Recorded beside the MAVLink stream so that tests and the accuracy tools can compare what
+the monitor predicted with what actually happened, to floating-point precision.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict
+from typing import Any
+
+from uav_energy.sim.flight import TruthSample
+
+_NUM = {"type": ["number", "null"]}
+_VEC = {"type": "array", "items": _NUM}
+
+TRUTH_SCHEMA: dict[str, Any] = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "uav_energy.TruthState",
+    "description": "The synthetic vehicle's true state (SI units; ENU metres; seconds since boot).",
+    "type": "object",
+    "properties": {
+        "time_s": _NUM,
+        "phase": {"type": "string"},
+        "stage": {"type": "integer"},
+        "target_index": {"type": "integer"},
+        "position_m": _VEC,
+        "velocity_m_s": _VEC,
+        "pitch_rad": _NUM,
+        "roll_rad": _NUM,
+        "rotor_commands_rad_s": _VEC,
+        "rotor_speeds_rad_s": _VEC,
+        "rotor_accels_rad_s2": _VEC,
+        "rotor_currents_a": _VEC,
+        "rotor_voltages_v": _VEC,
+        "comm_power_w": _NUM,
+        "discharge_current_a": _NUM,
+        "charge_current_a": _NUM,
+        "harvested_power_w": _NUM,
+        "dlc_distance_m": _NUM,
+        "dlc_source_power_w": _NUM,
+        "wind_force_n": _VEC,
+        "external_force_n": _VEC,
+        "packs": {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "properties": {
+                    "available_charge_as": _NUM,
+                    "bound_charge_as": _NUM,
+                    "role": {"type": "string"},
+                    "voltage_v": _NUM,
+                    "current_a": _NUM,
+                },
+            },
+        },
+        "active_pack": {"type": "integer"},
+        "consumed_charge_as": _NUM,
+        "consumed_energy_j": _NUM,
+        "empty_time_s": _NUM,
+    },
+    "required": ["time_s", "phase", "rotor_speeds_rad_s", "packs"],
+}
+
+TRUTH_SUMMARY_SCHEMA: dict[str, Any] = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "uav_energy.TruthSummary",
+    "type": "object",
+    "properties": {
+        "empty_time_s": _NUM,
+        "sim_time_s": _NUM,
+        "consumed_charge_as": _NUM,
+        "start_unix_ns": {"type": "integer"},
+        "mission": {"type": "string"},
+        "vehicle": {"type": "string"},
+        "pack_count": {"type": "integer"},
+        "current_mode": {"type": "string"},
+    },
+    "required": ["empty_time_s", "start_unix_ns"],
+}
+
+
+def _clean(x: Any) -> Any:
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, list | tuple):
+        return [_clean(v) for v in x]
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    return x
+
+
+def truth_payload(s: TruthSample) -> dict[str, Any]:
+    return _clean(asdict(s))
