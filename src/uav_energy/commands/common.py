@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+import threading
 from typing import Any
 
 from uav_energy.model.params import PHANTOM2_E300, VehicleParams, load_profile
@@ -25,6 +26,21 @@ def terminate_as_exit() -> None:
         raise SystemExit(128 + signum)
 
     signal.signal(signal.SIGTERM, _raise)
+
+
+def install_stop_handlers() -> threading.Event:
+    """SIGINT/SIGTERM set an event that loops check at a safe point (so writers finish their
+    files between records, never in the middle of one); a second signal exits at once."""
+    stop = threading.Event()
+
+    def _handler(signum: int, _frame: Any) -> None:
+        if stop.is_set():
+            raise SystemExit(128 + signum)
+        stop.set()
+
+    signal.signal(signal.SIGTERM, _handler)
+    signal.signal(signal.SIGINT, _handler)
+    return stop
 
 
 class Progress:

@@ -69,6 +69,7 @@ class Decoder:
             "MISSION_ITEM_INT": self._mission_item,
             "MISSION_ITEM": self._mission_item,
             "MISSION_CURRENT": self._mission_current,
+            "MISSION_COUNT": self._mission_count,
             "MISSION_ITEM_REACHED": self._mission_reached,
             "HEARTBEAT": self._heartbeat,
             "SYSTEM_TIME": self._system_time,
@@ -227,6 +228,11 @@ class Decoder:
                 total=None if total in (None, UINT16_MAX) else int(total),
             )
         ]
+
+    def _mission_count(self, m: Any, t: int) -> list[Sample]:
+        if getattr(m, "mission_type", 0) != 0:
+            return []
+        return [MissionProgressSample(t, m.get_srcSystem(), total=int(m.count))]
 
     def _mission_reached(self, m: Any, t: int) -> list[Sample]:
         return [MissionProgressSample(t, m.get_srcSystem(), reached_seq=int(m.seq))]

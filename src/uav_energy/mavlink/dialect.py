@@ -121,6 +121,7 @@ def define_message(
     )
     mavlink.mavlink_map[msg_id] = cls
     setattr(mavlink, f"MAVLINK_MSG_ID_{name}", msg_id)
+    setattr(mavlink, cls.__name__, cls)  # reachable like the generated classes
     return cls
 
 

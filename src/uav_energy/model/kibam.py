@@ -92,12 +92,17 @@ def wells(
     Every argument broadcasts (many packs, currents or durations at once). No clipping:
     a negative y1 means the pack went empty inside the interval (see :func:`time_to_empty_s`).
     """
+    w = battery.splitting_factor
+    k = flow_rate_per_s(battery)
+    args = (available_charge_as, bound_charge_as, current_a, duration_s)
+    if all(isinstance(x, float | int) for x in args):
+        a, b, c, d = (float(x) for x in args)  # type: ignore[arg-type]
+        s1, s2 = _wells_scalar(w, k, a, b, c, d)
+        return s1, s2  # type: ignore[return-value]
     y1 = np.asarray(available_charge_as, dtype=float)
     y2 = np.asarray(bound_charge_as, dtype=float)
     current = np.asarray(current_a, dtype=float)
     delta = np.asarray(duration_s, dtype=float)
-    w = battery.splitting_factor
-    k = flow_rate_per_s(battery)
     y = y1 + y2
     decay = np.exp(-k * delta)
     p1, p2 = _phi1(k, delta), _phi2(k, delta)
@@ -105,6 +110,20 @@ def wells(
     new_y1 = y1 * decay + y * w * (1.0 - decay) + current * p1 + current * w * p2
     new_y2 = y2 * decay + y * (1.0 - w) * (1.0 - decay) + current * (1.0 - w) * p2
     return new_y1, new_y2
+
+
+def _wells_scalar(
+    w: float, k: float, y1: float, y2: float, current: float, delta: float
+) -> tuple[float, float]:
+    """The same closed form as :func:`wells` in plain floats (the online hot path)."""
+    x = k * delta
+    decay = math.exp(-x)
+    p1 = -math.expm1(-x) / k if x > 1e-8 else delta * (1.0 - x / 2.0)
+    p2 = (x + math.expm1(-x)) / k if x > 1e-4 else delta * x * (0.5 - x / 6.0 + x * x / 24.0)
+    y = y1 + y2
+    new_y1 = y1 * decay + y * w * (1.0 - decay) + current * p1 + current * w * p2
+    new_y2 = y2 * decay + y * (1.0 - w) * (1.0 - decay) + current * (1.0 - w) * p2
+    return new_y1, new_y2  # type: ignore[return-value]
 
 
 def wells_after(

@@ -81,3 +81,33 @@ def charge_current_a(vehicle: VehicleParams, harvested_power_w: ArrayLike) -> Fl
     b = vehicle.battery
     p0 = np.clip(np.asarray(harvested_power_w, dtype=float), 0.0, b.max_charge_power_w)
     return p0 / b.nominal_voltage_v
+
+
+SQRT2 = float(np.sqrt(2.0))
+
+
+def stage_battery_currents_a(
+    vehicle: VehicleParams,
+    rotor_speed_rad_s: float,
+    mode: CurrentMode = "paper",
+    comm_power_w: float = 0.0,
+) -> FloatArray:
+    """Battery discharge current in each of stages 1..5 of a leg flown at ``rotor_speed_rad_s``:
+    attitude stages with rotors at (0, v/sqrt2, v/sqrt2, v), travel stages with four at v."""
+    v = float(rotor_speed_rad_s)
+    attitude = np.array([0.0, v / SQRT2, v / SQRT2, v])
+    travel = np.full(4, v)
+    speeds = np.stack([attitude, travel, attitude, travel, attitude])
+    return discharge_current_a(vehicle, speeds, 0.0, comm_power_w, mode)
+
+
+def hover_battery_current_a(
+    vehicle: VehicleParams,
+    hover_speed_rad_s: float,
+    mode: CurrentMode = "paper",
+    comm_power_w: float = 0.0,
+) -> float:
+    """Battery discharge current while hovering (four rotors at v_h) with a comm load."""
+    return float(
+        discharge_current_a(vehicle, np.full(4, hover_speed_rad_s), 0.0, comm_power_w, mode)
+    )

@@ -101,15 +101,36 @@ def rotor_current_a(
     return np.where(_spinning(v), torque / motor.torque_constant_n_m_a, 0.0)
 
 
+def rotor_inertial_current_a(motor: MotorParams, accel_rad_s2: ArrayLike) -> FloatArray:
+    """The J dv/dt / kappa_T part of eq. current: what accelerating the rotor costs (negative
+    while it decelerates under drive). ``rotor_current_a(v, a) = rotor_current_a(v, 0) +
+    rotor_inertial_current_a(a)`` for a spinning rotor. Its time integral is J dv / kappa_T,
+    a function of the speed change alone (MODEL_NOTES erratum 9)."""
+    return (
+        motor.rotor_inertia_kg_m2
+        * np.asarray(accel_rad_s2, dtype=float)
+        / motor.torque_constant_n_m_a
+    )
+
+
+def terminal_voltage_v(
+    motor: MotorParams, speed_rad_s: ArrayLike, current_a: ArrayLike
+) -> FloatArray:
+    """Eq. DCmotor for a given current: e = R i + kappa_E v."""
+    v = np.asarray(speed_rad_s, dtype=float)
+    return (
+        motor.resistance_ohm * np.asarray(current_a, dtype=float)
+        + motor.back_emf_constant_v_s_rad * v
+    )
+
+
 def rotor_voltage_v(
     motor: MotorParams, speed_rad_s: ArrayLike, accel_rad_s2: ArrayLike = 0.0
 ) -> FloatArray:
     """Terminal voltage of one motor, eq. DCmotor: e = R i + kappa_E v (0 when stopped)."""
     v = np.asarray(speed_rad_s, dtype=float)
     i = rotor_current_a(motor, v, accel_rad_s2)
-    return np.where(
-        _spinning(v), motor.resistance_ohm * i + motor.back_emf_constant_v_s_rad * v, 0.0
-    )
+    return np.where(_spinning(v), terminal_voltage_v(motor, v, i), 0.0)
 
 
 def rotor_power_w(

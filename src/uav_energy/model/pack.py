@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 from enum import Enum
 
 from uav_energy.errors import InfeasibleError
-from uav_energy.model.kibam import KibamState, advance, time_to_empty_s, wells_after
+from uav_energy.model.kibam import KibamState, advance, time_to_empty_s, wells, wells_after
 from uav_energy.model.params import BatteryParams
 
 
@@ -208,3 +208,64 @@ def advance_flight(
             bank = nxt
             events.append(BankEvent(done, "swap", nxt.index_of(PackRole.DISCHARGING) or 0))
     return bank, events
+
+
+def run_profile_flight(
+    bank: PackBank,
+    segments: list[tuple[float, float]],
+    charge_current_a: float = 0.0,
+    reserve_as: float = 0.0,
+) -> tuple[float | None, PackBank]:
+    """Fly a piecewise-constant load profile [(discharge A, duration s), ...] on the bank.
+
+    Returns (the time at which no pack above ``reserve_as`` is left, or None if the profile
+    completes; the bank at the end, or at that time). The discharging pack is stepped
+    segment by segment in closed form; the other packs hold a constant current over the
+    whole profile (rest, or the charge current), so they are advanced once.
+    """
+    d = bank.index_of(PackRole.DISCHARGING)
+    if d is None:
+        return (0.0 if segments else None), bank
+    p = bank.packs[d]
+    has_charging = bank.index_of(PackRole.CHARGING) is not None
+    offered = 0.0 if has_charging else min(charge_current_a, p.battery.max_charge_current_a)
+    y1, y2 = p.state.available_charge_as, p.state.bound_charge_as
+    elapsed = 0.0
+    for i, (load, duration) in enumerate(segments):
+        net = -load + offered
+        n1, n2 = wells(p.battery, y1, y2, net, duration)
+        if n1 > reserve_as:
+            y1, y2 = float(n1), float(n2)
+            elapsed += duration
+            continue
+        t = time_to_empty_s(p.battery, KibamState(y1, y2), net, reserve_as=reserve_as)
+        t = min(t, duration)
+        a1, a2 = wells(p.battery, y1, y2, net, t)
+        at = _with_discharging_state(
+            bank, d, KibamState(float(a1), float(a2)), elapsed + t, charge_current_a
+        )
+        nxt = at.next_discharging(min_available_fraction=_reserve_fraction(p, reserve_as))
+        if nxt is None:
+            return elapsed + t, at
+        rest = [(load, duration - t), *segments[i + 1 :]]
+        t_fail, end_bank = run_profile_flight(nxt, rest, charge_current_a, reserve_as)
+        return (None if t_fail is None else elapsed + t + t_fail), end_bank
+    return None, _with_discharging_state(bank, d, KibamState(y1, y2), elapsed, charge_current_a)
+
+
+def _with_discharging_state(
+    bank: PackBank, d: int, state: KibamState, elapsed_s: float, charge_current_a: float
+) -> PackBank:
+    packs = list(bank.packs)
+    for i, q in enumerate(packs):
+        if i == d:
+            packs[i] = replace(q, state=state)
+        else:
+            signed = bank.signed_current_a(i, 0.0, charge_current_a)
+            packs[i] = replace(q, state=advance(q.battery, q.state, signed, elapsed_s))
+    return PackBank(tuple(packs))
+
+
+def _reserve_fraction(pack: Pack, reserve_as: float) -> float:
+    full = pack.battery.splitting_factor * pack.battery.capacity_as
+    return max(0.01, reserve_as / full)

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from uav_energy.model import dlc, hover, kibam, motion
-from uav_energy.model.load import CurrentMode, charge_current_a
+from uav_energy.model.load import CurrentMode, charge_current_a, stage_battery_currents_a
 from uav_energy.model.motor import (
     MotorCoefficients,
     Variant,
@@ -52,28 +52,6 @@ class Experiment:
 PAPER_EXPERIMENT = Experiment()
 PAPER_HOVER_SPEED_RAD_S = 956.29
 """Stated in Section V (Fig. 1 discussion)."""
-
-
-def stage_currents_a(vehicle: VehicleParams, rotor_speed_rad_s: float) -> np.ndarray:
-    """Sum of phase currents in stages 1..5: (0, v/sqrt2, v/sqrt2, v) or four at v."""
-    m = vehicle.motor
-    v = rotor_speed_rad_s
-    att = float(rotor_current_a(m, v) + 2.0 * rotor_current_a(m, v / SQRT2))
-    full = float(4.0 * rotor_current_a(m, v))
-    return np.array([att, full, att, full, att])
-
-
-def stage_battery_currents_a(
-    vehicle: VehicleParams, rotor_speed_rad_s: float, mode: CurrentMode
-) -> np.ndarray:
-    """Battery discharge current in stages 1..5 in the chosen current mode."""
-    if mode == "paper":
-        return stage_currents_a(vehicle, rotor_speed_rad_s)
-    m = vehicle.motor
-    v = rotor_speed_rad_s
-    att = float(rotor_power_w(m, v) + 2.0 * rotor_power_w(m, v / SQRT2))
-    full = float(4.0 * rotor_power_w(m, v))
-    return np.array([att, full, att, full, att]) / vehicle.battery.nominal_voltage_v
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,122 @@
+"""`uav-energy live`: monitor a live MAVLink stream (dashboard, or --headless)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import asdict
+
+from uav_energy.commands.common import Progress, install_stop_handlers
+from uav_energy.commands.monitor_args import add_monitor_args, monitor_config
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("live", help="monitor a live MAVLink stream (UDP/TCP/serial)")
+    p.add_argument(
+        "--connect",
+        default="udpin:127.0.0.1:14550",
+        help="pymavlink connection string; default %(default)s (listen like a ground station)",
+    )
+    p.add_argument(
+        "--headless", action="store_true", help="no dashboard: a status line, then a summary"
+    )
+    p.add_argument("--duration", type=float, default=None, metavar="S", help="stop after S seconds")
+    p.add_argument(
+        "--publish",
+        default=None,
+        metavar="URL",
+        help="send predictions to a ground station (e.g. udpout:127.0.0.1:14551)",
+    )
+    p.add_argument("--signing-key", default=None, help="require MAVLink 2 signing with this key")
+    p.add_argument("--allow-remote", action="store_true", help="allow non-loopback addresses")
+    p.add_argument("--no-mission-download", action="store_true", help="do not request the mission")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_monitor_args(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from uav_energy.estimator.monitor import EnergyMonitor
+    from uav_energy.mavlink.connection import signing_key_from
+    from uav_energy.mavlink.decode import Decoder
+    from uav_energy.pipeline import run_live
+    from uav_energy.sinks.export import PredictionExporter
+    from uav_energy.sinks.publish import PredictionPublisher
+    from uav_energy.sources.live import LiveSource
+
+    stop = install_stop_handlers()
+    config = monitor_config(args)
+    key = signing_key_from(args.signing_key) if args.signing_key else None
+    if not args.headless:
+        try:
+            from uav_energy.dashboard.app import run_live_dashboard
+        except ImportError:
+            print(
+                "uav-energy: the dashboard is not available in this build; running headless",
+                file=sys.stderr,
+            )
+        else:
+            return run_live_dashboard(config, args, key)
+    source = LiveSource(
+        args.connect,
+        decoder=Decoder(pole_pairs=config.pole_pairs),
+        system_id=args.sysid,
+        allow_remote=args.allow_remote,
+        signing_key=key,
+        request_mission=not args.no_mission_download,
+    )
+    monitor = EnergyMonitor(config)
+    exporter = (
+        PredictionExporter(
+            args.export,
+            source="uav-energy live",
+            copy_input=args.copy_input,
+            metadata={"connect": args.connect},
+        )
+        if args.export
+        else None
+    )
+    publisher = None
+    progress = Progress(enabled=not args.json)
+
+    def show(mon: EnergyMonitor, p) -> None:  # type: ignore[no-untyped-def]
+        rem = "n/a" if p.remaining_flight_time_s is None else f"{p.remaining_flight_time_s:7.1f} s"
+        progress.update(
+            f"live t={p.elapsed_s:7.1f} s  remaining {rem}  I={p.battery_current_a:6.1f} A  "
+            f"SoC {100 * p.state_of_charge:5.1f}%  {p.status}",
+            p.elapsed_s,
+            plain_every=10,
+        )
+
+    try:
+        if args.publish:
+            publisher = PredictionPublisher(
+                args.publish, system_id=args.sysid or 1, allow_remote=args.allow_remote
+            )
+        summary = run_live(
+            source,
+            monitor,
+            exporter=exporter,
+            publisher=publisher,
+            duration_s=args.duration,
+            stop=stop,
+            on_prediction=show,
+        )
+    finally:
+        progress.done()
+        if exporter is not None:
+            exporter.finish()
+        source.close()
+        if publisher is not None:
+            publisher.close()
+    if args.json:
+        print(json.dumps(asdict(summary), indent=2, default=str))
+    else:
+        last = summary.last
+        print(
+            f"live: {summary.frames} frames, {summary.predictions} predictions in {summary.wall_time_s:.1f} s; "
+            f"mission {'downloaded' if summary.mission_downloaded else 'not downloaded'}; "
+            f"remaining {last.get('remaining_flight_time_s')} s; status {last.get('status')}"
+        )
+    return 0

@@ -1,0 +1,58 @@
+"""Arguments shared by `replay` and `live`: how to configure the monitor."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from uav_energy.commands.common import add_profile_arg, vehicle_from
+from uav_energy.estimator.config import MonitorConfig
+
+
+def add_monitor_args(p: argparse.ArgumentParser) -> None:
+    add_profile_arg(p)
+    p.add_argument(
+        "--mission",
+        default=None,
+        help="mission file (.plan/.toml) or built-in name giving waypoints and comm loads",
+    )
+    p.add_argument("--current-mode", default="paper", choices=["paper", "power_balance"])
+    p.add_argument(
+        "--reserve",
+        type=float,
+        default=0.10,
+        metavar="FRACTION",
+        help="reserve as a fraction of the available well (default 0.10)",
+    )
+    p.add_argument("--pole-pairs", type=int, default=1, help="ESC rpm = mechanical rpm x this")
+    p.add_argument("--safety-factor", type=float, default=1.2)
+    p.add_argument("--safety-margin", type=float, default=60.0, metavar="S")
+    p.add_argument(
+        "--sysid", type=int, default=None, help="system id to follow (default: first vehicle)"
+    )
+    p.add_argument(
+        "--export", type=Path, default=None, metavar="FILE.mcap", help="export predictions to MCAP"
+    )
+    p.add_argument(
+        "--copy-input", action="store_true", help="also copy the input stream into the export"
+    )
+
+
+def monitor_config(args: argparse.Namespace, log_mission_name: str | None = None) -> MonitorConfig:
+    from uav_energy.missions import builtin_names, load_mission
+
+    mission = None
+    if args.mission:
+        mission = load_mission(args.mission)
+    elif log_mission_name and log_mission_name in builtin_names():
+        mission = load_mission(log_mission_name)  # a simulator log names its built-in mission
+    return MonitorConfig(
+        vehicle=vehicle_from(args),
+        current_mode=args.current_mode,
+        reserve_fraction=args.reserve,
+        safety_factor=args.safety_factor,
+        safety_margin_s=args.safety_margin,
+        system_id=args.sysid,
+        pole_pairs=args.pole_pairs,
+        mission=mission,
+    )

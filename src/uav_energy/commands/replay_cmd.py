@@ -1,0 +1,136 @@
+"""`uav-energy replay LOG`: replay a log through the monitor (dashboard, or --headless)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import asdict
+from pathlib import Path
+
+from uav_energy.commands.common import Progress, terminate_as_exit
+from uav_energy.commands.monitor_args import add_monitor_args, monitor_config
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("replay", help="replay a log (.mcap, .tlog, .bin, .ulg) through the monitor")
+    p.add_argument("log", type=Path)
+    p.add_argument("--headless", action="store_true", help="no dashboard: progress, then a summary")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--speed", type=float, default=0.0, help="x real time; 0 = as fast as possible")
+    p.add_argument(
+        "--start", type=float, default=None, metavar="S", help="start S seconds into the log"
+    )
+    p.add_argument(
+        "--end", type=float, default=None, metavar="S", help="stop S seconds into the log"
+    )
+    add_monitor_args(p)
+    p.set_defaults(func=run)
+
+
+def _fmt(v: object, unit: str = "", digits: int = 1) -> str:
+    if v is None:
+        return "n/a"
+    if isinstance(v, float):
+        return f"{v:.{digits}f}{unit}"
+    return f"{v}{unit}"
+
+
+def print_summary(s, stream=sys.stdout) -> None:  # type: ignore[no-untyped-def]
+    rows = [
+        ("log", s.source + (f" (imported from {s.imported_from})" if s.imported_from else "")),
+        ("log duration", _fmt(s.log_duration_s, " s")),
+        ("frames / samples / predictions", f"{s.frames} / {s.samples} / {s.predictions}"),
+        ("charge used (model)", _fmt(s.consumed_model_as, " As")),
+        ("charge used (measured)", _fmt(s.consumed_measured_as, " As")),
+        ("model - measured charge", _fmt(s.consumed_error_as, " As")),
+        ("model - measured current, mean", _fmt(s.current_error_mean_a, " A", 2)),
+        ("model - measured current, max |.|", _fmt(s.current_error_max_abs_a, " A", 2)),
+        ("flight time until empty (truth)", _fmt(s.truth_empty_time_s, " s")),
+        ("empty according to the monitor", _fmt(s.monitor_empty_time_s, " s")),
+    ]
+    for k, v in s.predicted_end_at.items():
+        err = s.predicted_end_error_pct.get(k)
+        rows.append(
+            (
+                f"predicted flight time at {k}",
+                _fmt(v, " s") + (f" ({err:+.2f}%)" if err is not None else ""),
+            )
+        )
+    rows.append(("max |error| from 20% on", _fmt(s.max_abs_error_pct_after_20pct, " %", 2)))
+    last = s.last
+    if last:
+        rows.append(("remaining at the end", _fmt(last.get("remaining_flight_time_s"), " s")))
+        rows.append(
+            (
+                "mission feasible / margin",
+                f"{last.get('mission_feasible')} / {_fmt(last.get('mission_margin_s'), ' s')}",
+            )
+        )
+    for a in s.alerts:
+        rows.append((f"alert at {a['elapsed_s']:.1f} s", f"[{a['severity']}] {a['message']}"))
+    for k, v in s.rejects.items():
+        rows.append(("rejected: " + k, str(v)))
+    if s.problem:
+        rows.append(("problem", s.problem))
+    width = max(len(k) for k, _ in rows)
+    for k, v in rows:
+        print(f"{k:<{width}}  {v}", file=stream)
+
+
+def run(args: argparse.Namespace) -> int:
+    from uav_energy.logfile.reader import LogReader
+    from uav_energy.pipeline import open_log, replay_log
+    from uav_energy.sinks.export import PredictionExporter
+
+    terminate_as_exit()
+    mcap_path, _ = open_log(args.log)
+    with LogReader(mcap_path) as r:
+        mission_name = r.summary().metadata.get("mission")
+    config = monitor_config(args, mission_name)
+    if not args.headless:
+        try:
+            from uav_energy.dashboard.app import run_replay_dashboard
+        except ImportError:
+            print(
+                "uav-energy: the dashboard is not available in this build; running headless",
+                file=sys.stderr,
+            )
+        else:
+            return run_replay_dashboard(mcap_path, config, args)
+    progress = Progress(enabled=not args.json)
+
+    def show(frac: float) -> None:
+        bar = "#" * int(frac * 40)
+        progress.update(f"replay [{bar:<40}] {100 * frac:5.1f}%", frac * 100, plain_every=25)
+
+    exporter = (
+        PredictionExporter(
+            args.export,
+            source="uav-energy replay",
+            copy_input=args.copy_input,
+            metadata={"input": str(args.log)},
+        )
+        if args.export
+        else None
+    )
+    try:
+        summary = replay_log(
+            mcap_path,
+            config,
+            speed=args.speed,
+            start_s=args.start,
+            end_s=args.end,
+            exporter=exporter,
+            progress=show,
+        )
+    finally:
+        progress.done()
+        if exporter is not None:
+            exporter.finish()
+    summary.source = str(args.log)
+    if args.json:
+        print(json.dumps(asdict(summary), indent=2, default=str))
+    else:
+        print_summary(summary)
+    return 0

@@ -1,0 +1,656 @@
+"""The online energy monitor: one sample at a time, constant work per sample.
+
+Per rotor sample: the speeds (mechanical rad/s) and a low-pass dv/dt give each motor's
+current, voltage and power (``model.motor``), the battery current in the chosen mode
+(``model.load``), the DLC harvest from the distance to the source (``model.dlc``); the packs
+(``model.pack``/``kibam``) are advanced in closed form over the interval since the previous
+sample at the previous load (zero-order hold), handing over when a pack empties.
+
+Predictions are made every ``prediction_period_s`` of source time; the remaining mission is
+re-priced every ``mission_period_s`` (and when the target changes) and aged in between.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from uav_energy.errors import InfeasibleError
+from uav_energy.estimator.config import MonitorConfig
+from uav_energy.estimator.mission_cost import Cost, price_route
+from uav_energy.estimator.prediction import (
+    Alert,
+    Band,
+    Counters,
+    MotorState,
+    PackWells,
+    Prediction,
+)
+from uav_energy.estimator.route import Route, RouteTracker
+from uav_energy.estimator.stats import Ema, ErrorStats
+from uav_energy.model import dlc, hover
+from uav_energy.model.load import battery_current_from_rotors_a, charge_current_a
+from uav_energy.model.motor import (
+    coefficients,
+    rotor_current_a,
+    rotor_inertial_current_a,
+    terminal_voltage_v,
+)
+from uav_energy.model.pack import (
+    PackBank,
+    PackRole,
+    advance_flight,
+    flight_time_s,
+    run_profile_flight,
+)
+from uav_energy.samples import (
+    BatterySample,
+    HeartbeatSample,
+    HomeSample,
+    MissionItemSample,
+    MissionListSample,
+    MissionProgressSample,
+    PositionSample,
+    RotorSample,
+    Sample,
+    WindSample,
+)
+
+NS = 1_000_000_000
+MAV_TYPE_GCS = 6
+
+
+@dataclass
+class _Priced:
+    time_ns: int
+    cost: Cost | None
+    feasible: bool | None
+    margin_s: float | None
+    margin_band_s: Band | None
+    note: str = ""
+    return_cost: Cost | None = None
+
+
+class EnergyMonitor:
+    def __init__(self, config: MonitorConfig | None = None) -> None:
+        self.config = c = config or MonitorConfig()
+        self.vehicle = c.vehicle
+        self.coeffs = coefficients(c.vehicle.motor)
+        count = c.pack_count or c.vehicle.pack_count
+        self.bank = PackBank.full(c.vehicle.battery, count, charging=count > 1)
+        self.system_id = c.system_id
+        self.counters = Counters()
+        self.route = RouteTracker(c.mission)
+        n = 4
+        self.speeds = np.full(n, np.nan)
+        self.accels = np.zeros(n)
+        self.currents = np.zeros(n)
+        self.voltages = np.zeros(n)
+        self._prev_speeds = np.zeros(n)
+        self.measured_esc_currents = np.full(n, np.nan)
+        self.discharge_a = 0.0
+        self.charge_a = 0.0
+        self.harvest_w = 0.0
+        self.dlc_distance_m: float | None = None
+        self.load = Ema(c.load_tau_s)
+        self.rpm_noise = Ema(5.0)
+        self.current_error = ErrorStats()
+        self.position: tuple[float, float, float] | None = None
+        self.wind_velocity = np.zeros(3)
+        self.first_ns: int | None = None
+        self.now_ns: int | None = None
+        self._last_rotor_ns: int | None = None
+        self._last_integration_ns: int | None = None
+        self.last_seen_ns: dict[str, int] = {}
+        self.consumed_model_as = 0.0
+        self._measured_consumed0: float | None = None
+        self.measured: BatterySample | None = None
+        self._next_prediction_ns: int | None = None
+        self._priced: _Priced | None = None
+        self.return_now = False
+        self.alerts: list[Alert] = []
+        self._alert_kinds: set[str] = set()
+        self.latest: Prediction | None = None
+        self.heartbeat: HeartbeatSample | None = None
+        self.empty = False
+        self._has_local = False
+
+    # --- forces ---------------------------------------------------------------------------
+    def external_force_n(self) -> np.ndarray:
+        c = self.config
+        if c.external_force_n is not None:
+            return np.asarray(c.external_force_n, dtype=float)
+        m = self.route.mission
+        if m is not None and m.external_force_n is not None:
+            return np.asarray(m.external_force_n, dtype=float)
+        wind = hover.wind_force_from_speed_n(self.vehicle.airframe, self.wind_velocity)
+        if m is not None and not np.any(self.wind_velocity):
+            wind = np.asarray(m.wind_force_n, dtype=float)
+        return hover.external_force_n(self.vehicle.airframe, wind)
+
+    def hover_speed_rad_s(self) -> float:
+        try:
+            return float(
+                hover.hover_rotor_speed_rad_s(self.vehicle.airframe, self.external_force_n())
+            )
+        except InfeasibleError:
+            return math.nan
+
+    # --- ingest ---------------------------------------------------------------------------
+    def update(self, sample: Sample) -> Prediction | None:
+        """Ingest one sample; returns a prediction when one is due (else None)."""
+        sid = sample.system_id
+        if self.system_id is None:
+            if isinstance(sample, HeartbeatSample) and sample.vehicle_type == MAV_TYPE_GCS:
+                return None
+            self.system_id = sid
+        if sid != self.system_id:
+            self.counters.foreign_system += 1
+            return None
+        t = sample.time_ns
+        if self.now_ns is not None and t < self.now_ns - NS // 100:
+            self.counters.time_backwards += 1
+            self.counters.note(f"{type(sample).__name__}: time went backwards")
+            return None
+        self.counters.samples += 1
+        if self.first_ns is None:
+            self.first_ns = t
+        self.now_ns = max(t, self.now_ns or t)
+        if isinstance(sample, RotorSample):
+            self._on_rotors(sample)
+        elif isinstance(sample, BatterySample):
+            self._on_battery(sample)
+        elif isinstance(sample, PositionSample):
+            self._on_position(sample)
+        elif isinstance(sample, WindSample):
+            self.wind_velocity = np.asarray(sample.velocity_m_s, dtype=float)
+            self.last_seen_ns["wind"] = t
+        elif isinstance(sample, HomeSample):
+            self.route.set_home(sample.lat_deg, sample.lon_deg, sample.alt_amsl_m)
+        elif isinstance(sample, MissionItemSample):
+            self.counters.mission_items += 1
+            self.route.add_item(sample.item, sample.count)
+        elif isinstance(sample, MissionListSample):
+            self.route.set_items(list(sample.items))
+        elif isinstance(sample, MissionProgressSample):
+            self.route.progress(sample.current_seq, sample.reached_seq, t, sample.total)
+        elif isinstance(sample, HeartbeatSample):
+            self.heartbeat = sample
+            self.last_seen_ns["heartbeat"] = t
+        return self.tick(self.now_ns)
+
+    def _integrate_to(self, t_ns: int) -> None:
+        """Advance the packs to ``t_ns`` at the load computed at the previous sample."""
+        if self._last_integration_ns is None:
+            self._last_integration_ns = t_ns
+            return
+        dt = (t_ns - self._last_integration_ns) / NS
+        if dt <= 0:
+            return
+        self._last_integration_ns = t_ns
+        if self.empty:
+            return
+        self.bank, events = advance_flight(self.bank, self.discharge_a, self.charge_a, dt)
+        powered = dt
+        for ev in events:
+            if ev.kind == "empty":
+                self.empty = True
+                powered = ev.offset_s
+                self._alert("empty", "critical", "available charge exhausted: the pack is empty")
+            else:
+                self._alert(
+                    f"swap{ev.pack_index}",
+                    "warning",
+                    f"pack {ev.pack_index + 1} now powers the flight",
+                )
+        self.consumed_model_as += self.discharge_a * powered
+
+    def _on_rotors(self, s: RotorSample) -> None:
+        t = s.time_ns
+        self._integrate_to(t)
+        prev_t = self._last_rotor_ns
+        dt = (t - prev_t) / NS if prev_t is not None else 0.0
+        tau = self.config.accel_tau_s
+        for k, v in enumerate(s.speeds_rad_s):
+            i = s.first_index + k
+            if i >= len(self.speeds):
+                continue
+            if not math.isfinite(v):
+                self.counters.unknown_rotor_values += 1
+                continue
+            old = self.speeds[i]
+            if math.isfinite(old) and dt > 0:
+                raw = (v - old) / dt
+                a = dt / (tau + dt)
+                self.accels[i] += a * (raw - self.accels[i])
+                self.rpm_noise.update((v - old) ** 2, dt)
+            self.speeds[i] = v
+            if k < len(s.currents_a) and math.isfinite(s.currents_a[k]):
+                self.measured_esc_currents[i] = s.currents_a[k]
+        self._last_rotor_ns = t
+        self.last_seen_ns["rotors"] = t
+        self._recompute_load(dt)
+
+    def _recompute_load(self, dt: float) -> None:
+        """Per-motor current = steady part at the sampled speed + the inertial part of the
+        filtered dv/dt. The inertial part also applies to a rotor that has just stopped
+        (it decelerated under drive), so its charge integrates to J dv/kappa_T over any
+        stop-start cycle instead of counting only the start."""
+        v = np.nan_to_num(self.speeds, nan=0.0)
+        m = self.vehicle.motor
+        spinning = (v > 0) | (self._prev_speeds > 0)
+        inertial = np.where(spinning, rotor_inertial_current_a(m, self.accels), 0.0)
+        self.currents = rotor_current_a(m, v, 0.0) + inertial
+        self.voltages = np.where(spinning, terminal_voltage_v(m, v, self.currents), 0.0)
+        self._prev_speeds = v.copy()
+        comm = self.route.comm_power_w(self.config)
+        pack_v = self.measured.voltage_v if self.measured is not None else None
+        if pack_v is not None and not math.isfinite(pack_v):
+            pack_v = None
+        i = float(
+            battery_current_from_rotors_a(
+                self.vehicle,
+                self.currents,
+                self.currents * self.voltages,
+                comm,
+                self.config.current_mode,
+                pack_v,
+            )
+        )
+        self.discharge_a = 0.0 if self.empty else i
+        self.charge_a, self.harvest_w, self.dlc_distance_m = self._dlc()
+        if dt > 0:
+            self.load.update(self.discharge_a, dt)
+
+    def _dlc(self) -> tuple[float, float, float | None]:
+        src = self.dlc_source()
+        if src is None or self.position is None:
+            return 0.0, 0.0, None
+        d = float(dlc.distance_m(self.position, src))
+        nu = float(dlc.transmission_efficiency(self.vehicle.dlc, d))
+        p_ch = self.vehicle.battery.max_charge_power_w
+        ps = self.dlc_source_power_w()
+        if ps is None:
+            ps = float(dlc.max_source_power_w(self.vehicle.dlc, nu, p_ch))
+        p0 = float(dlc.harvested_power_w(self.vehicle.dlc, ps, nu, p_ch))
+        return float(charge_current_a(self.vehicle, p0)), p0, d
+
+    def dlc_source(self) -> tuple[float, float, float] | None:
+        if self.config.dlc_source_m is not None:
+            return self.config.dlc_source_m
+        m = self.route.mission
+        return None if m is None else m.dlc_source_m
+
+    def dlc_source_power_w(self) -> float | None:
+        if self.config.dlc_source_power_w is not None:
+            return self.config.dlc_source_power_w
+        m = self.route.mission
+        return None if m is None else m.dlc_source_power_w
+
+    def _on_battery(self, s: BatterySample) -> None:
+        if len(self.bank.packs) > 1:
+            if s.battery_id != (self.bank.index_of(PackRole.DISCHARGING) or 0):
+                return  # another pack's report (resting or charging)
+        elif s.battery_id not in (-1, 0):
+            return
+        if s.battery_id == -1 and self.measured is not None and self.measured.battery_id >= 0:
+            return  # prefer BATTERY_STATUS over SYS_STATUS
+        self.measured = s
+        self.last_seen_ns["battery"] = s.time_ns
+        if math.isfinite(s.current_a) and "rotors" in self.last_seen_ns:
+            self.current_error.update(self.discharge_a - s.current_a, s.current_a)
+        if math.isfinite(s.consumed_as) and self._measured_consumed0 is None:
+            # the vehicle counts since its boot, the model since the first sample: align them
+            self._measured_consumed0 = s.consumed_as - self.consumed_model_as
+
+    def _on_position(self, s: PositionSample) -> None:
+        pos = s.position_m
+        if pos is None and math.isfinite(s.lat_deg):
+            pos = self.route.to_local(s.lat_deg, s.lon_deg, s.rel_alt_m)
+        if pos is None:
+            return
+        if s.source == "LOCAL_POSITION_NED":
+            self._has_local = True
+        elif self._has_local:
+            return  # the local frame is the vehicle's own; prefer it to re-projected lat/lon
+        self.position = pos
+        self.last_seen_ns["position"] = s.time_ns
+        self.route.moved_to(pos, s.velocity_m_s, s.time_ns)
+
+    # --- alerts -----------------------------------------------------------------------------
+    def _alert(self, kind: str, severity: str, message: str) -> None:
+        if kind in self._alert_kinds:
+            return
+        self._alert_kinds.add(kind)
+        t = self.now_ns or 0
+        self.alerts.append(Alert(t, self.elapsed_s(t), kind, severity, message))
+
+    def elapsed_s(self, t_ns: int | None = None) -> float:
+        if self.first_ns is None:
+            return 0.0
+        return ((t_ns if t_ns is not None else (self.now_ns or 0)) - self.first_ns) / NS
+
+    # --- predictions ----------------------------------------------------------------------
+    def stale_inputs(self, now_ns: int) -> tuple[str, ...]:
+        out = []
+        for kind, limit in self.config.stale_after_s.items():
+            seen = self.last_seen_ns.get(kind)
+            if seen is None:
+                if kind == "rotors":
+                    out.append("rotors: no data")
+                continue
+            if (now_ns - seen) / NS > limit:
+                out.append(kind)
+        return tuple(out)
+
+    def tick(self, now_ns: int | None) -> Prediction | None:
+        """Make a prediction if one is due at ``now_ns`` (call it from a live loop too, so
+        staleness shows while nothing arrives)."""
+        if now_ns is None:
+            return None
+        if self._next_prediction_ns is not None and now_ns < self._next_prediction_ns:
+            return None
+        period = int(self.config.prediction_period_s * NS)
+        self._next_prediction_ns = (now_ns // period + 1) * period
+        self._integrate_to(max(now_ns, self._last_integration_ns or now_ns))
+        self.latest = self._predict(now_ns)
+        return self.latest
+
+    def _band(self, remaining: float, evidence_s: float) -> tuple[Band | None, float | None]:
+        if evidence_s < self.config.min_evidence_s or not math.isfinite(remaining):
+            return None, None
+        u = self.relative_uncertainty()
+        u2 = min(2.0 * u, 0.9)
+        return Band(remaining / (1.0 + u2), remaining / (1.0 - u2)), u
+
+    def relative_uncertainty(self) -> float:
+        """1-sigma relative uncertainty of the load behind the remaining-time prediction:
+        model-vs-measured bias and its scatter (when the vehicle measures current), the
+        rotor-speed noise carried through di/dv, and the load's own variability, each of
+        the last two shrinking with the number of samples averaged."""
+        load = max(abs(self.load.value), 1e-6)
+        parts = []
+        ce = self.current_error
+        if ce.count >= 5:
+            parts.append(ce.relative_bias() ** 2 + ce.relative_variance() / max(ce.count, 1))
+        n = max(self.load.count, 1)
+        if self.rpm_noise.count > 2 and math.isfinite(self.rpm_noise.value):
+            sigma_v = math.sqrt(max(self.rpm_noise.value, 0.0) / 2.0)
+            v = float(np.nanmean(self.speeds)) if np.any(np.isfinite(self.speeds)) else 0.0
+            m = self.vehicle.motor
+            di_dv = (
+                2 * m.drag_coefficient_n_m_s2_rad2 * v + m.viscous_damping_n_m_s_rad
+            ) / m.torque_constant_n_m_a
+            parts.append((4 * di_dv * sigma_v / load) ** 2 / n)
+        parts.append(self.load.variance() / load**2 / n)
+        return math.sqrt(sum(parts))
+
+    def _predict(self, now_ns: int) -> Prediction:
+        c = self.config
+        elapsed = self.elapsed_s(now_ns)
+        stale = self.stale_inputs(now_ns)
+        evidence = (
+            elapsed
+            if "rotors" not in self.last_seen_ns
+            else (
+                (self.last_seen_ns["rotors"] - self.first_ns) / NS
+                if self.first_ns is not None
+                else 0.0
+            )
+        )
+        have_rotors = "rotors" in self.last_seen_ns
+        load = self.load.value if self.load.count else self.discharge_a
+        remaining = remaining_res = None
+        band = None
+        if have_rotors:
+            if self.empty:
+                remaining = remaining_res = 0.0
+            else:
+                remaining = flight_time_s(self.bank, max(load, 0.0), self.charge_a)
+                remaining_res = flight_time_s(
+                    self.bank, max(load, 0.0), self.charge_a, c.reserve_as
+                )
+            band, _ = self._band(remaining, evidence)
+        status = "ok"
+        if not have_rotors:
+            status = "no rotor data"
+        elif evidence < c.min_evidence_s:
+            status = "insufficient data"
+        if stale:
+            status = "stale: " + ", ".join(stale)
+        if remaining is not None and not math.isfinite(remaining):
+            remaining = None  # charging faster than flying: no end in sight
+        if remaining_res is not None and not math.isfinite(remaining_res):
+            remaining_res = None
+
+        priced = self._mission(now_ns)
+        ret_time, ret_charge, ret_margin = self._return(remaining, priced)
+
+        d = self.bank.index_of(PackRole.DISCHARGING)
+        wells = self.bank.packs
+        available = sum(p.state.available_charge_as for p in wells)
+        bound = sum(p.state.bound_charge_as for p in wells)
+        cap = sum(p.battery.capacity_as for p in wells)
+        measured_i = None
+        consumed_measured = consumed_err = None
+        if self.measured is not None:
+            if math.isfinite(self.measured.current_a):
+                measured_i = self.measured.current_a
+            if math.isfinite(self.measured.consumed_as) and self._measured_consumed0 is not None:
+                consumed_measured = self.measured.consumed_as - self._measured_consumed0
+                consumed_err = self.consumed_model_as - consumed_measured
+        dlc_fields = self._dlc_needs(priced)
+        mission_age_s = (now_ns - priced.time_ns) / NS if priced.cost is not None else 0.0
+        cost = priced.cost
+        mission_time = None if cost is None else max(cost.time_s - mission_age_s, 0.0)
+        return Prediction(
+            time_ns=now_ns,
+            elapsed_s=elapsed,
+            status=status,
+            remaining_flight_time_s=remaining,
+            remaining_flight_time_to_reserve_s=remaining_res,
+            remaining_flight_time_band_s=band,
+            predicted_flight_end_s=None if remaining is None else elapsed + remaining,
+            mission_remaining_time_s=mission_time,
+            mission_remaining_energy_j=None if cost is None else cost.energy_j,
+            mission_remaining_charge_as=None if cost is None else cost.charge_as,
+            mission_feasible=priced.feasible,
+            mission_margin_s=priced.margin_s,
+            mission_margin_band_s=priced.margin_band_s,
+            return_time_s=ret_time,
+            return_charge_as=ret_charge,
+            return_margin_s=ret_margin,
+            return_now=self.return_now,
+            available_charge_as=available,
+            bound_charge_as=bound,
+            state_of_charge=(available + bound) / cap,
+            active_pack=-1 if d is None else d,
+            battery_current_a=self.discharge_a,
+            load_current_a=load,
+            measured_current_a=measured_i,
+            current_error_a=self.current_error.mean if self.current_error.count else None,
+            consumed_model_as=self.consumed_model_as,
+            consumed_measured_as=consumed_measured,
+            consumed_error_as=consumed_err,
+            dlc_distance_m=self.dlc_distance_m,
+            dlc_harvested_power_w=self.harvest_w,
+            stale=stale,
+            **dlc_fields,
+        )
+
+    def _mission(self, now_ns: int) -> _Priced:
+        route = self.route.remaining(self.position, now_ns)
+        due = (
+            self._priced is None
+            or (self._priced.cost is None and route is not None and self._priced.feasible is None)
+            or (now_ns - self._priced.time_ns) / NS >= self.config.mission_period_s
+            or self.route.changed
+        )
+        if not due and self._priced is not None:
+            return self._priced
+        self.route.changed = False
+        self._priced = self._price(route, now_ns)
+        self._priced.return_cost = self._return_cost()
+        return self._priced
+
+    def _price(self, route: Route | None, now_ns: int) -> _Priced:
+        if route is None or self.position is None:
+            return _Priced(now_ns, None, None, None, None, "no mission")
+        c = self.config
+        try:
+            cost = price_route(
+                self.vehicle,
+                self.coeffs,
+                c.current_mode,
+                self.position,
+                route.points_m,
+                route.holds_s,
+                route.hold_comm_w,
+                route.travel_comm_w,
+                self.external_force_n(),
+                route.rotor_speed_rad_s,
+                first_hold_s=route.first_hold_s,
+            )
+        except InfeasibleError as err:
+            self._alert("mission_infeasible", "critical", f"mission cannot be flown: {err}")
+            return _Priced(now_ns, None, False, None, None, str(err))
+        t_fail, bank_end = run_profile_flight(
+            self.bank, list(cost.segments), self.charge_a, c.reserve_as
+        )
+        if t_fail is not None:
+            margin = t_fail - cost.time_s
+            feasible = False
+        else:
+            margin = flight_time_s(bank_end, cost.end_hover_current_a, self.charge_a, c.reserve_as)
+            margin = margin if math.isfinite(margin) else 1e9
+            feasible = True
+        u = self.relative_uncertainty()
+        spread = 2.0 * u * (cost.time_s + max(margin, 0.0))
+        band = (
+            Band(margin - spread, margin + spread)
+            if self.elapsed_s(now_ns) >= c.min_evidence_s
+            else None
+        )
+        if not feasible:
+            self._alert(
+                "mission_infeasible",
+                "critical",
+                f"mission cannot be finished with the reserve: short by {-margin:.0f} s",
+            )
+        return _Priced(now_ns, cost, feasible, margin, band)
+
+    def _return_cost(self) -> Cost | None:
+        target = self.route.return_point(self.config.return_target, self.dlc_source())
+        if target is None or self.position is None:
+            return None
+        try:
+            return price_route(
+                self.vehicle,
+                self.coeffs,
+                self.config.current_mode,
+                self.position,
+                np.array([target], dtype=float),
+                np.zeros(1),
+                np.zeros(1),
+                self.route.travel_comm(self.config),
+                self.external_force_n(),
+            )
+        except InfeasibleError:
+            return None
+
+    def _return(
+        self, remaining: float | None, priced: _Priced
+    ) -> tuple[float | None, float | None, float | None]:
+        cost = priced.return_cost
+        if cost is None:
+            return None, None, None
+        if remaining is None:
+            return cost.time_s, cost.charge_as, None
+        c = self.config
+        margin = remaining - (c.safety_factor * cost.time_s + c.safety_margin_s)
+        if margin < 0 and not self.return_now and not self.empty:
+            self.return_now = True
+            self._alert(
+                "return",
+                "critical",
+                f"return now: {remaining:.0f} s left, return needs {cost.time_s:.0f} s "
+                f"x {c.safety_factor:g} + {c.safety_margin_s:g} s",
+            )
+        return cost.time_s, cost.charge_as, margin
+
+    def _dlc_needs(self, priced: _Priced) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "dlc_required_source_power_w": None,
+            "dlc_required_source_power_feasible": None,
+            "dlc_charging_time_needed_s": None,
+            "dlc_max_source_distance_m": None,
+        }
+        cost = priced.cost
+        src = self.dlc_source()
+        if cost is None or self.position is None or src is None:
+            return out
+        c = self.config
+        b = self.vehicle.battery
+        usable = sum(max(p.state.available_charge_as - c.reserve_as, 0.0) for p in self.bank.packs)
+        deficit = max(cost.charge_as - usable, 0.0)
+        if deficit == 0.0:
+            out.update(
+                dlc_required_source_power_w=0.0,
+                dlc_required_source_power_feasible=True,
+                dlc_charging_time_needed_s=0.0,
+                dlc_max_source_distance_m=math.inf,
+            )
+            return out
+        i_needed = deficit / max(cost.time_s, 1e-9)
+        p0_needed = i_needed * b.nominal_voltage_v
+        d = float(dlc.distance_m(self.position, src))
+        nu = float(dlc.transmission_efficiency(self.vehicle.dlc, d))
+        bound = float(dlc.max_source_power_w(self.vehicle.dlc, nu, b.max_charge_power_w))
+        feasible = p0_needed <= b.max_charge_power_w
+        ps = float(
+            dlc.source_power_for_w(self.vehicle.dlc, min(p0_needed, b.max_charge_power_w), nu)
+        )
+        out["dlc_required_source_power_w"] = min(ps, bound)
+        out["dlc_required_source_power_feasible"] = feasible
+        out["dlc_charging_time_needed_s"] = (
+            deficit / b.max_charge_current_a if b.max_charge_current_a > 0 else None
+        )
+        src_power = self.dlc_source_power_w()
+        if src_power is not None:
+            out["dlc_max_source_distance_m"] = dlc.max_distance_for_power_m(
+                self.vehicle.dlc, p0_needed, src_power
+            )
+        return out
+
+    # --- views for sinks -------------------------------------------------------------------
+    def motor_state(self) -> MotorState:
+        v = tuple(float(x) for x in np.nan_to_num(self.speeds, nan=0.0))
+        return MotorState(
+            self.now_ns or 0,
+            v,
+            tuple(float(x) for x in self.accels),
+            tuple(float(x) for x in self.currents),
+            tuple(float(x) for x in self.voltages),
+            tuple(float(x) for x in self.currents * self.voltages),
+            self.hover_speed_rad_s(),
+            tuple(float(x) for x in self.measured_esc_currents),
+        )
+
+    def pack_wells(self) -> PackWells:
+        b = self.vehicle.battery
+        return PackWells(
+            self.now_ns or 0,
+            tuple(p.state.available_charge_as for p in self.bank.packs),
+            tuple(p.state.bound_charge_as for p in self.bank.packs),
+            tuple(p.role.value for p in self.bank.packs),
+            b.capacity_as,
+            b.splitting_factor,
+        )
+
+    def with_bank(self, bank: PackBank) -> EnergyMonitor:
+        """For tests: start from a given pack state."""
+        self.bank = replace(bank)
+        return self

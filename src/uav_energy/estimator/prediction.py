@@ -1,0 +1,132 @@
+"""What the monitor says: predictions, per-motor state, battery wells and alerts, as plain
+records. Times in s, charges in As, currents in A, powers in W, energies in J. ``None``
+means "cannot say" (too little data, no mission, no DLC source), never a guess; NaN never
+leaves the monitor."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Band:
+    low: float
+    high: float
+
+
+@dataclass(frozen=True)
+class Prediction:
+    time_ns: int
+    """Source time of the newest sample this prediction used (Unix ns)."""
+    elapsed_s: float
+    """Since the first sample of the flight."""
+    status: str
+    """"ok", "insufficient data", "stale: rotors, battery", "no rotor data"."""
+
+    remaining_flight_time_s: float | None
+    remaining_flight_time_to_reserve_s: float | None
+    remaining_flight_time_band_s: Band | None
+    predicted_flight_end_s: float | None
+    """elapsed + remaining: the predicted total flight time since the first sample."""
+
+    mission_remaining_time_s: float | None
+    mission_remaining_energy_j: float | None
+    mission_remaining_charge_as: float | None
+    mission_feasible: bool | None
+    mission_margin_s: float | None
+    """Hover endurance (to the reserve) left when the mission ends; negative: the reserve is
+    reached this many seconds before the mission ends."""
+    mission_margin_band_s: Band | None
+
+    return_time_s: float | None
+    return_charge_as: float | None
+    return_margin_s: float | None
+    """remaining flight time - (safety factor x return time + safety margin)."""
+    return_now: bool
+    """Latched once the margin went negative."""
+
+    available_charge_as: float
+    bound_charge_as: float
+    state_of_charge: float
+    active_pack: int
+    battery_current_a: float
+    """Model battery current now."""
+    load_current_a: float
+    """The averaged load the remaining time uses."""
+    measured_current_a: float | None
+    current_error_a: float | None
+    """Running mean of model - measured battery current."""
+    consumed_model_as: float
+    consumed_measured_as: float | None
+    consumed_error_as: float | None
+
+    dlc_distance_m: float | None
+    dlc_harvested_power_w: float
+    dlc_required_source_power_w: float | None
+    dlc_required_source_power_feasible: bool | None
+    """Within the eq. DLC2 bound at the current distance."""
+    dlc_charging_time_needed_s: float | None
+    dlc_max_source_distance_m: float | None
+
+    stale: tuple[str, ...] = ()
+
+    def export_dict(self) -> dict[str, object]:
+        """Flat fields for the MCAP export (Foxglove plots flat numbers best)."""
+        d: dict[str, object] = {}
+        for name in self.__dataclass_fields__:
+            v = getattr(self, name)
+            if isinstance(v, Band):
+                d[f"{name}_low"] = v.low
+                d[f"{name}_high"] = v.high
+            elif name == "stale":
+                d[name] = list(v)
+            else:
+                d[name] = v
+        return d
+
+
+@dataclass(frozen=True)
+class MotorState:
+    time_ns: int
+    speeds_rad_s: tuple[float, ...]
+    accels_rad_s2: tuple[float, ...]
+    currents_a: tuple[float, ...]
+    voltages_v: tuple[float, ...]
+    powers_w: tuple[float, ...]
+    hover_speed_rad_s: float
+    measured_currents_a: tuple[float, ...] = ()
+
+
+@dataclass(frozen=True)
+class PackWells:
+    time_ns: int
+    available_charge_as: tuple[float, ...]
+    bound_charge_as: tuple[float, ...]
+    roles: tuple[str, ...]
+    capacity_as: float
+    splitting_factor: float
+
+
+@dataclass(frozen=True)
+class Alert:
+    time_ns: int
+    elapsed_s: float
+    kind: str
+    severity: str
+    """"warning" | "critical"."""
+    message: str
+
+
+@dataclass
+class Counters:
+    """What the monitor refused or noticed, by reason (reported, never silent)."""
+
+    samples: int = 0
+    time_backwards: int = 0
+    foreign_system: int = 0
+    unknown_rotor_values: int = 0
+    mission_items: int = 0
+    reasons: dict[str, int] = field(default_factory=dict)
+
+    def note(self, reason: str) -> None:
+        self.reasons[reason] = self.reasons.get(reason, 0) + 1

@@ -1,0 +1,55 @@
+"""Frames (bytes) to pymavlink messages, one frame at a time, with counted rejects."""
+
+from __future__ import annotations
+
+from collections import Counter
+from typing import Any
+
+from uav_energy.mavlink.dialect import mavlink
+from uav_energy.mavlink.json_codec import dict_to_message
+
+
+class FrameParser:
+    """Parses whole frames (one per call). Bad CRCs, unknown ids and truncated frames are
+    counted in :attr:`rejects` by reason and give no message."""
+
+    def __init__(self, signing_key: bytes | None = None) -> None:
+        self.mav = mavlink.MAVLink(None)
+        self.mav.robust_parsing = True
+        if signing_key is not None:
+            self.mav.signing.secret_key = signing_key
+            self.mav.signing.allow_unsigned_callback = None
+        self.rejects: Counter[str] = Counter()
+        self.parsed = 0
+
+    def parse(self, frame: bytes) -> list[Any]:
+        try:
+            msgs = self.mav.parse_buffer(frame) or []
+        except Exception as err:  # pymavlink raises bare errors on some inputs
+            self.rejects[f"parse error: {type(err).__name__}"] += 1
+            self._reset()
+            return []
+        out = []
+        for m in msgs:
+            if m.get_type() == "BAD_DATA":
+                self.rejects[str(getattr(m, "reason", "bad data")).split(":")[0][:40]] += 1
+            else:
+                out.append(m)
+        if len(self.mav.buf) - self.mav.buf_index:
+            self.rejects["truncated frame"] += 1
+        self._reset()
+        self.parsed += len(out)
+        return out
+
+    def _reset(self) -> None:
+        self.mav.buf = bytearray()
+        self.mav.buf_index = 0
+        self.mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+
+    def from_json(self, payload: dict[str, Any]) -> Any | None:
+        """A message rebuilt from its JSON topic (logs without the raw channel)."""
+        try:
+            return dict_to_message(payload)
+        except Exception as err:
+            self.rejects[f"json: {type(err).__name__}"] += 1
+            return None

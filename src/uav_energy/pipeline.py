@@ -1,0 +1,270 @@
+"""Source -> decode -> monitor -> sinks, for replays (headless or behind the dashboard).
+
+``replay_log`` drives a :class:`ReplaySource` through an :class:`EnergyMonitor`, hands each
+prediction to the sinks, and returns a :class:`RunSummary`: what was read, what the monitor
+predicted against what happened (where the log knows), and model-vs-measured error.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from uav_energy.errors import InputError, LogFormatError
+from uav_energy.estimator.config import MonitorConfig
+from uav_energy.estimator.monitor import EnergyMonitor
+from uav_energy.estimator.prediction import Prediction
+from uav_energy.mavlink.decode import Decoder
+from uav_energy.sinks.export import PredictionExporter
+from uav_energy.sources.replay import ReplaySource
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+CHECKPOINTS = (0.2, 0.5, 0.8)
+
+
+@dataclass
+class RunSummary:
+    source: str
+    frames: int = 0
+    samples: int = 0
+    predictions: int = 0
+    log_duration_s: float = 0.0
+    consumed_model_as: float = 0.0
+    consumed_measured_as: float | None = None
+    consumed_error_as: float | None = None
+    current_error_mean_a: float | None = None
+    current_error_max_abs_a: float | None = None
+    truth_empty_time_s: float | None = None
+    monitor_empty_time_s: float | None = None
+    predicted_end_at: dict[str, float | None] = field(default_factory=dict)
+    """Predicted total flight time (s since start) at 20/50/80 % of the log."""
+    predicted_end_error_pct: dict[str, float | None] = field(default_factory=dict)
+    max_abs_error_pct_after_20pct: float | None = None
+    last: dict[str, Any] = field(default_factory=dict)
+    alerts: list[dict[str, Any]] = field(default_factory=list)
+    rejects: dict[str, int] = field(default_factory=dict)
+    problem: str | None = None
+    imported_from: str | None = None
+
+
+def is_mcap(path: Path) -> bool:
+    with open(path, "rb") as f:
+        return f.read(8) == MCAP_MAGIC
+
+
+def open_log(path: str | Path, work_dir: Path | None = None) -> tuple[Path, str | None]:
+    """The MCAP to replay: the file itself, or an import of it (.tlog, .bin, .ulg)."""
+    p = Path(path)
+    if not p.exists():
+        raise InputError(f"{p}: no such file", hint="give a .mcap, .tlog, .bin or .ulg log")
+    if p.is_dir():
+        raise InputError(f"{p} is a directory, not a log file")
+    if p.stat().st_size == 0:
+        raise InputError(f"{p}: the file is empty")
+    if is_mcap(p):
+        return p, None
+    from uav_energy.importers import import_log
+
+    out = (work_dir or Path(tempfile.mkdtemp(prefix="uav-energy-"))) / (p.stem + ".mcap")
+    report = import_log(p, out)
+    return out, report.format
+
+
+def replay_log(
+    path: str | Path,
+    config: MonitorConfig,
+    *,
+    speed: float = 0.0,
+    start_s: float | None = None,
+    end_s: float | None = None,
+    exporter: PredictionExporter | None = None,
+    progress: Callable[[float], None] | None = None,
+    on_prediction: Callable[[EnergyMonitor, Prediction], None] | None = None,
+    monitor: EnergyMonitor | None = None,
+) -> RunSummary:
+    mcap_path, imported = open_log(path)
+    mon = monitor or EnergyMonitor(config)
+    decoder = Decoder(pole_pairs=config.pole_pairs)
+    src = ReplaySource(mcap_path, decoder=decoder, start_s=start_s, end_s=end_s, speed=speed)
+    summary = RunSummary(source=str(path), imported_from=imported)
+    meta = src.summary.metadata
+    truth = meta.get("truth_empty_time_s")
+    summary.truth_empty_time_s = float(truth) if truth not in (None, "None") else None
+    t0 = src.summary.start_log_time_ns or 0
+    t1 = src.summary.end_log_time_ns or t0
+    span = max(t1 - t0, 1)
+    summary.log_duration_s = span / 1e9
+    preds: list[tuple[float, float | None]] = []
+    next_progress = 0.0
+    try:
+        for item in src:
+            summary.frames += 1
+            if exporter is not None:
+                exporter.write_input(item.frame, item.msg, item.time_ns)
+            for s in item.samples:
+                summary.samples += 1
+                p = mon.update(s)
+                if p is None:
+                    continue
+                summary.predictions += 1
+                preds.append(((p.time_ns - t0) / 1e9, p.predicted_flight_end_s))
+                if exporter is not None:
+                    exporter.write(mon, p)
+                if on_prediction is not None:
+                    on_prediction(mon, p)
+            frac = (item.time_ns - t0) / span
+            if progress is not None and frac >= next_progress:
+                progress(frac)
+                next_progress = frac + 0.01
+    except LogFormatError as err:
+        summary.problem = str(err)
+    finally:
+        src.close()
+    if progress is not None:
+        progress(1.0)
+    _finish_summary(summary, mon, preds, decoder, src)
+    return summary
+
+
+def _finish_summary(
+    summary: RunSummary,
+    mon: EnergyMonitor,
+    preds: list[tuple[float, float | None]],
+    decoder: Decoder,
+    src: ReplaySource,
+) -> None:
+    summary.consumed_model_as = mon.consumed_model_as
+    last = mon.latest
+    if last is not None:
+        summary.consumed_measured_as = last.consumed_measured_as
+        summary.consumed_error_as = last.consumed_error_as
+        summary.last = {k: v for k, v in last.export_dict().items() if not isinstance(v, list)}
+    if mon.current_error.count:
+        summary.current_error_mean_a = mon.current_error.mean
+        summary.current_error_max_abs_a = mon.current_error.max_abs
+    empty = [a for a in mon.alerts if a.kind == "empty"]
+    summary.monitor_empty_time_s = empty[0].elapsed_s if empty else None
+    truth = summary.truth_empty_time_s
+    horizon = truth if truth is not None else summary.log_duration_s
+    for frac in CHECKPOINTS:
+        key = f"{int(frac * 100)}%"
+        at = frac * horizon
+        val = next((end for t, end in preds if t >= at), None)
+        summary.predicted_end_at[key] = val
+        summary.predicted_end_error_pct[key] = (
+            None if (val is None or truth is None) else 100.0 * (val - truth) / truth
+        )
+    if truth is not None:
+        errs = [
+            abs(end - truth) / truth * 100
+            for t, end in preds
+            if end is not None and 0.2 * truth <= t <= truth
+        ]
+        summary.max_abs_error_pct_after_20pct = max(errs) if errs else None
+    summary.alerts = [
+        {"elapsed_s": a.elapsed_s, "kind": a.kind, "severity": a.severity, "message": a.message}
+        for a in mon.alerts
+    ]
+    rejects: dict[str, int] = {}
+    rejects.update({f"decode {k}": v for k, v in decoder.rejects.items()})
+    rejects.update({f"frame {k}": v for k, v in src.parser.rejects.items()})
+    rejects.update({f"monitor {k}": v for k, v in mon.counters.reasons.items()})
+    if mon.counters.foreign_system:
+        rejects["monitor: other system ids"] = mon.counters.foreign_system
+    summary.rejects = rejects
+
+
+@dataclass
+class LiveSummary:
+    frames: int = 0
+    samples: int = 0
+    predictions: int = 0
+    stale_predictions: int = 0
+    wall_time_s: float = 0.0
+    mission_downloaded: bool = False
+    mission_error: str | None = None
+    last: dict[str, Any] = field(default_factory=dict)
+    alerts: list[dict[str, Any]] = field(default_factory=list)
+    rejects: dict[str, int] = field(default_factory=dict)
+    link: dict[str, Any] = field(default_factory=dict)
+
+
+def run_live(
+    source: Any,
+    monitor: EnergyMonitor,
+    *,
+    exporter: PredictionExporter | None = None,
+    publisher: Any = None,
+    duration_s: float | None = None,
+    stop: Any = None,
+    on_prediction: Callable[[EnergyMonitor, Prediction], None] | None = None,
+    idle_sleep_s: float = 0.005,
+) -> LiveSummary:
+    """Drive a :class:`LiveSource` until ``duration_s`` (wall) or ``stop`` is set."""
+    import time
+    from dataclasses import asdict
+
+    summary = LiveSummary()
+    wall0 = time.monotonic()
+    while not (stop is not None and stop.is_set()):
+        if duration_s is not None and time.monotonic() - wall0 >= duration_s:
+            break
+        items = source.poll()
+        for item in items:
+            if item.msg is not None:
+                summary.frames += 1
+            if exporter is not None and item.msg is not None:
+                exporter.write_input(item.frame, item.msg, item.time_ns)
+            for s in item.samples:
+                summary.samples += 1
+                p = monitor.update(s)
+                if p is not None:
+                    _emit(summary, monitor, p, exporter, publisher, on_prediction)
+        if not items:
+            # nothing arrived: keep predicting on wall time so staleness shows
+            now = source.clock.time_ns(time.time_ns())
+            last_seen = max(monitor.last_seen_ns.values(), default=None)
+            if last_seen is not None and (now - last_seen) / 1e9 > min(
+                monitor.config.stale_after_s.values()
+            ):
+                p = monitor.tick(now)
+                if p is not None:
+                    summary.stale_predictions += 1
+                    _emit(summary, monitor, p, exporter, publisher, on_prediction)
+            time.sleep(idle_sleep_s)
+    summary.wall_time_s = time.monotonic() - wall0
+    summary.mission_downloaded = bool(source.stats.mission_downloads)
+    summary.mission_error = source.stats.mission_error
+    if monitor.latest is not None:
+        summary.last = {
+            k: v for k, v in monitor.latest.export_dict().items() if not isinstance(v, list)
+        }
+    summary.alerts = [
+        {"elapsed_s": a.elapsed_s, "kind": a.kind, "message": a.message} for a in monitor.alerts
+    ]
+    summary.rejects = {
+        **{f"decode {k}": v for k, v in source.decoder.rejects.items()},
+        **{f"monitor {k}": v for k, v in monitor.counters.reasons.items()},
+    }
+    summary.link = asdict(source.link.stats)
+    return summary
+
+
+def _emit(
+    summary: LiveSummary,
+    monitor: EnergyMonitor,
+    p: Prediction,
+    exporter: PredictionExporter | None,
+    publisher: Any,
+    on_prediction: Callable[[EnergyMonitor, Prediction], None] | None,
+) -> None:
+    summary.predictions += 1
+    if exporter is not None:
+        exporter.write(monitor, p)
+    if publisher is not None:
+        publisher.publish(p, int(monitor.elapsed_s() * 1000))
+    if on_prediction is not None:
+        on_prediction(monitor, p)

@@ -1,0 +1,132 @@
+"""Export the monitor's predictions to MCAP (Foxglove: jsonschema + json, log_time = the
+prediction's source time in Unix ns).
+
+Topics: /energy/prediction (every prediction), /energy/motors and /energy/battery (with each
+prediction), /energy/alerts (when raised). Optionally the input stream goes into the same
+file (``copy_input``), so one file holds what was seen and what was said.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+from pathlib import Path
+from typing import Any, Union, get_args, get_origin, get_type_hints
+
+from uav_energy.estimator.monitor import EnergyMonitor
+from uav_energy.estimator.prediction import Alert, Band, MotorState, PackWells, Prediction
+from uav_energy.logfile.writer import LogWriter
+
+_SCHEMA = "https://json-schema.org/draft/2020-12/schema"
+
+
+def _json_type(tp: Any) -> dict[str, Any]:
+    origin = get_origin(tp)
+    if origin in (Union, types.UnionType):
+        args = [a for a in get_args(tp) if a is not type(None)]
+        inner = _json_type(args[0]) if len(args) == 1 else {}
+        t = inner.get("type")
+        if isinstance(t, str):
+            inner = {**inner, "type": [t, "null"]}
+        return inner
+    if origin is tuple or origin is list:
+        (item, *_) = get_args(tp) or (Any,)
+        return {"type": "array", "items": _json_type(item)}
+    if tp is bool:
+        return {"type": "boolean"}
+    if tp is int:
+        return {"type": "integer"}
+    if tp is float:
+        return {"type": ["number", "null"]}  # inf/NaN are written as null
+    if tp is str:
+        return {"type": "string"}
+    return {}
+
+
+def schema_for(cls: type, title: str, flatten_bands: bool = False) -> dict[str, Any]:
+    """A jsonschema of a record's fields, from its type hints (Band fields flattened)."""
+    hints = get_type_hints(cls)
+    props: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        tp = hints[f.name]
+        if flatten_bands and Band in get_args(tp):
+            props[f"{f.name}_low"] = {"type": ["number", "null"]}
+            props[f"{f.name}_high"] = {"type": ["number", "null"]}
+        else:
+            props[f.name] = _json_type(tp)
+    return {"$schema": _SCHEMA, "title": title, "type": "object", "properties": props}
+
+
+PREDICTION_SCHEMA = schema_for(Prediction, "uav_energy.Prediction", flatten_bands=True)
+MOTORS_SCHEMA = schema_for(MotorState, "uav_energy.MotorState")
+BATTERY_SCHEMA = schema_for(PackWells, "uav_energy.PackWells")
+ALERT_SCHEMA = schema_for(Alert, "uav_energy.Alert")
+
+
+class PredictionExporter:
+    """Context manager; ``write(monitor, prediction)`` after each prediction."""
+
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        source: str,
+        metadata: dict[str, str] | None = None,
+        copy_input: bool = False,
+    ) -> None:
+        self.writer = LogWriter(path, source=source, metadata=metadata)
+        self.copy_input = copy_input
+        self._alerts_written = 0
+        self.predictions = 0
+
+    def __enter__(self) -> PredictionExporter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.finish()
+
+    def finish(self) -> None:
+        self.writer.finish()
+
+    def write_input(self, frame: bytes | None, msg: Any, time_ns: int) -> None:
+        if self.copy_input and frame is not None:
+            self.writer.write_mavlink(frame, msg, time_ns, publish_time_ns=time_ns)
+
+    def write(self, monitor: EnergyMonitor, p: Prediction) -> None:
+        t = p.time_ns
+        w = self.writer
+        w.write_json(
+            "/energy/prediction",
+            "uav_energy.Prediction",
+            PREDICTION_SCHEMA,
+            p.export_dict(),
+            t,
+            publish_time_ns=t,
+        )
+        w.write_json(
+            "/energy/motors",
+            "uav_energy.MotorState",
+            MOTORS_SCHEMA,
+            dataclasses.asdict(monitor.motor_state()),
+            t,
+            publish_time_ns=t,
+        )
+        w.write_json(
+            "/energy/battery",
+            "uav_energy.PackWells",
+            BATTERY_SCHEMA,
+            dataclasses.asdict(monitor.pack_wells()),
+            t,
+            publish_time_ns=t,
+        )
+        for alert in monitor.alerts[self._alerts_written :]:
+            w.write_json(
+                "/energy/alerts",
+                "uav_energy.Alert",
+                ALERT_SCHEMA,
+                dataclasses.asdict(alert),
+                max(alert.time_ns, 0),
+                publish_time_ns=max(alert.time_ns, 0),
+            )
+        self._alerts_written = len(monitor.alerts)
+        self.predictions += 1

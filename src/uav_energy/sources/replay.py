@@ -1,0 +1,99 @@
+"""Replay a recorded log (the project's MCAP format) as the same samples a live link gives.
+
+Reads the raw MAVLink channel when the log has it (the wire bytes), else rebuilds messages
+from the decoded JSON topics. ``speed`` > 0 paces the replay at that multiple of real time
+(source time), 0 = as fast as possible. Damage to the file ends the replay with the reader's
+LogFormatError after everything readable was replayed.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from uav_energy.logfile.reader import LogReader
+from uav_energy.mavlink.decode import Decoder
+from uav_energy.mavlink.frames import FrameParser
+from uav_energy.samples import Sample
+
+RAW_TOPIC = "/mavlink/raw"
+
+
+@dataclass(frozen=True)
+class ReplayItem:
+    time_ns: int
+    frame: bytes | None
+    msg: Any
+    samples: list[Sample]
+
+
+class ReplaySource:
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        decoder: Decoder | None = None,
+        start_s: float | None = None,
+        end_s: float | None = None,
+        speed: float = 0.0,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
+        self.path = Path(path)
+        self.decoder = decoder or Decoder()
+        self.parser = FrameParser()
+        self.start_s = start_s
+        self.end_s = end_s
+        self.speed = speed
+        self._sleep = sleep
+        self.reader = LogReader(self.path)
+        self.summary = self.reader.summary()
+        self.frames_read = 0
+
+    def _window(self) -> tuple[int | None, int | None]:
+        t0 = self.summary.start_log_time_ns
+        start = None if self.start_s is None or t0 is None else t0 + int(self.start_s * 1e9)
+        end = None if self.end_s is None or t0 is None else t0 + int(self.end_s * 1e9)
+        return start, end
+
+    @property
+    def has_raw(self) -> bool:
+        return any(t.topic == RAW_TOPIC and t.message_count for t in self.summary.topics)
+
+    def __iter__(self) -> Iterator[ReplayItem]:
+        start, end = self._window()
+        wall0 = time.monotonic()
+        first: int | None = None
+        if self.has_raw:
+            for t, frame in self.reader.frames(start_ns=start, end_ns=end):
+                self.frames_read += 1
+                if first is None:
+                    first = t
+                self._pace(wall0, first, t)
+                for msg in self.parser.parse(frame):
+                    yield ReplayItem(t, frame, msg, self.decoder.decode(msg, t))
+        else:
+            topics = [t.topic for t in self.summary.topics if t.topic.startswith("/mavlink/")]
+            for _topic, t, payload in self.reader.json_messages(
+                topics=topics, start_ns=start, end_ns=end
+            ):
+                self.frames_read += 1
+                if first is None:
+                    first = t
+                self._pace(wall0, first, t)
+                msg = self.parser.from_json(payload)
+                if msg is not None:
+                    yield ReplayItem(t, None, msg, self.decoder.decode(msg, t))
+
+    def _pace(self, wall0: float, first_ns: int, t_ns: int) -> None:
+        if self.speed <= 0:
+            return
+        target = (t_ns - first_ns) / 1e9 / self.speed
+        ahead = target - (time.monotonic() - wall0)
+        if ahead > 0:
+            self._sleep(ahead)
+
+    def close(self) -> None:
+        self.reader.close()

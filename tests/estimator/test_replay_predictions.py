@@ -1,0 +1,134 @@
+"""The monitor on the simulator's logs, where the truth is known."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from uav_energy.estimator.config import MonitorConfig
+from uav_energy.missions import load_mission
+from uav_energy.model.paper import run_experiment
+from uav_energy.pipeline import replay_log
+from uav_energy.sinks.export import PredictionExporter
+
+ROOT = Path(__file__).resolve().parents[2]
+SURVEY = ROOT / "replay_logs" / "survey_drain.mcap"
+PAPER = ROOT / "replay_logs" / "paper_experiment.mcap"
+
+
+@pytest.fixture(scope="module")
+def survey_run():
+    preds = []
+    summary = replay_log(
+        SURVEY,
+        MonitorConfig(mission=load_mission("survey")),
+        on_prediction=lambda m, p: preds.append(p),
+    )
+    return summary, preds
+
+
+def test_draining_log_predicts_the_truth_flight_time_within_2_percent_from_20_percent_on(
+    survey_run,
+):
+    summary, preds = survey_run
+    truth = summary.truth_empty_time_s
+    assert truth == pytest.approx(598.64, abs=0.01)
+    late = [p for p in preds if p.elapsed_s >= 0.2 * truth and p.elapsed_s <= truth]
+    errors = [abs(p.predicted_flight_end_s - truth) / truth for p in late]
+    assert len(errors) > 4000
+    assert max(errors) < 0.02
+    assert summary.max_abs_error_pct_after_20pct == pytest.approx(100 * max(errors), rel=1e-9)
+
+
+def test_predictions_come_at_least_10_per_second_of_source_time(survey_run):
+    _, preds = survey_run
+    span = (preds[-1].time_ns - preds[0].time_ns) / 1e9
+    assert len(preds) / span >= 9.99
+    assert all(b.time_ns > a.time_ns for a, b in itertools.pairwise(preds))
+
+
+def test_no_prediction_carries_nan(survey_run):
+    _, preds = survey_run
+    for p in preds[::50]:
+        for k, v in p.export_dict().items():
+            assert not (isinstance(v, float) and math.isnan(v)), k
+
+
+def test_model_consumed_charge_tracks_the_measured_one(survey_run):
+    summary, _ = survey_run
+    assert abs(summary.consumed_error_as) < 0.001 * summary.consumed_measured_as
+
+
+def test_band_says_insufficient_data_first_then_shrinks(survey_run):
+    _, preds = survey_run
+    early = [p for p in preds if p.elapsed_s < 4.0]
+    assert all(p.remaining_flight_time_band_s is None for p in early)
+    assert all(
+        p.status in ("insufficient data",) or p.status.startswith("stale") for p in early[5:]
+    )
+
+    def rel_width(p):
+        b = p.remaining_flight_time_band_s
+        return (b.high - b.low) / p.remaining_flight_time_s
+
+    at = {round(p.elapsed_s): p for p in preds}
+    assert rel_width(at[30]) > rel_width(at[120]) > rel_width(at[400])
+    for t in (30, 120, 400):
+        b = at[t].remaining_flight_time_band_s
+        assert b.low <= at[t].remaining_flight_time_s <= b.high
+
+
+def test_mission_prediction_at_the_start_of_the_paper_flight_is_the_models():
+    preds = []
+    replay_log(
+        PAPER,
+        MonitorConfig(mission=load_mission("paper")),
+        end_s=0.5,
+        on_prediction=lambda m, p: preds.append(p),
+    )
+    first = next(p for p in preds if p.mission_remaining_time_s is not None)
+    res = run_experiment()
+    want_t = float(res.plan.travel_time_s) + 20.0
+    assert first.mission_remaining_time_s == pytest.approx(want_t - first.elapsed_s, abs=0.15)
+    want_q = res.travel_charge_as + res.hover_comm_charge_as
+    assert first.mission_remaining_charge_as == pytest.approx(want_q, rel=0.01)
+    assert first.mission_feasible is True and first.mission_margin_s > 100
+
+
+def _replay_preds(path, **kw):
+    preds = []
+    replay_log(
+        path,
+        MonitorConfig(mission=load_mission("paper")),
+        on_prediction=lambda m, p: preds.append(p),
+        **kw,
+    )
+    return preds
+
+
+@settings(
+    max_examples=4, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(start=st.floats(0.0, 20.0), length=st.floats(5.0, 30.0))
+def test_export_then_replay_gives_the_same_predictions(tmp_path_factory, start, length):
+    out = tmp_path_factory.mktemp("rt") / "export.mcap"
+    first = []
+    with PredictionExporter(out, source="test", copy_input=True) as ex:
+        replay_log(
+            PAPER,
+            MonitorConfig(mission=load_mission("paper")),
+            start_s=start,
+            end_s=start + length,
+            exporter=ex,
+            on_prediction=lambda m, p: first.append(p),
+        )
+    again = _replay_preds(out)
+    assert len(again) == len(first)
+    for a, b in zip(first, again, strict=True):
+        assert dataclasses.asdict(a) == dataclasses.asdict(b)
