@@ -97,7 +97,8 @@ def replay_log(
     t1 = src.summary.end_log_time_ns or t0
     span = max(t1 - t0, 1)
     summary.log_duration_s = span / 1e9
-    preds: list[tuple[float, float | None]] = []
+    horizon = summary.truth_empty_time_s if summary.truth_empty_time_s is not None else summary.log_duration_s
+    tracker = _CheckpointTracker(horizon, summary.truth_empty_time_s)
     next_progress = 0.0
     try:
         for item in src:
@@ -110,7 +111,7 @@ def replay_log(
                 if p is None:
                     continue
                 summary.predictions += 1
-                preds.append(((p.time_ns - t0) / 1e9, p.predicted_flight_end_s))
+                tracker.add((p.time_ns - t0) / 1e9, p.predicted_flight_end_s)
                 if exporter is not None:
                     exporter.write(mon, p)
                 if on_prediction is not None:
@@ -125,14 +126,33 @@ def replay_log(
         src.close()
     if progress is not None:
         progress(1.0)
-    _finish_summary(summary, mon, preds, decoder, src)
+    _finish_summary(summary, mon, tracker, decoder, src)
     return summary
+
+
+class _CheckpointTracker:
+    """Predicted-vs-actual figures kept online (constant memory, whatever the log length)."""
+
+    def __init__(self, horizon_s: float, truth_s: float | None) -> None:
+        self.truth = truth_s
+        self.at = {f"{int(f * 100)}%": f * horizon_s for f in CHECKPOINTS}
+        self.values: dict[str, float | None] = {}
+        self.max_err_pct: float | None = None
+
+    def add(self, t_s: float, end_s: float | None) -> None:
+        for key, at in self.at.items():
+            if key not in self.values and t_s >= at:
+                self.values[key] = end_s
+        truth = self.truth
+        if truth is not None and end_s is not None and 0.2 * truth <= t_s <= truth:
+            err = abs(end_s - truth) / truth * 100
+            self.max_err_pct = err if self.max_err_pct is None else max(self.max_err_pct, err)
 
 
 def _finish_summary(
     summary: RunSummary,
     mon: EnergyMonitor,
-    preds: list[tuple[float, float | None]],
+    tracker: _CheckpointTracker,
     decoder: Decoder,
     src: ReplaySource,
 ) -> None:
@@ -148,22 +168,13 @@ def _finish_summary(
     empty = [a for a in mon.alerts if a.kind == "empty"]
     summary.monitor_empty_time_s = empty[0].elapsed_s if empty else None
     truth = summary.truth_empty_time_s
-    horizon = truth if truth is not None else summary.log_duration_s
-    for frac in CHECKPOINTS:
-        key = f"{int(frac * 100)}%"
-        at = frac * horizon
-        val = next((end for t, end in preds if t >= at), None)
+    for key in tracker.at:
+        val = tracker.values.get(key)
         summary.predicted_end_at[key] = val
         summary.predicted_end_error_pct[key] = (
             None if (val is None or truth is None) else 100.0 * (val - truth) / truth
         )
-    if truth is not None:
-        errs = [
-            abs(end - truth) / truth * 100
-            for t, end in preds
-            if end is not None and 0.2 * truth <= t <= truth
-        ]
-        summary.max_abs_error_pct_after_20pct = max(errs) if errs else None
+    summary.max_abs_error_pct_after_20pct = tracker.max_err_pct
     summary.alerts = [
         {"elapsed_s": a.elapsed_s, "kind": a.kind, "severity": a.severity, "message": a.message}
         for a in mon.alerts

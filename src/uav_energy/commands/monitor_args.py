@@ -36,6 +36,39 @@ def add_monitor_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--copy-input", action="store_true", help="also copy the input stream into the export"
     )
+    p.add_argument(
+        "--external-force",
+        default=None,
+        metavar="FX,FY,FZ",
+        help="F_e in N, ENU, gravity included (default: gravity + WIND/WIND_COV telemetry)",
+    )
+    p.add_argument(
+        "--dlc-source", default=None, metavar="X,Y,Z", help="DLC source position, ENU m from home"
+    )
+    p.add_argument(
+        "--dlc-power",
+        type=float,
+        default=None,
+        metavar="W",
+        help="DLC source power (default: the eq. DLC2 bound)",
+    )
+
+
+def _vec(flag: str, text: str | None) -> tuple[float, float, float] | None:
+    import math
+
+    from uav_energy.errors import InputError
+
+    if text is None:
+        return None
+    parts = text.split(",")
+    try:
+        values = tuple(float(x) for x in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise InputError(f"{flag} {text!r}: give three finite numbers, e.g. {flag} -5,3,-12.74")
+    return values  # type: ignore[return-value]
 
 
 def monitor_config(args: argparse.Namespace, log_mission_name: str | None = None) -> MonitorConfig:
@@ -47,6 +80,9 @@ def monitor_config(args: argparse.Namespace, log_mission_name: str | None = None
     elif log_mission_name and log_mission_name in builtin_names():
         mission = load_mission(log_mission_name)  # a simulator log names its built-in mission
     return MonitorConfig(
+        external_force_n=_vec("--external-force", args.external_force),
+        dlc_source_m=_vec("--dlc-source", args.dlc_source),
+        dlc_source_power_w=args.dlc_power,
         vehicle=vehicle_from(args),
         current_mode=args.current_mode,
         reserve_fraction=args.reserve,

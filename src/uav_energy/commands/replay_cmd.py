@@ -133,4 +133,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(asdict(summary), indent=2, default=str))
     else:
         print_summary(summary)
+    if summary.problem:
+        print(f"uav-energy: error: {summary.problem}", file=sys.stderr)
+        return 2
     return 0

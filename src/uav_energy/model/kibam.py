@@ -226,7 +226,9 @@ def time_to_empty_s(
         return float(wells_after(battery, state, current_a, t)[0]) - target
 
     if current_a < 0.0:
-        return _brent(excess, (y - target) / -current_a)
+        hi = (y - target) / -current_a
+        t = _newton_discharge(battery, state, current_a, target, hi)
+        return t if t is not None else _brent(excess, hi)
     k = flow_rate_per_s(battery)
     w = battery.splitting_factor
     slope = k * (w * y - y1) + current_a * (1.0 - w)  # coefficient of e^{-k't} in dy1/dt
@@ -244,6 +246,33 @@ def time_to_empty_s(
     if excess(t_turn) > 0.0:
         return math.inf
     return _brent(excess, t_turn)
+
+
+def _newton_discharge(
+    battery: BatteryParams, state: KibamState, current_a: float, target: float, hi: float
+) -> float | None:
+    """Newton's method on the closed form, from the no-flow guess (y1 - target)/|I|, with
+    the analytic derivative; y1 is concave under discharge past its turning point, so the
+    iterates approach the root from one side. None if it does not settle (Brent then)."""
+    w = battery.splitting_factor
+    k = flow_rate_per_s(battery)
+    y1, y2 = state.available_charge_as, state.bound_charge_as
+    y = y1 + y2
+    t = min((y1 - target) / -current_a, hi)
+    for _ in range(30):
+        f1, _ = _wells_scalar(w, k, y1, y2, current_a, t)
+        e = math.exp(-k * t)
+        slope = e * (k * (w * y - y1) + current_a * (1.0 - w)) + current_a * w
+        if slope >= 0.0:
+            return None
+        step = (f1 - target) / slope
+        t_new = t - step
+        if not (0.0 <= t_new <= hi * (1.0 + 1e-12)):
+            return None
+        if abs(step) <= 1e-9 + 4e-16 * t_new:
+            return t_new
+        t = t_new
+    return None
 
 
 def _brent(f: Callable[[float], float], hi: float) -> float:

@@ -1,0 +1,153 @@
+#!/usr/bin/env python3
+"""Benchmark of the monitor's replay pipeline on a one-hour synthetic flight.
+
+1. Makes (once, cached in --work) a one-hour flight of the synthetic vehicle with ESC
+   telemetry at 50 Hz: the survey, then loitering, on packs six times Table I's so it lasts.
+2. In one process, times the bare read-and-decode of that file (MCAP read + pymavlink parse
+   + our decoder to samples) and the whole pipeline (read + decode + monitor + MCAP export);
+   reports the throughput ratio pipeline / bare (goal >= 0.8), and the cost of one
+   prediction update (the pipeline with predictions every 0.1 s minus the same without).
+3. Peak memory (ru_maxrss of a fresh subprocess) of the pipeline over the one-hour log and
+   over a --long-hours log (the one-hour frames repeated with shifted times, raw channel
+   only): it must stay flat.
+
+Machines are noisy: read the ratios. Usage:
+  python tools/bench_pipeline.py [--work out/bench] [--long-hours 10] [--skip-memory]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def big_vehicle():  # type: ignore[no-untyped-def]
+    from uav_energy.model.params import PHANTOM2_E300
+
+    return replace(PHANTOM2_E300, battery=replace(PHANTOM2_E300.battery, capacity_as=6 * 36000.0))
+
+
+def make_hour_log(path: Path) -> None:
+    from uav_energy.logfile.writer import LogWriter
+    from uav_energy.missions import load_mission
+    from uav_energy.sim.flight import SimOptions
+    from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
+
+    sim = SyntheticVehicle(big_vehicle(), load_mission("survey"), SimOptions(),
+                           VehicleConfig(connect="udpout:127.0.0.1:9", speed=0.0, duration_s=3600.0,
+                                         start_unix_s=1.8e9, rates_hz={"ESC_TELEMETRY_1_TO_4": 50.0}))
+    t0 = time.perf_counter()
+    with LogWriter(path, source="tools/bench_pipeline.py", metadata={"mission": "survey"}) as w:
+        sim.writer = w
+        sim.run(progress=lambda s: print(f"\r  making the one-hour log: {s.time_s:6.0f} s", end="", file=sys.stderr),
+                progress_every_s=60.0)
+    sim.link.close()
+    print(f"\r  made {path} in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+
+
+def make_long_log(hour: Path, path: Path, hours: int) -> None:
+    from uav_energy.logfile.reader import LogReader
+    from uav_energy.logfile.writer import LogWriter
+    from uav_energy.mavlink.frames import FrameParser
+
+    parser = FrameParser()
+    frames = []
+    with LogReader(hour) as r:
+        t0 = r.summary().start_log_time_ns or 0
+        for t, fr in r.frames():
+            frames.append((t - t0, fr))
+    span = frames[-1][0] + 10_000_000
+    with LogWriter(path, source="tools/bench_pipeline.py (repeated)", metadata={"mission": "survey"}) as w:
+        for h in range(hours):
+            for dt, fr in frames:
+                for m in parser.parse(fr):
+                    w.write_mavlink(fr, m, t0 + h * span + dt, decoded=False, publish_time_ns=t0 + h * span + dt)
+
+
+def bare(path: Path) -> tuple[int, float]:
+    from uav_energy.logfile.reader import LogReader
+    from uav_energy.mavlink.decode import Decoder
+    from uav_energy.mavlink.frames import FrameParser
+
+    parser, decoder = FrameParser(), Decoder()
+    n = 0
+    t0 = time.perf_counter()
+    with LogReader(path) as r:
+        for t, fr in r.frames():
+            for m in parser.parse(fr):
+                decoder.decode(m, t)
+                n += 1
+    return n, time.perf_counter() - t0
+
+
+def pipeline(path: Path, export: Path | None, prediction_period_s: float = 0.1) -> tuple[int, int, float]:
+    from uav_energy.estimator.config import MonitorConfig
+    from uav_energy.missions import load_mission
+    from uav_energy.pipeline import replay_log
+    from uav_energy.sinks.export import PredictionExporter
+
+    cfg = MonitorConfig(vehicle=big_vehicle(), mission=load_mission("survey"),
+                        prediction_period_s=prediction_period_s)
+    t0 = time.perf_counter()
+    if export is not None:
+        with PredictionExporter(export, source="bench") as ex:
+            s = replay_log(path, cfg, exporter=ex)
+    else:
+        s = replay_log(path, cfg)
+    return s.frames, s.predictions, time.perf_counter() - t0
+
+
+def memory_child(path: str) -> None:
+    frames, preds, secs = pipeline(Path(path), None)
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(json.dumps({"frames": frames, "predictions": preds, "seconds": secs, "peak_rss_mb": peak_mb}))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--work", type=Path, default=ROOT / "out" / "bench")
+    ap.add_argument("--long-hours", type=int, default=10)
+    ap.add_argument("--skip-memory", action="store_true")
+    ap.add_argument("--memory-child", default=None, help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.memory_child:
+        memory_child(args.memory_child)
+        return 0
+    args.work.mkdir(parents=True, exist_ok=True)
+    hour = args.work / "flight_1h_esc50hz.mcap"
+    if not hour.exists():
+        make_hour_log(hour)
+    n_bare, t_bare = bare(hour)
+    frames, preds, t_pipe = pipeline(hour, args.work / "export_1h.mcap")
+    _, preds_few, t_few = pipeline(hour, None, prediction_period_s=3600.0)
+    _, _, t_all = pipeline(hour, None)
+    per_prediction_ms = (t_all - t_few) / max(preds - preds_few, 1) * 1e3
+    print(f"one-hour log: {frames} frames, {hour.stat().st_size / 1e6:.1f} MB")
+    print(f"bare read+decode:            {t_bare:7.2f} s  ({n_bare / t_bare:9.0f} msg/s)")
+    print(f"pipeline (decode+estimate+export): {t_pipe:7.2f} s  ({frames / t_pipe:9.0f} msg/s)")
+    print(f"ratio pipeline / bare throughput: {t_bare / t_pipe:.2f}  (goal >= 0.8)")
+    print(f"per prediction update: {per_prediction_ms:.2f} ms ({preds} predictions, every 0.1 s of flight)")
+    print(f"pipeline without predictions / bare: {t_bare / t_few:.2f}")
+    if not args.skip_memory:
+        long = args.work / f"flight_{args.long_hours}h_esc50hz.mcap"
+        if not long.exists():
+            print(f"  making the {args.long_hours}-hour log ...", file=sys.stderr)
+            make_long_log(hour, long, args.long_hours)
+        for label, path in (("1 h", hour), (f"{args.long_hours} h", long)):
+            out = subprocess.run([sys.executable, __file__, "--memory-child", str(path)],
+                                 capture_output=True, text=True, check=True)
+            r = json.loads(out.stdout)
+            print(f"peak RSS, {label:>5} log: {r['peak_rss_mb']:7.1f} MB  ({r['frames']} frames in {r['seconds']:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
