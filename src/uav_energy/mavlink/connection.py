@@ -19,6 +19,7 @@ import ipaddress
 import socket
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 from pymavlink import mavutil
 
@@ -93,6 +94,28 @@ def signing_key_from(text: str) -> bytes:
     return hashlib.sha256(t.encode("utf-8")).digest()
 
 
+def guard_stream_timestamps(mav: Any) -> None:
+    """pymavlink 2.4.50's check_signature stores a stream's timestamp *before* it checks the
+    signature, so one forged frame with a far-future timestamp makes every genuine frame of
+    that stream "old" from then on (a denial of service). Keep the stored timestamp only
+    when the signature verified."""
+    original = mav.check_signature
+
+    def checked(msgbuf: Any, src_system: int, src_component: int) -> bool:
+        key = (msgbuf[-13], src_system, src_component)
+        stamps = mav.signing.stream_timestamps
+        had, before = key in stamps, stamps.get(key)
+        ok = bool(original(msgbuf, src_system, src_component))
+        if not ok:
+            if had:
+                stamps[key] = before
+            else:
+                stamps.pop(key, None)
+        return ok
+
+    mav.check_signature = checked
+
+
 @dataclass
 class LinkStats:
     frames_in: int = 0
@@ -159,6 +182,7 @@ class Link:
             self.conn.setup_signing(
                 signing_key, sign_outgoing=sign_outgoing, allow_unsigned_callback=allow
             )
+            guard_stream_timestamps(self.mav)
 
     def pack(self, msg: mavlink.MAVLink_message) -> bytes:
         """The wire frame for ``msg`` (sequence number and signature applied)."""

@@ -17,8 +17,11 @@ class FrameParser:
         self.mav = mavlink.MAVLink(None)
         self.mav.robust_parsing = True
         if signing_key is not None:
+            from uav_energy.mavlink.connection import guard_stream_timestamps
+
             self.mav.signing.secret_key = signing_key
             self.mav.signing.allow_unsigned_callback = None
+            guard_stream_timestamps(self.mav)
         self.rejects: Counter[str] = Counter()
         self.parsed = 0
 
