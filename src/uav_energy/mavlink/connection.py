@@ -233,6 +233,9 @@ class Link:
                 if m.get_type() == "BAD_DATA":
                     self._count_bad(getattr(m, "reason", "bad data"))
                     continue
+                if m.get_msgId() < 0:  # pymavlink's MAVLink_unknown: an id the dialect lacks
+                    self._count_bad("unknown message id")
+                    continue
                 self.stats.frames_in += 1
                 out.append(Received(bytes(m.get_msgbuf()), m, now))
             if self.datagrams:

@@ -36,6 +36,8 @@ class FrameParser:
         for m in msgs:
             if m.get_type() == "BAD_DATA":
                 self.rejects[str(getattr(m, "reason", "bad data")).split(":")[0][:40]] += 1
+            elif m.get_msgId() < 0:  # pymavlink's MAVLink_unknown: an id the dialect lacks
+                self.rejects["unknown message id"] += 1
             else:
                 out.append(m)
         if len(self.mav.buf) - self.mav.buf_index:

@@ -1,0 +1,149 @@
+"""Convert the logs users already have into the project's MCAP log (``docs/importers.md``).
+
+:func:`import_log` reads a MAVLink telemetry log (``.tlog``), an ArduPilot DataFlash log
+(``.bin``) or a PX4 ULog (``.ulg``), chosen by the file's first bytes (the extension only
+when they say nothing), and writes what the simulator's recordings hold: MAVLink 2 frames
+on ``/mavlink/raw`` with their decoded JSON, at the log's own times as Unix-epoch ns, so
+replay and decode read an import like any other log. The file's ``uav_energy`` metadata
+names the source file and format, and one JSON message on ``/import/report`` says what was
+converted, skipped and found damaged (the :class:`ImportReport` returned).
+
+A damaged or truncated source converts as far as it can be read; the problems go into the
+report. :class:`~uav_energy.errors.InputError` is raised only when nothing at all could be
+read (the output file is then removed), or when the source or output cannot be opened.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+from uav_energy.errors import InputError
+from uav_energy.importers import dataflash, tlog, ulog
+from uav_energy.importers.report import (
+    FORMATS,
+    REPORT_SCHEMA_NAME,
+    REPORT_TOPIC,
+    ImportReport,
+    Problem,
+    Progress,
+    ReportBuilder,
+    Skipped,
+    report_json_schema,
+)
+from uav_energy.logfile import LogWriter
+from uav_energy.mavlink.logs import FrameRecorder
+
+ULOG_MAGIC = b"ULog\x01\x12\x35"
+DATAFLASH_MAGIC = b"\xa3\x95"
+_MAVLINK_MAGICS = (0xFD, 0xFE)
+_EXTENSIONS = {".tlog": "tlog", ".bin": "dataflash", ".ulg": "ulog"}
+_CONVERTERS = {"tlog": tlog.convert, "dataflash": dataflash.convert, "ulog": ulog.convert}
+ACCEPTED = (
+    "PX4 ULog (.ulg, starts with 'ULog' 01 12 35), ArduPilot DataFlash (.bin, starts with "
+    "A3 95), MAVLink telemetry log (.tlog: records of an 8-byte big-endian Unix time in us "
+    "and a MAVLink frame)"
+)
+
+
+def detect_format(path: str | os.PathLike[str]) -> tuple[str, str]:
+    """(format, how it was recognised: ``"magic bytes"`` or ``"extension"``).
+
+    Raises :class:`InputError` for a file that cannot be read, is empty, or is none of
+    the three formats.
+    """
+    name = os.fspath(path)
+    try:
+        with open(name, "rb") as f:
+            head = f.read(16)
+    except OSError as exc:
+        raise InputError(f"{name}: cannot read the log: {exc.strerror}") from None
+    if not head:
+        raise InputError(f"{name}: the file is empty; accepted formats: {ACCEPTED}")
+    if head.startswith(ULOG_MAGIC):
+        return "ulog", "magic bytes"
+    if head.startswith(DATAFLASH_MAGIC):
+        return "dataflash", "magic bytes"
+    if len(head) > 8 and head[8] in _MAVLINK_MAGICS:
+        return "tlog", "magic bytes"
+    by_name = _EXTENSIONS.get(Path(name).suffix.lower())
+    if by_name is not None:
+        return by_name, "extension"
+    raise InputError(
+        f"{name}: byte 0: not a log format the importer reads (it starts with "
+        f"{head[:9].hex(' ')}); accepted formats: {ACCEPTED}",
+        hint="convert other formats to one of these first (e.g. MAVProxy writes .tlog)",
+    )
+
+
+def import_log(
+    src_path: str | os.PathLike[str],
+    out_path: str | os.PathLike[str],
+    *,
+    progress: Callable[[float], None] | None = None,
+) -> ImportReport:
+    """Convert ``src_path`` into the MCAP log ``out_path`` (overwritten); see the module.
+
+    ``progress`` is called with the fraction done, rising from 0 to 1.
+    """
+    src, out = Path(src_path), Path(out_path)
+    kind, how = detect_format(src)
+    if out.exists() and out.resolve() == src.resolve():
+        raise InputError(f"{out}: the output would overwrite the log being imported")
+    report = ReportBuilder(source=str(src), format=kind, output=str(out))
+    if how == "extension":
+        report.warn(
+            f"the file does not start with the {kind} magic bytes; read as {kind} because "
+            f"of its extension {src.suffix!r}"
+        )
+    metadata = {
+        "import_source_file": src.name,
+        "import_source_path": str(src.resolve()),
+        "import_source_bytes": str(src.stat().st_size),
+        "import_format": kind,
+        "import_detected_by": how,
+    }
+    steps = Progress(progress)
+    try:
+        writer = LogWriter(out, source=f"import:{kind}:{src.name}", metadata=metadata)
+    except OSError as exc:
+        raise InputError(f"{out}: cannot write the converted log: {exc.strerror}") from None
+    try:
+        with writer:
+            recorder = FrameRecorder(writer)
+            _CONVERTERS[kind](src, recorder, report, steps)
+            for why, count in recorder.failed.items():
+                kind_name, _, reason = why.partition(": ")
+                report.skip(kind_name, f"not written: {reason}", count)
+            result = report.build(recorder.written)
+            t_ns = result.end_unix_ns or result.start_unix_ns or 0
+            writer.write_json(
+                REPORT_TOPIC,
+                REPORT_SCHEMA_NAME,
+                report_json_schema(),
+                result.to_json(),
+                t_ns,
+                publish_time_ns=t_ns,
+            )
+    except InputError:
+        out.unlink(missing_ok=True)
+        raise
+    steps.done()
+    return result
+
+
+__all__ = [
+    "ACCEPTED",
+    "DATAFLASH_MAGIC",
+    "FORMATS",
+    "REPORT_SCHEMA_NAME",
+    "REPORT_TOPIC",
+    "ULOG_MAGIC",
+    "ImportReport",
+    "Problem",
+    "Skipped",
+    "detect_format",
+    "import_log",
+    "report_json_schema",
+]

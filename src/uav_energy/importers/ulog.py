@@ -1,0 +1,867 @@
+"""PX4 ULog (``.ulg``) -> MAVLink 2, read with pyulog.
+
+Topics converted (field by field in ``docs/importers.md``): ``esc_status`` -> ESC_STATUS
+and ESC_INFO; ``battery_status`` -> BATTERY_STATUS and SYS_STATUS;
+``vehicle_local_position`` -> LOCAL_POSITION_NED; ``vehicle_global_position`` ->
+GLOBAL_POSITION_INT; ``vehicle_gps_position`` -> GPS_RAW_INT and SYSTEM_TIME (and
+GLOBAL_POSITION_INT when the log has no global position); ``home_position`` ->
+HOME_POSITION; ``wind_estimate`` -> WIND_COV; ``vehicle_status`` -> HEARTBEAT; logged
+text -> STATUSTEXT; ``position_setpoint_triplet`` -> a mission reconstructed as
+MISSION_ITEM_INT (PX4 logs no mission topic before v1.10).
+
+Time base: ULog timestamps are microseconds since boot. The offset to Unix time is
+``time_utc_usec - timestamp`` of the first GPS sample with a UTC time; without one the
+log's times are used as they are (Unix 0 + time since boot), with a warning.
+
+pyulog reads a whole log into memory (it has no streaming interface); only the topics
+converted here are loaded. Its complaints (it prints them) go into the report. A file
+walk of the message headers (:func:`scan_structure`) finds where a damaged or cut file
+stops being readable and counts the messages of every topic, converted or not.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import heapq
+import io
+import itertools
+import math
+import os
+import struct
+from collections import Counter
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import IO, Any
+
+from uav_energy.errors import InputError
+from uav_energy.importers.report import Progress, ReportBuilder
+from uav_energy.mavlink.logs import (
+    FrameRecorder,
+    battery_cells_mv,
+    clamp_int,
+    deg_e7,
+    heading_cdeg,
+    mav_enum,
+)
+from uav_energy.mavlink.mission_protocol import item_to_message
+from uav_energy.missions.geo import GeoOrigin
+from uav_energy.missions.items import (
+    MAV_CMD_NAV_LAND,
+    MAV_CMD_NAV_TAKEOFF,
+    MAV_CMD_NAV_WAYPOINT,
+    MAV_FRAME_GLOBAL_INT,
+    MissionItem,
+)
+
+ULOG_MAGIC = b"ULog\x01\x12\x35"
+TOPICS = (
+    "esc_status",
+    "battery_status",
+    "vehicle_local_position",
+    "vehicle_global_position",
+    "vehicle_gps_position",
+    "home_position",
+    "wind_estimate",
+    "vehicle_status",
+    "position_setpoint_triplet",
+)
+NAN = math.nan
+UINT16_MAX = 65535
+INT16_MAX = 32767
+INT32 = (-(2**31), 2**31 - 1)
+_MAX_ESCS = 8
+_SAME_SETPOINT_M = 1.0
+_PLAUSIBLE_UTC_US = 946_684_800_000_000  # 2000-01-01
+_CONFIRM_US = 1_000_000
+_OUTLIER_US = 10 * 1_000_000
+_EDGE_OUTLIER_US = 3600 * 1_000_000
+_MAX_LOG_TIME_NS = 2**64 - 1
+# PX4 vehicle_status.nav_state -> (custom main mode, auto sub mode), px4_custom_mode.h
+_MAIN_MANUAL, _MAIN_ALTCTL, _MAIN_POSCTL, _MAIN_AUTO, _MAIN_ACRO = 1, 2, 3, 4, 5
+_MAIN_OFFBOARD, _MAIN_STABILIZED, _MAIN_RATTITUDE = 6, 7, 8
+_AUTO_TAKEOFF, _AUTO_LOITER, _AUTO_MISSION, _AUTO_RTL, _AUTO_LAND = 2, 3, 4, 5, 6
+_AUTO_FOLLOW, _AUTO_PRECLAND = 8, 9
+_NAV_STATE_MODE = {
+    0: (_MAIN_MANUAL, 0),
+    1: (_MAIN_ALTCTL, 0),
+    2: (_MAIN_POSCTL, 0),
+    3: (_MAIN_AUTO, _AUTO_MISSION),
+    4: (_MAIN_AUTO, _AUTO_LOITER),
+    5: (_MAIN_AUTO, _AUTO_RTL),
+    8: (_MAIN_AUTO, _AUTO_LAND),
+    9: (_MAIN_AUTO, _AUTO_LAND),
+    10: (_MAIN_ACRO, 0),
+    12: (_MAIN_AUTO, _AUTO_LAND),
+    14: (_MAIN_OFFBOARD, 0),
+    15: (_MAIN_STABILIZED, 0),
+    16: (_MAIN_RATTITUDE, 0),
+    17: (_MAIN_AUTO, _AUTO_TAKEOFF),
+    18: (_MAIN_AUTO, _AUTO_LAND),
+    19: (_MAIN_AUTO, _AUTO_FOLLOW),
+    20: (_MAIN_AUTO, _AUTO_PRECLAND),
+}
+_ARMING_STATE_ARMED = 2
+_SETPOINT_COMMAND = {3: MAV_CMD_NAV_TAKEOFF, 4: MAV_CMD_NAV_LAND}  # else NAV_WAYPOINT
+
+
+# --- the file's structure ------------------------------------------------------------------
+
+
+@dataclass
+class Structure:
+    """What a walk of a ULog's message headers found."""
+
+    start_us: int = 0
+    messages: Counter[str] = field(default_factory=Counter)
+    """Data messages per topic name (``name`` or ``name[multi_id]`` beyond instance 0)."""
+    stopped_at: int | None = None
+    """Byte offset where the walk stopped before the end of the file, None if it did not."""
+    why: str = ""
+
+
+_KNOWN_TYPES = frozenset(b"FIMPQBARDLCSO")
+
+
+def scan_structure(path: str | os.PathLike[str]) -> Structure:
+    """Walk the ULog message headers of ``path`` (ULog spec: 16-byte file header, then
+    messages of uint16 size, uint8 type, payload), counting data messages per topic."""
+    out = Structure()
+    names: dict[int, str] = {}
+    with open(path, "rb") as f:
+        size = os.fstat(f.fileno()).st_size
+        head = f.read(16)
+        if len(head) < 16 or not head.startswith(ULOG_MAGIC):
+            out.stopped_at, out.why = 0, "the ULog file header is cut or damaged"
+            return out
+        out.start_us = struct.unpack_from("<Q", head, 8)[0]
+        pos = 16
+        while pos < size:
+            hdr = f.read(3)
+            if len(hdr) < 3:
+                out.stopped_at, out.why = pos, "the file ends inside a message header (cut short)"
+                break
+            msg_size, msg_type = struct.unpack("<HB", hdr)
+            if msg_type not in _KNOWN_TYPES or msg_size == 0:
+                out.stopped_at = pos
+                out.why = f"damaged message header (type {msg_type:#04x}, size {msg_size})"
+                break
+            body = f.read(msg_size)
+            if len(body) < msg_size:
+                out.stopped_at = pos
+                out.why = (
+                    f"a message of {msg_size} bytes runs past the end of the file "
+                    "(cut short, or a damaged header)"
+                )
+                break
+            if msg_type == ord("A") and msg_size > 3:
+                multi_id, msg_id = struct.unpack_from("<BH", body)
+                name = body[3:].decode("ascii", "replace")
+                names[msg_id] = name if multi_id == 0 else f"{name}[{multi_id}]"
+            elif msg_type == ord("D") and msg_size >= 2:
+                msg_id = struct.unpack_from("<H", body)[0]
+                out.messages[names.get(msg_id, f"message id {msg_id}")] += 1
+            pos += 3 + msg_size
+    return out
+
+
+# --- reading with pyulog ---------------------------------------------------------------------
+
+
+class _ProgressFile(io.RawIOBase):
+    """A file for pyulog that reports how far it has been read."""
+
+    def __init__(self, f: IO[bytes], size: int, progress: Progress) -> None:
+        self._f, self._size, self._progress = f, max(1, size), progress
+
+    def readable(self) -> bool:
+        return True
+
+    def seekable(self) -> bool:
+        return True
+
+    def read(self, n: int = -1) -> bytes:
+        data = self._f.read(n)
+        self._progress(self._f.tell() / self._size)
+        return data
+
+    def seek(self, offset: int, whence: int = 0) -> int:
+        return self._f.seek(offset, whence)
+
+    def tell(self) -> int:
+        return self._f.tell()
+
+    def close(self) -> None:  # pyulog closes its file; the caller owns this one
+        pass
+
+
+def _load(path: Path, topics: list[str], progress: Progress) -> tuple[Any, str]:
+    """(pyulog ULog of ``topics``, what pyulog printed)."""
+    from pyulog import ULog
+
+    printed = io.StringIO()
+    with open(path, "rb") as f, contextlib.redirect_stdout(printed):
+        log = ULog(_ProgressFile(f, os.fstat(f.fileno()).st_size, progress), topics)
+    return log, printed.getvalue()
+
+
+class _Topic:
+    """One topic's columns as Python lists; a field the log lacks reads as NaN (reported)."""
+
+    def __init__(self, name: str, data: dict[str, Any], report: ReportBuilder) -> None:
+        self.name = name
+        self._data = data
+        self._report = report
+        self._cache: dict[str, list[Any]] = {}
+        self.t_us: list[int] = [int(t) for t in data["timestamp"]]
+        self.damaged = _time_outliers(self.t_us)
+
+    def __len__(self) -> int:
+        return len(self.t_us)
+
+    def has(self, fieldname: str) -> bool:
+        return fieldname in self._data
+
+    def col(self, fieldname: str) -> list[Any]:
+        cached = self._cache.get(fieldname)
+        if cached is None:
+            if fieldname in self._data:
+                values = self._data[fieldname]
+                cached = values.tolist() if hasattr(values, "tolist") else list(values)
+            else:
+                self._report.warn(
+                    f"{self.name}.{fieldname} is not in this log: sent as unknown (NaN / 0)"
+                )
+                cached = [NAN] * len(self.t_us)
+            self._cache[fieldname] = cached
+        return cached
+
+
+# --- conversion --------------------------------------------------------------------------------
+
+
+def convert(src: Path, recorder: FrameRecorder, report: ReportBuilder, progress: Progress) -> None:
+    """Convert the PX4 ULog ``src`` (see the module)."""
+    try:
+        import pyulog  # noqa: F401
+    except ImportError:
+        raise InputError(
+            f"{src}: ulog: reading PX4 ULog needs the pyulog package",
+            hint="pip install pyulog",
+        ) from None
+    structure = scan_structure(src)
+    if structure.stopped_at is not None:
+        report.problem(
+            structure.stopped_at,
+            f"{structure.why}; data after this point is lost unless pyulog re-synchronised",
+        )
+    progress.span(0.0, 0.6)
+    topics, last_us = _read_topics(src, structure, report, progress)
+    progress.span(0.6, 1.0)
+    if not topics and not structure.messages:
+        raise InputError(
+            f"{src}: ulog: byte {structure.stopped_at or 0}: no data message could be read"
+            f" ({structure.why or 'the log holds no data'})",
+            hint="check that this is a PX4 ULog (.ulg) file",
+        )
+    for name, count in sorted(structure.messages.items()):
+        if name not in topics:
+            base = name.partition("[")[0]
+            if base in TOPICS and base != name:
+                reason = "only instance 0 is converted"
+            elif base in TOPICS:
+                reason = "could not be read (damaged)"
+            else:
+                reason = "no MAVLink mapping in the importer"
+            report.skip(name, reason, count)
+    converter = _Converter(src, topics, recorder, report, progress)
+    offset_us = converter.offset_us
+    report.source_span(
+        (structure.start_us + offset_us) * 1000,
+        (max(last_us, structure.start_us) + offset_us) * 1000,
+    )
+    converter.run()
+    if not recorder.written:
+        damage = f"; {structure.why}" if structure.why else ""
+        raise InputError(
+            f"{src}: ulog: byte {structure.stopped_at or 0}: none of the topics converted "
+            f"({', '.join(TOPICS)}) could be read{damage}",
+            hint="check that this is a PX4 ULog (.ulg) file",
+        )
+
+
+def _read_topics(
+    src: Path, structure: Structure, report: ReportBuilder, progress: Progress
+) -> tuple[dict[str, _Topic], int]:
+    """The converted topics pyulog could read, and the last timestamp it saw (us)."""
+    wanted = list(TOPICS)
+    try:
+        attempts = [(wanted, *_load(src, wanted, progress))]
+    except Exception as exc:  # pyulog raises anything its parsing hits on a damaged file
+        report.problem(
+            None,
+            f"pyulog could not read the topics together ({type(exc).__name__}: "
+            f"{str(exc)[:80]}); read one by one",
+        )
+        attempts = []
+        for topic in wanted:
+            try:
+                attempts.append(([topic], *_load(src, [topic], progress)))
+            except Exception as exc2:
+                report.problem(None, f"{topic}: pyulog could not read it ({type(exc2).__name__})")
+    topics: dict[str, _Topic] = {}
+    last_us = 0
+    for n, (_, log, printed) in enumerate(attempts):
+        last_us = max(last_us, int(log.last_timestamp))
+        for line in dict.fromkeys(printed.splitlines()):
+            if line.strip():
+                report.problem(None, f"pyulog: {line.strip()[:160]}")
+        if log.file_corruption:
+            report.problem(None, "pyulog found corrupt data and skipped it (it re-synchronises)")
+        for data in log.data_list:
+            if data.multi_id == 0 and data.name in TOPICS and "timestamp" in data.data:
+                topics[data.name] = _Topic(data.name, data.data, report)
+                report.read[data.name] += len(data.data["timestamp"])
+        if n == 0 and log.logged_messages:
+            topics["__text__"] = _text_topic(log, report)
+            report.read["logged text"] += len(log.logged_messages)
+    for missing in (t for t in TOPICS if t not in topics):
+        report.skip(missing, "not in this log", 0)
+    return topics, last_us
+
+
+def _text_topic(log: Any, report: ReportBuilder) -> _Topic:
+    msgs = list(log.logged_messages)
+    data = {
+        "timestamp": [m.timestamp for m in msgs],
+        "level": [m.log_level for m in msgs],
+        "text": [m.message for m in msgs],
+    }
+    return _Topic("logged text", data, report)
+
+
+class _Converter:
+    def __init__(
+        self,
+        src: Path,
+        topics: dict[str, _Topic],
+        recorder: FrameRecorder,
+        report: ReportBuilder,
+        progress: Progress,
+    ) -> None:
+        self.src = src
+        self.topics = topics
+        self.rec = recorder
+        self.report = report
+        self.progress = progress
+        self.offset_us = self._time_base()
+        self.sensors: tuple[int, ...] = (0, 0, 0)
+        self.home_alt_m = self._initial_home_alt()
+        self.handlers = {
+            "esc_status": self._esc_status,
+            "battery_status": self._battery_status,
+            "vehicle_local_position": self._local_position,
+            "vehicle_global_position": self._global_position,
+            "vehicle_gps_position": self._gps_position,
+            "home_position": self._home_position,
+            "wind_estimate": self._wind,
+            "vehicle_status": self._status,
+            "__text__": self._text,
+        }
+        self.early = 0
+
+    # --- time ---
+    def _time_base(self) -> int:
+        """``time_utc_usec - timestamp`` of the first GPS sample with a UTC time that the
+        next such sample confirms (within 1 s: one damaged sample cannot set the time base;
+        the samples differ by the GPS driver's publication jitter, ~20 ms in the real log)."""
+        gps = self.topics.get("vehicle_gps_position")
+        offsets: list[tuple[int, int]] = []
+        if gps is not None and gps.has("time_utc_usec"):
+            for t_us, utc in zip(gps.t_us, gps.col("time_utc_usec"), strict=True):
+                if isinstance(utc, int) and utc > _PLAUSIBLE_UTC_US:
+                    offsets.append((utc - t_us, t_us))
+        chosen = next(
+            (a for a, b in itertools.pairwise(offsets) if abs(a[0] - b[0]) < _CONFIRM_US),
+            offsets[0] if offsets else None,
+        )
+        if chosen is not None:
+            offset, t_us = chosen
+            boot = datetime.fromtimestamp(offset / 1e6, UTC).isoformat(timespec="seconds")
+            self.report.time_base = (
+                "GPS UTC: vehicle_gps_position.time_utc_usec - timestamp of the sample at boot "
+                f"time {t_us / 1e6:.3f} s; offset {offset} us (boot at {boot})"
+            )
+            return offset
+        self.report.time_base = "fallback: Unix 0 + time since boot (no GPS UTC time in the log)"
+        self.report.warn(
+            "no GPS UTC time in the log (vehicle_gps_position.time_utc_usec): log times are "
+            "the time since boot counted from 1970-01-01T00:00:00Z, not the real date"
+        )
+        return 0
+
+    def unix_ns(self, t_us: int) -> int | None:
+        t = (t_us + self.offset_us) * 1000
+        if not 0 <= t <= _MAX_LOG_TIME_NS:
+            self.early += 1
+            return None
+        return t
+
+    def _initial_home_alt(self) -> float:
+        home = self.topics.get("home_position")
+        if home is not None and len(home):
+            return float(home.col("alt")[0])
+        lpos = self.topics.get("vehicle_local_position")
+        if lpos is not None and lpos.has("ref_alt") and len(lpos):
+            return float(lpos.col("ref_alt")[0])
+        return NAN
+
+    # --- the merged stream ---
+    def run(self) -> None:
+        total = sum(len(t) for t in self.topics.values()) or 1
+        streams = [
+            _rows(k, topic)
+            for k, (name, topic) in enumerate(self.topics.items())
+            if name in self.handlers
+        ]
+        names = list(self.topics)
+        mission_done = "position_setpoint_triplet" not in self.topics
+        for n, (t_us, k, i) in enumerate(heapq.merge(*streams)):
+            t_ns = self.unix_ns(t_us)
+            if t_ns is None:
+                continue
+            if not mission_done:
+                self._mission(t_us, t_ns)
+                mission_done = True
+            self.handlers[names[k]](self.topics[names[k]], i, t_us, t_ns)
+            self.report.saw_time(t_ns)
+            if n % 64 == 0:
+                self.progress(n / total)
+        if self.early:
+            self.report.skip(
+                "(all topics)", "time outside the Unix-ns range with this time base", self.early
+            )
+        for topic in self.topics.values():
+            if topic.damaged:
+                self.report.skip(
+                    topic.name,
+                    "timestamp a spike away from its neighbours' (damaged)",
+                    len(topic.damaged),
+                )
+        if "position_setpoint_triplet" in self.topics:
+            sp = self.topics["position_setpoint_triplet"]
+            self.report.skip(
+                "position_setpoint_triplet", "used to reconstruct the mission", len(sp)
+            )
+
+    def emit(self, name: str, t_ns: int, **fields: Any) -> None:
+        self.rec.emit(name, t_ns, **fields)
+
+    # --- topics ---
+    def _esc_status(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
+        count = clamp_int(tp.col("esc_count")[i], 0, _MAX_ESCS, unknown=0)
+        if count == 0:
+            self.report.skip("esc_status", "esc_count is 0: no ESC in the message")
+            return
+        for first in range(0, count, 4):  # one message per four ESCs, index = the first
+            escs = [
+                k if k < count and tp.has(f"esc[{k}].esc_rpm") else None
+                for k in range(first, first + 4)
+            ]
+
+            def per_esc(
+                name: str, convert: Any, absent: Any, escs: list[int | None] = escs
+            ) -> list[Any]:
+                return [
+                    absent if k is None else convert(tp.col(f"esc[{k}].{name}")[i]) for k in escs
+                ]
+
+            self.emit(
+                "ESC_STATUS",
+                t_ns,
+                index=first,
+                time_usec=t_us,
+                rpm=per_esc("esc_rpm", lambda v: clamp_int(v, *INT32, unknown=0), 0),
+                voltage=per_esc("esc_voltage", float, 0.0),
+                current=per_esc("esc_current", float, 0.0),
+            )
+            self.emit(
+                "ESC_INFO",
+                t_ns,
+                index=first,
+                time_usec=t_us,
+                counter=clamp_int(tp.col("counter")[i], 0, UINT16_MAX, unknown=0),
+                count=count,
+                connection_type=clamp_int(tp.col("esc_connectiontype")[i], 0, 255, unknown=0),
+                info=sum(1 << j for j, k in enumerate(escs) if k is not None),
+                failure_flags=[0, 0, 0, 0],
+                error_count=per_esc(
+                    "esc_errorcount", lambda v: clamp_int(v, 0, 2**32 - 1, unknown=0), 0
+                ),
+                temperature=per_esc("esc_temperature", _esc_temperature_cdegc, INT16_MAX),
+            )
+
+    def _battery_status(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
+        volts = float(tp.col("voltage_v")[i])
+        amps = float(tp.col("current_a")[i])
+        remaining = float(tp.col("remaining")[i])
+        pct = clamp_int(remaining * 100.0, 0, 100, unknown=-1) if not remaining < 0 else -1
+        current_ca = (
+            clamp_int(amps * 100.0, -INT16_MAX, INT16_MAX, unknown=-1) if not amps < 0 else -1
+        )
+        warning = clamp_int(tp.col("warning")[i], 0, 255, unknown=255) if tp.has("warning") else 255
+        temp_c = float(tp.col("temperature")[i]) if tp.has("temperature") else NAN
+        minutes = float(tp.col("run_time_to_empty")[i]) if tp.has("run_time_to_empty") else 0.0
+        self.emit(
+            "BATTERY_STATUS",
+            t_ns,
+            id=0,
+            battery_function=mav_enum("MAV_BATTERY_FUNCTION_ALL"),
+            type=mav_enum("MAV_BATTERY_TYPE_LIPO"),
+            temperature=INT16_MAX
+            if not temp_c or math.isnan(temp_c)
+            else clamp_int(temp_c * 100, -INT16_MAX, INT16_MAX - 1),
+            voltages=battery_cells_mv(volts),
+            current_battery=current_ca,
+            current_consumed=clamp_int(tp.col("discharged_mah")[i], *INT32, unknown=-1),
+            energy_consumed=-1,
+            battery_remaining=pct,
+            time_remaining=clamp_int(minutes * 60.0, 0, 2**31 - 1, unknown=0),
+            charge_state=warning + 1 if warning <= 4 else 0,
+        )
+        present, enabled, health = self.sensors
+        self.emit(
+            "SYS_STATUS",
+            t_ns,
+            onboard_control_sensors_present=present,
+            onboard_control_sensors_enabled=enabled,
+            onboard_control_sensors_health=health,
+            load=0,
+            voltage_battery=clamp_int(volts * 1000.0, 0, UINT16_MAX - 1, unknown=UINT16_MAX),
+            current_battery=current_ca,
+            battery_remaining=pct,
+            drop_rate_comm=0,
+            errors_comm=0,
+            errors_count1=0,
+            errors_count2=0,
+            errors_count3=0,
+            errors_count4=0,
+        )
+
+    def _local_position(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
+        self.emit(
+            "LOCAL_POSITION_NED",
+            t_ns,
+            time_boot_ms=(t_us // 1000) & 0xFFFFFFFF,
+            x=tp.col("x")[i],
+            y=tp.col("y")[i],
+            z=tp.col("z")[i],
+            vx=tp.col("vx")[i],
+            vy=tp.col("vy")[i],
+            vz=tp.col("vz")[i],
+        )
+        if "home_position" not in self.topics and tp.has("ref_alt"):
+            self.home_alt_m = float(tp.col("ref_alt")[i])
+
+    def _global_position(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
+        alt = float(tp.col("alt")[i])
+        self._emit_global(
+            t_us,
+            t_ns,
+            deg_e7(tp.col("lat")[i]),
+            deg_e7(tp.col("lon")[i]),
+            alt,
+            (tp.col("vel_n")[i], tp.col("vel_e")[i], tp.col("vel_d")[i]),
+            float(tp.col("yaw")[i]),
+        )
+
+    def _emit_global(
+        self,
+        t_us: int,
+        t_ns: int,
+        lat_e7: int,
+        lon_e7: int,
+        alt_m: float,
+        vel_ned: tuple[float, float, float],
+        yaw_rad: float,
+    ) -> None:
+        rel = alt_m - self.home_alt_m
+        self.emit(
+            "GLOBAL_POSITION_INT",
+            t_ns,
+            time_boot_ms=(t_us // 1000) & 0xFFFFFFFF,
+            lat=lat_e7,
+            lon=lon_e7,
+            alt=clamp_int(alt_m * 1000.0, *INT32, unknown=0),
+            relative_alt=clamp_int(rel * 1000.0, *INT32, unknown=0),
+            vx=clamp_int(vel_ned[0] * 100.0, -INT16_MAX, INT16_MAX, unknown=0),
+            vy=clamp_int(vel_ned[1] * 100.0, -INT16_MAX, INT16_MAX, unknown=0),
+            vz=clamp_int(vel_ned[2] * 100.0, -INT16_MAX, INT16_MAX, unknown=0),
+            hdg=heading_cdeg(math.degrees(yaw_rad)),
+        )
+
+    def _gps_position(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
+        lat = clamp_int(tp.col("lat")[i], *INT32, unknown=0)
+        lon = clamp_int(tp.col("lon")[i], *INT32, unknown=0)
+        alt_mm = clamp_int(tp.col("alt")[i], *INT32, unknown=0)
+        self.emit(
+            "GPS_RAW_INT",
+            t_ns,
+            time_usec=t_us,
+            fix_type=clamp_int(tp.col("fix_type")[i], 0, 8, unknown=0),
+            lat=lat,
+            lon=lon,
+            alt=alt_mm,
+            eph=clamp_int(tp.col("hdop")[i] * 100.0, 0, UINT16_MAX - 1, unknown=UINT16_MAX),
+            epv=clamp_int(tp.col("vdop")[i] * 100.0, 0, UINT16_MAX - 1, unknown=UINT16_MAX),
+            vel=clamp_int(tp.col("vel_m_s")[i] * 100.0, 0, UINT16_MAX - 1, unknown=UINT16_MAX),
+            cog=heading_cdeg(math.degrees(tp.col("cog_rad")[i])),
+            satellites_visible=clamp_int(tp.col("satellites_used")[i], 0, 254, unknown=255),
+            alt_ellipsoid=clamp_int(tp.col("alt_ellipsoid")[i], *INT32, unknown=0),
+            h_acc=clamp_int(tp.col("eph")[i] * 1000.0, 0, 2**32 - 1, unknown=0),
+            v_acc=clamp_int(tp.col("epv")[i] * 1000.0, 0, 2**32 - 1, unknown=0),
+        )
+        utc = tp.col("time_utc_usec")[i]
+        if isinstance(utc, int) and utc > _PLAUSIBLE_UTC_US:
+            self.emit(
+                "SYSTEM_TIME", t_ns, time_unix_usec=utc, time_boot_ms=(t_us // 1000) & 0xFFFFFFFF
+            )
+        if "vehicle_global_position" not in self.topics:
+            vel = (tp.col("vel_n_m_s")[i], tp.col("vel_e_m_s")[i], tp.col("vel_d_m_s")[i])
+            self._emit_global(t_us, t_ns, lat, lon, alt_mm / 1000.0, vel, NAN)
+
+    def _home_position(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
+        alt, yaw = float(tp.col("alt")[i]), float(tp.col("yaw")[i])
+        self.home_alt_m = alt
+        half = 0.0 if math.isnan(yaw) else yaw / 2.0
+        self.emit(
+            "HOME_POSITION",
+            t_ns,
+            latitude=deg_e7(tp.col("lat")[i]),
+            longitude=deg_e7(tp.col("lon")[i]),
+            altitude=clamp_int(alt * 1000.0, *INT32, unknown=0),
+            x=tp.col("x")[i],
+            y=tp.col("y")[i],
+            z=tp.col("z")[i],
+            q=[math.cos(half), 0.0, 0.0, math.sin(half)],
+            approach_x=0.0,
+            approach_y=0.0,
+            approach_z=0.0,
+            time_usec=t_us,
+        )
+
+    def _wind(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
+        var = float(tp.col("variance_north")[i]) + float(tp.col("variance_east")[i])
+        self.emit(
+            "WIND_COV",
+            t_ns,
+            time_usec=t_us,
+            wind_x=tp.col("windspeed_north")[i],
+            wind_y=tp.col("windspeed_east")[i],
+            wind_z=NAN,
+            var_horiz=var,
+            var_vert=NAN,
+            wind_alt=NAN,
+            horiz_accuracy=0.0,
+            vert_accuracy=0.0,
+        )
+
+    def _status(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
+        self.sensors = tuple(
+            clamp_int(tp.col(f"onboard_control_sensors_{k}")[i], 0, 2**32 - 1, unknown=0)
+            for k in ("present", "enabled", "health")
+        )
+        nav_state = clamp_int(tp.col("nav_state")[i], 0, 255, unknown=255)
+        main, sub = _NAV_STATE_MODE.get(nav_state, (0, 0))
+        if main == 0:
+            self.report.skip(
+                "vehicle_status", f"nav_state {nav_state} has no PX4 custom mode: sent as 0"
+            )
+        armed = clamp_int(tp.col("arming_state")[i], 0, 255, unknown=0) == _ARMING_STATE_ARMED
+        base = mav_enum("MAV_MODE_FLAG_CUSTOM_MODE_ENABLED")
+        if armed:
+            base |= mav_enum("MAV_MODE_FLAG_SAFETY_ARMED")
+        if main == _MAIN_AUTO:
+            base |= mav_enum("MAV_MODE_FLAG_AUTO_ENABLED")
+        system_type = clamp_int(tp.col("system_type")[i], 0, 255, unknown=0)
+        self.emit(
+            "HEARTBEAT",
+            t_ns,
+            type=system_type or mav_enum("MAV_TYPE_QUADROTOR"),
+            autopilot=mav_enum("MAV_AUTOPILOT_PX4"),
+            base_mode=base,
+            custom_mode=(main << 16) | (sub << 24),
+            system_status=mav_enum("MAV_STATE_ACTIVE" if armed else "MAV_STATE_STANDBY"),
+            mavlink_version=3,
+        )
+
+    def _text(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
+        text = str(tp.col("text")[i])
+        if len(text.encode()) > 50:
+            self.report.skip("logged text", "longer than STATUSTEXT's 50 bytes: cut")
+        self.emit(
+            "STATUSTEXT",
+            t_ns,
+            severity=clamp_int(tp.col("level")[i], 0, 7, unknown=6) & 7,
+            text=text.encode()[:50].decode("utf-8", "ignore"),
+            id=0,
+            chunk_seq=0,
+        )
+
+    # --- mission ---
+    def _mission(self, t_us: int, t_ns: int) -> None:
+        sp = self.topics["position_setpoint_triplet"]
+        home = self._home()
+        items = reconstruct_mission(sp)
+        if not items:
+            self.report.note("position_setpoint_triplet holds no valid setpoint: no mission")
+            return
+        target = (0, 0)  # broadcast: a log has no ground station to address
+        if home is not None:
+            lat, lon, alt, _ = home
+            self.rec.emit_message(
+                item_to_message(
+                    MissionItem(
+                        seq=0,
+                        command=MAV_CMD_NAV_WAYPOINT,
+                        frame=MAV_FRAME_GLOBAL_INT,
+                        x=deg_e7(lat),
+                        y=deg_e7(lon),
+                        z=alt,
+                    ),
+                    *target,
+                ),
+                t_ns,
+            )
+        for item in items:
+            self.rec.emit_message(item_to_message(item, *target), t_ns)
+        self.report.note(
+            f"mission reconstructed from setpoints: PX4 v1.9 logs no mission topic, so the "
+            f"{len(items)} distinct position_setpoint_triplet.current setpoints (of {len(sp)} "
+            f"samples; consecutive setpoints within {_SAME_SETPOINT_M:g} m horizontally are one, "
+            f"the last kept) became MISSION_ITEM_INT seq 1..{len(items)}, frame GLOBAL_INT "
+            "(altitude AMSL)"
+            + (f"; seq 0 is home from {home[3]}" if home else "; no home known: no seq 0")
+        )
+        if home is not None and home[3] != "home_position":
+            self.report.warn(
+                f"the log has no home_position: the home (HOME_POSITION, mission seq 0) is {home[3]}, "
+                "the EKF origin, not necessarily where the vehicle armed"
+            )
+        if home is not None and "home_position" not in self.topics:
+            lat, lon, alt, _ = home
+            self.emit(
+                "HOME_POSITION",
+                t_ns,
+                latitude=deg_e7(lat),
+                longitude=deg_e7(lon),
+                altitude=clamp_int(alt * 1000.0, *INT32, unknown=0),
+                x=0.0,
+                y=0.0,
+                z=0.0,
+                q=[1.0, 0.0, 0.0, 0.0],
+                approach_x=0.0,
+                approach_y=0.0,
+                approach_z=0.0,
+                time_usec=t_us,
+            )
+
+    def _home(self) -> tuple[float, float, float, str] | None:
+        home = self.topics.get("home_position")
+        if home is not None and len(home):
+            return (
+                float(home.col("lat")[0]),
+                float(home.col("lon")[0]),
+                float(home.col("alt")[0]),
+                "home_position",
+            )
+        lpos = self.topics.get("vehicle_local_position")
+        if lpos is not None and lpos.has("ref_lat"):
+            for k in range(len(lpos)):
+                lat, lon = float(lpos.col("ref_lat")[k]), float(lpos.col("ref_lon")[k])
+                if math.isfinite(lat) and math.isfinite(lon) and (lat, lon) != (0.0, 0.0):
+                    return (
+                        lat,
+                        lon,
+                        float(lpos.col("ref_alt")[k]),
+                        "vehicle_local_position.ref_lat/ref_lon/ref_alt",
+                    )
+        return None
+
+
+def reconstruct_mission(sp: _Topic) -> list[MissionItem]:
+    """MISSION_ITEM_INT items (seq from 1) of the distinct ``current`` setpoints of
+    ``position_setpoint_triplet``: valid ones, consecutive ones within 1 m horizontally
+    merged (the last kept: its altitude and type win, e.g. a landing after the return)."""
+    groups: list[int] = []
+    prev: tuple[float, float] | None = None
+    for i in range(len(sp)):
+        if not sp.col("current.valid")[i]:
+            continue
+        lat, lon = float(sp.col("current.lat")[i]), float(sp.col("current.lon")[i])
+        if not (math.isfinite(lat) and math.isfinite(lon) and -90 < lat < 90):
+            continue
+        if prev is not None and _distance_m(prev, (lat, lon)) < _SAME_SETPOINT_M:
+            groups[-1] = i
+        else:
+            groups.append(i)
+        prev = (lat, lon)
+    items = []
+    for seq, i in enumerate(groups, start=1):
+        yaw = float(sp.col("current.yaw")[i])
+        setpoint_type = clamp_int(sp.col("current.type")[i], 0, 255, unknown=0)
+        items.append(
+            MissionItem(
+                seq=seq,
+                command=_SETPOINT_COMMAND.get(setpoint_type, MAV_CMD_NAV_WAYPOINT),
+                frame=MAV_FRAME_GLOBAL_INT,
+                param2=float(sp.col("current.acceptance_radius")[i]),
+                param4=math.degrees(yaw) if math.isfinite(yaw) else NAN,
+                x=deg_e7(sp.col("current.lat")[i]),
+                y=deg_e7(sp.col("current.lon")[i]),
+                z=float(sp.col("current.alt")[i]),
+            )
+        )
+    return items
+
+
+def _distance_m(a: tuple[float, float], b: tuple[float, float]) -> float:
+    try:
+        east, north, _ = GeoOrigin(a[0], a[1]).to_local(b[0], b[1], 0.0)
+    except InputError:
+        return math.inf
+    return math.hypot(east, north)
+
+
+def _rows(k: int, topic: _Topic) -> Iterator[tuple[int, int, int]]:
+    for i, t in enumerate(topic.t_us):
+        if i not in topic.damaged:
+            yield t, k, i
+
+
+def _time_outliers(t_us: list[int]) -> frozenset[int]:
+    """Rows whose timestamp is a spike (a damaged timestamp; a topic's rows are in time
+    order): inside the topic, more than ``_OUTLIER_US`` from both neighbours, which are
+    themselves close; at either end, more than an hour from its one neighbour."""
+    far, n = _OUTLIER_US, len(t_us)
+    bad = set()
+    for i in range(1, n - 1):
+        before, here, after = t_us[i - 1], t_us[i], t_us[i + 1]
+        if abs(here - before) > far and abs(after - here) > far and abs(after - before) <= far:
+            bad.add(i)
+    if n > 1 and abs(t_us[1] - t_us[0]) > _EDGE_OUTLIER_US:
+        bad.add(0)
+    if n > 1 and abs(t_us[-1] - t_us[-2]) > _EDGE_OUTLIER_US:
+        bad.add(n - 1)
+    return frozenset(bad)
+
+
+def _esc_temperature_cdegc(value: float) -> int:
+    """ESC_INFO temperature, cdegC; PX4 v1.9 UAVCAN ESCs report kelvin (values >= 200 are
+    taken as K, smaller ones as degC); 0 or NaN (no sensor) -> INT16_MAX."""
+    t = float(value)
+    if not t or math.isnan(t):
+        return INT16_MAX
+    celsius = t - 273.15 if t >= 200.0 else t
+    return clamp_int(celsius * 100.0, -INT16_MAX, INT16_MAX - 1)
