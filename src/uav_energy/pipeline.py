@@ -84,6 +84,7 @@ def replay_log(
     progress: Callable[[float], None] | None = None,
     on_prediction: Callable[[EnergyMonitor, Prediction], None] | None = None,
     monitor: EnergyMonitor | None = None,
+    stop: Any = None,
 ) -> RunSummary:
     mcap_path, imported = open_log(path)
     mon = monitor or EnergyMonitor(config)
@@ -97,11 +98,18 @@ def replay_log(
     t1 = src.summary.end_log_time_ns or t0
     span = max(t1 - t0, 1)
     summary.log_duration_s = span / 1e9
-    horizon = summary.truth_empty_time_s if summary.truth_empty_time_s is not None else summary.log_duration_s
+    horizon = (
+        summary.truth_empty_time_s
+        if summary.truth_empty_time_s is not None
+        else summary.log_duration_s
+    )
     tracker = _CheckpointTracker(horizon, summary.truth_empty_time_s)
     next_progress = 0.0
     try:
         for item in src:
+            if stop is not None and stop.is_set():
+                summary.problem = "interrupted: replayed up to the signal"
+                break
             summary.frames += 1
             if exporter is not None:
                 exporter.write_input(item.frame, item.msg, item.time_ns)

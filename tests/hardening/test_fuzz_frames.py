@@ -25,15 +25,22 @@ def base_frames() -> list[bytes]:
     mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
     msgs = [
         mavlink.MAVLink_heartbeat_message(2, 3, 0, 3, 4, 3),
-        mavlink.MAVLink_esc_telemetry_1_to_4_message([0] * 4, [1200] * 4, [2400] * 4, [1] * 4, [9131] * 4, [1] * 4),
-        mavlink.MAVLink_battery_status_message(0, 0, 0, 32767, [4100] * 3 + [65535] * 7, 10000, 100, 10, 90, 0, 0,
-                                               [0] * 4, 0, 0),
-        mavlink.MAVLink_global_position_int_message(1000, 453876000, -756960000, 100000, 50000, 100, 0, 0, 0),
+        mavlink.MAVLink_esc_telemetry_1_to_4_message(
+            [0] * 4, [1200] * 4, [2400] * 4, [1] * 4, [9131] * 4, [1] * 4
+        ),
+        mavlink.MAVLink_battery_status_message(
+            0, 0, 0, 32767, [4100] * 3 + [65535] * 7, 10000, 100, 10, 90, 0, 0, [0] * 4, 0, 0
+        ),
+        mavlink.MAVLink_global_position_int_message(
+            1000, 453876000, -756960000, 100000, 50000, 100, 0, 0, 0
+        ),
         mavlink.MAVLink_local_position_ned_message(1000, 1.0, 2.0, -50.0, 0.0, 0.0, 0.0),
         mavlink.MAVLink_esc_status_message(0, 1, [9131] * 4, [22.0] * 4, [20.0] * 4),
     ]
     frames = [m.pack(mav) for m in msgs]
-    frames += [m.pack(mav, force_mavlink1=True) for m in msgs if m.get_msgId() < 256]  # v1 ids are 8-bit
+    frames += [
+        m.pack(mav, force_mavlink1=True) for m in msgs if m.get_msgId() < 256
+    ]  # v1 ids are 8-bit
     return frames
 
 
@@ -116,4 +123,6 @@ def test_mutated_frames_through_the_live_udp_path(count):
     # every datagram became at least one accepted frame or one counted rejection
     assert st.frames_in + st.bad_data >= sent
     if mon.latest is not None:
-        assert all(not (isinstance(v, float) and math.isnan(v)) for v in mon.latest.export_dict().values())
+        assert all(
+            not (isinstance(v, float) and math.isnan(v)) for v in mon.latest.export_dict().values()
+        )

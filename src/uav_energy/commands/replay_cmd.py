@@ -8,7 +8,7 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
-from uav_energy.commands.common import Progress, terminate_as_exit
+from uav_energy.commands.common import Progress, install_stop_handlers
 from uav_energy.commands.monitor_args import add_monitor_args, monitor_config
 
 
@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.pipeline import open_log, replay_log
     from uav_energy.sinks.export import PredictionExporter
 
-    terminate_as_exit()
+    stop = install_stop_handlers()
     mcap_path, _ = open_log(args.log)
     with LogReader(mcap_path) as r:
         mission_name = r.summary().metadata.get("mission")
@@ -123,6 +123,7 @@ def run(args: argparse.Namespace) -> int:
             end_s=args.end,
             exporter=exporter,
             progress=show,
+            stop=stop,
         )
     finally:
         progress.done()
@@ -133,6 +134,9 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(asdict(summary), indent=2, default=str))
     else:
         print_summary(summary)
+    if summary.problem and summary.problem.startswith("interrupted"):
+        print(f"uav-energy: {summary.problem}", file=sys.stderr)
+        return 130
     if summary.problem:
         print(f"uav-energy: error: {summary.problem}", file=sys.stderr)
         return 2

@@ -1,0 +1,89 @@
+"""A lossy live link: 20% loss, duplicates, reordering and a 10 s dropout. The monitor marks
+the data stale during the dropout, recovers by itself, and its predictions afterwards stay
+within 2% of a loss-free run of the same flight."""
+
+from __future__ import annotations
+
+import socket
+import threading
+
+import pytest
+
+from uav_energy.estimator.config import MonitorConfig
+from uav_energy.estimator.monitor import EnergyMonitor
+from uav_energy.missions import load_mission
+from uav_energy.model.params import PHANTOM2_E300
+from uav_energy.pipeline import run_live
+from uav_energy.sim.faults import FaultConfig
+from uav_energy.sim.flight import SimOptions
+from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
+from uav_energy.sources.live import LiveSource
+
+SPEED = 20.0
+FLIGHT_S = 200.0
+
+
+def _port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def fly(faults: FaultConfig):
+    port = _port()
+    source = LiveSource(f"udpin:127.0.0.1:{port}", request_mission=False)
+    monitor = EnergyMonitor(MonitorConfig(mission=load_mission("survey")))
+    sim = SyntheticVehicle(
+        PHANTOM2_E300,
+        load_mission("survey"),
+        SimOptions(),
+        VehicleConfig(
+            connect=f"udpout:127.0.0.1:{port}", speed=SPEED, duration_s=FLIGHT_S, faults=faults
+        ),
+    )
+    preds = []
+    done = threading.Event()
+
+    def vehicle() -> None:
+        sim.run()
+        done.set()
+
+    t = threading.Thread(target=vehicle, daemon=True)
+    t.start()
+    run_live(source, monitor, stop=done, on_prediction=lambda m, p: preds.append(p))
+    t.join(10)
+    source.close()
+    sim.link.close()
+    return preds, sim
+
+
+def at(preds, elapsed):
+    return min(preds, key=lambda p: abs(p.elapsed_s - elapsed))
+
+
+@pytest.fixture(scope="module")
+def runs():
+    clean, _ = fly(FaultConfig())
+    lossy, sim = fly(
+        FaultConfig(
+            loss=0.2, duplicate=0.05, reorder=0.05, dropout_start_s=60.0, dropout_s=10.0, seed=3
+        )
+    )
+    return clean, lossy, sim
+
+
+def test_the_dropout_is_marked_stale_and_the_monitor_recovers(runs):
+    _, lossy, sim = runs
+    assert sim.faults.stats.dropped > 0 and sim.faults.stats.dropout_dropped > 0
+    during = [p for p in lossy if 62.0 <= p.elapsed_s <= 69.0]
+    assert during and all("rotors" in p.stale for p in during)
+    after = [p for p in lossy if p.elapsed_s >= 75.0]
+    assert after and all("rotors" not in p.stale for p in after[-20:])
+
+
+def test_predictions_after_recovery_stay_within_2_percent_of_a_loss_free_run(runs):
+    clean, lossy, _ = runs
+    for t in (90.0, 130.0, 180.0):
+        a, b = at(clean, t), at(lossy, t)
+        assert abs(a.elapsed_s - b.elapsed_s) < 1.0
+        assert b.predicted_flight_end_s == pytest.approx(a.predicted_flight_end_s, rel=0.02)

@@ -1,0 +1,75 @@
+"""SIGINT/SIGTERM during an export finish the MCAP (valid, with its summary); after SIGKILL
+everything up to the last flushed chunk is recoverable (docs/log_format.md)."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from uav_energy.errors import LogFormatError
+from uav_energy.logfile.reader import LogReader
+
+ROOT = Path(__file__).resolve().parents[2]
+SURVEY = ROOT / "replay_logs" / "survey_drain.mcap"
+
+
+def _start(out: Path) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "uav_energy",
+            "replay",
+            str(SURVEY),
+            "--headless",
+            "--speed",
+            "20",
+            "--export",
+            str(out),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def _wait_for_data(out: Path, proc: subprocess.Popen[str]) -> None:
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and (not out.exists() or out.stat().st_size < 20_000):
+        assert proc.poll() is None, proc.stderr.read() if proc.stderr else ""
+        time.sleep(0.1)
+    time.sleep(1.5)  # > the 1 s flush interval
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_during_export_leaves_a_finished_valid_file(tmp_path, sig):
+    out = tmp_path / "export.mcap"
+    proc = _start(out)
+    _wait_for_data(out, proc)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    with LogReader(out) as r:
+        s = r.summary()
+        n = sum(1 for _ in r.records())
+    assert s.has_summary and s.problem is None
+    assert n == s.message_count > 100
+
+
+def test_after_sigkill_the_flushed_part_of_the_export_is_recoverable(tmp_path):
+    out = tmp_path / "export.mcap"
+    proc = _start(out)
+    _wait_for_data(out, proc)
+    proc.kill()
+    proc.communicate(timeout=30)
+    got = 0
+    with LogReader(out) as r, pytest.raises(LogFormatError) as err:
+        for _ in r.records():
+            got += 1
+    assert got > 100 and str(out) in str(err.value)
