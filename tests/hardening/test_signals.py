@@ -73,3 +73,35 @@ def test_after_sigkill_the_flushed_part_of_the_export_is_recoverable(tmp_path):
         for _ in r.records():
             got += 1
     assert got > 100 and str(out) in str(err.value)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_stops_the_simulator_with_its_recording_finished(tmp_path, sig):
+    rec = tmp_path / "sim.mcap"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "uav_energy",
+            "sim",
+            "--connect",
+            "udpout:127.0.0.1:9",
+            "--speed",
+            "5",
+            "--record",
+            str(rec),
+            "--quiet",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(3.0)
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0, err
+    assert "recorded" in out
+    with LogReader(rec) as r:
+        s = r.summary()
+    assert s.has_summary and s.problem is None
+    assert any(t.topic == "/truth/summary" for t in s.topics)

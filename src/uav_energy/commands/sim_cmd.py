@@ -9,7 +9,12 @@ from contextlib import nullcontext
 from dataclasses import asdict
 from pathlib import Path
 
-from uav_energy.commands.common import Progress, add_profile_arg, terminate_as_exit, vehicle_from
+from uav_energy.commands.common import (
+    Progress,
+    add_profile_arg,
+    install_stop_handlers,
+    vehicle_from,
+)
 from uav_energy.errors import InputError
 
 
@@ -113,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.sim.flight import SimOptions
     from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
 
-    terminate_as_exit()
+    stop = install_stop_handlers()
     vehicle = vehicle_from(args)
     mission = load_mission(args.mission)
     try:
@@ -177,7 +182,7 @@ def run(args: argparse.Namespace) -> int:
         with writer_cm as writer:
             sim.writer = writer
             try:
-                summary = sim.run(progress=show)
+                summary = sim.run(stop=stop, progress=show)
             except KeyboardInterrupt:
                 summary = sim._summary(0.0)
             sim.write_truth_summary(summary)

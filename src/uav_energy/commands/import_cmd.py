@@ -1,0 +1,52 @@
+"""`uav-energy import FILE -o FILE.mcap`: a .tlog, DataFlash .bin or PX4 .ulg to the project's
+MCAP format (docs/importers.md)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+from uav_energy.commands.common import Progress
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("import", help="convert a .tlog, .bin (DataFlash) or .ulg (PX4) log to MCAP")
+    p.add_argument("log", type=Path)
+    p.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.mcap")
+    p.add_argument("--json", action="store_true", help="print the import report as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from uav_energy.errors import InputError
+    from uav_energy.importers import import_log
+
+    if not args.log.exists():
+        raise InputError(f"{args.log}: no such file", hint="give a .tlog, .bin or .ulg log")
+    progress = Progress(enabled=not args.json)
+    try:
+        report = import_log(
+            args.log,
+            args.output,
+            progress=lambda f: progress.update(f"import {100 * f:5.1f}%", 100 * f, plain_every=50),
+        )
+    finally:
+        progress.done()
+    if args.json:
+        print(json.dumps(asdict(report), indent=2, default=str))
+        return 0
+    total = sum(report.written.values())
+    span = ((report.end_unix_ns or 0) - (report.start_unix_ns or 0)) / 1e9
+    print(
+        f"imported {report.source} ({report.format}) -> {report.output}: {total} messages over {span:.1f} s "
+        f"(time base: {report.time_base})"
+    )
+    for kind, n in sorted(report.written.items()):
+        print(f"  {kind:<24} {n}")
+    for w in report.warnings:
+        print(f"  warning: {w}")
+    for p in report.problems:
+        print(f"  problem at byte {p.offset}: {p.reason}")
+    return 0
