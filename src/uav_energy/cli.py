@@ -50,11 +50,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--profile", metavar="FILE.toml", help="vehicle profile overriding Table I")
     p.set_defaults(func=cmd_paper)
 
-    from uav_energy.commands import live_cmd, replay_cmd, sim_cmd
+    from uav_energy.commands import import_cmd, live_cmd, replay_cmd, sim_cmd
 
     sim_cmd.add_parser(sub)
     replay_cmd.add_parser(sub)
     live_cmd.add_parser(sub)
+    import_cmd.add_parser(sub)
     return parser
 
 
