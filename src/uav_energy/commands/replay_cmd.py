@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.sinks.export import PredictionExporter
 
     stop = install_stop_handlers()
-    mcap_path, _ = open_log(args.log)
+    mcap_path, imported_from = open_log(args.log)
     with LogReader(mcap_path) as r:
         mission_name = r.summary().metadata.get("mission")
     config = monitor_config(args, mission_name)
@@ -130,6 +130,7 @@ def run(args: argparse.Namespace) -> int:
         if exporter is not None:
             exporter.finish()
     summary.source = str(args.log)
+    summary.imported_from = imported_from
     if args.json:
         print(json.dumps(asdict(summary), indent=2, default=str))
     else:
