@@ -261,7 +261,6 @@ class EnergyMonitor:
             )
         )
         self.discharge_a = 0.0 if self.empty else i
-        self.charge_a, self.harvest_w, self.dlc_distance_m = self._dlc()
         if dt > 0:
             self.load.update(self.discharge_a, dt)
 
@@ -316,8 +315,10 @@ class EnergyMonitor:
             self._has_local = True
         elif self._has_local:
             return  # the local frame is the vehicle's own; prefer it to re-projected lat/lon
+        self._integrate_to(s.time_ns)  # the harvest changes with the distance: close the interval
         self.position = pos
         self.last_seen_ns["position"] = s.time_ns
+        self.charge_a, self.harvest_w, self.dlc_distance_m = self._dlc()
         self.route.moved_to(pos, s.velocity_m_s, s.time_ns)
 
     # --- alerts -----------------------------------------------------------------------------
