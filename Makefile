@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/uav-energy paper
+	$(VENV)/bin/uav-energy demo
 
 test: $(STAMP)
 	$(PY) -m pytest -q -m "not slow"

@@ -56,6 +56,9 @@ def build_parser() -> argparse.ArgumentParser:
     replay_cmd.add_parser(sub)
     live_cmd.add_parser(sub)
     import_cmd.add_parser(sub)
+    from uav_energy.commands import demo_cmd
+
+    demo_cmd.add_parser(sub)
     return parser
 
 
