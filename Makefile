@@ -30,6 +30,7 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) tools/bench_model.py
+	$(PY) tools/bench_pipeline.py
 
 replay-logs: $(STAMP)
 	$(PY) tools/make_replay_logs.py
