@@ -23,7 +23,7 @@ from pathlib import Path
 from uav_energy.logfile.writer import LogWriter
 from uav_energy.missions import load_mission
 from uav_energy.model.params import PHANTOM2_E300
-from uav_energy.sim.flight import FlightEngine, SimOptions
+from uav_energy.sim.flight import SimOptions, fly_to_empty
 from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
 
 START_UNIX_S = 1_800_000_000.0  # 2027-01-15T08:00:00Z
@@ -57,12 +57,10 @@ LOGS = (
 
 
 def truth_empty_time_s(spec: LogSpec) -> float:
-    eng = FlightEngine(PHANTOM2_E300, load_mission(spec.mission), spec.options)
-    while eng.empty_time_s is None:
-        eng.advance(60.0)
-        if eng.t > 24 * 3600:
-            raise RuntimeError(f"{spec.name}: the pack never empties")
-    return eng.empty_time_s
+    t = fly_to_empty(PHANTOM2_E300, load_mission(spec.mission), spec.options)
+    if t is None:
+        raise RuntimeError(f"{spec.name}: the pack never empties")
+    return t
 
 
 def make(spec: LogSpec, out_dir: Path) -> tuple[Path, float]:

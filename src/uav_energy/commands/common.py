@@ -28,6 +28,11 @@ def terminate_as_exit() -> None:
     signal.signal(signal.SIGTERM, _raise)
 
 
+def interactive() -> bool:
+    """A terminal on both ends: the dashboard can run (else commands go headless)."""
+    return sys.stdin.isatty() and sys.stdout.isatty()
+
+
 def install_stop_handlers() -> threading.Event:
     """SIGINT/SIGTERM set an event that loops check at a safe point (so writers finish their
     files between records, never in the middle of one); a second signal exits at once."""

@@ -20,7 +20,13 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from uav_energy.commands.common import add_profile_arg, install_stop_handlers, vehicle_from
+from uav_energy.commands.common import (
+    add_profile_arg,
+    install_stop_handlers,
+    interactive,
+    vehicle_from,
+)
+from uav_energy.sim.flight import fly_to_empty
 
 INTERACTIVE_SPEED = 10.0
 HEADLESS_SPEED = 20.0
@@ -86,23 +92,6 @@ class DemoSummary:
     error_pct: float | None
     alerts: list[dict[str, Any]] = field(default_factory=list)
     rejects: dict[str, int] = field(default_factory=dict)
-
-
-def interactive() -> bool:
-    return sys.stdin.isatty() and sys.stdout.isatty()
-
-
-def truth_empty_time_s(vehicle: Any, mission: Any, options: Any) -> float | None:
-    """When the last pack's available charge reaches 0 flying ``mission`` to the end (the
-    flight engine alone, as fast as it computes); None if it never empties."""
-    from uav_energy.sim.flight import FlightEngine
-
-    engine = FlightEngine(vehicle, mission, options)
-    while engine.empty_time_s is None:
-        engine.advance(60.0)
-        if engine.t > TRUTH_LIMIT_S:
-            return None
-    return engine.empty_time_s
 
 
 def run(args: argparse.Namespace) -> int:
@@ -197,7 +186,7 @@ def _headless(
     sim_time = sim.last_sample.time_s
     truth, truth_from = sim.engine.empty_time_s, "the simulator (the pack emptied during the demo)"
     if truth is None:
-        truth = truth_empty_time_s(vehicle, mission, options)
+        truth = fly_to_empty(vehicle, mission, options, TRUTH_LIMIT_S)
         truth_from = "the flight engine flying the same mission to the end"
     p = monitor.latest
     predicted = None if p is None else p.predicted_flight_end_s

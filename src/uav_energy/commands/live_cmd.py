@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from dataclasses import asdict
 
-from uav_energy.commands.common import Progress, install_stop_handlers
+from uav_energy.commands.common import Progress, install_stop_handlers, interactive
 from uav_energy.commands.monitor_args import add_monitor_args, monitor_config
 
 
@@ -48,16 +47,10 @@ def run(args: argparse.Namespace) -> int:
     stop = install_stop_handlers()
     config = monitor_config(args)
     key = signing_key_from(args.signing_key) if args.signing_key else None
-    if not args.headless:
-        try:
-            from uav_energy.dashboard.app import run_live_dashboard
-        except ImportError:
-            print(
-                "uav-energy: the dashboard is not available in this build; running headless",
-                file=sys.stderr,
-            )
-        else:
-            return run_live_dashboard(config, args, key)
+    if not args.headless and interactive():
+        from uav_energy.dashboard.app import run_live_dashboard
+
+        return run_live_dashboard(config, args, key)
     source = LiveSource(
         args.connect,
         decoder=Decoder(pole_pairs=config.pole_pairs),

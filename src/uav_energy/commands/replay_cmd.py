@@ -8,7 +8,7 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
-from uav_energy.commands.common import Progress, install_stop_handlers
+from uav_energy.commands.common import Progress, install_stop_handlers, interactive
 from uav_energy.commands.monitor_args import add_monitor_args, monitor_config
 
 
@@ -88,16 +88,10 @@ def run(args: argparse.Namespace) -> int:
     with LogReader(mcap_path) as r:
         mission_name = r.summary().metadata.get("mission")
     config = monitor_config(args, mission_name)
-    if not args.headless:
-        try:
-            from uav_energy.dashboard.app import run_replay_dashboard
-        except ImportError:
-            print(
-                "uav-energy: the dashboard is not available in this build; running headless",
-                file=sys.stderr,
-            )
-        else:
-            return run_replay_dashboard(mcap_path, config, args)
+    if not args.headless and interactive():
+        from uav_energy.dashboard.app import run_replay_dashboard
+
+        return run_replay_dashboard(mcap_path, config, args)
     progress = Progress(enabled=not args.json)
 
     def show(frac: float) -> None:

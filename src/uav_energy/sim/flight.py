@@ -484,3 +484,19 @@ class FlightEngine:
             consumed_energy_j=self._acc.consumed_energy_j,
             empty_time_s=self.empty_time_s,
         )
+
+
+def fly_to_empty(
+    vehicle: VehicleParams,
+    mission: Mission,
+    options: SimOptions | None = None,
+    limit_s: float = 24 * 3600.0,
+) -> float | None:
+    """The truth: when the last pack's available charge reaches 0 flying ``mission`` to the end
+    (the flight engine alone, as fast as it computes); None if not within ``limit_s``."""
+    engine = FlightEngine(vehicle, mission, options)
+    while engine.empty_time_s is None:
+        engine.advance(60.0)
+        if engine.t > limit_s:
+            return None
+    return engine.empty_time_s
