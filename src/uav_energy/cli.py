@@ -59,6 +59,10 @@ def build_parser() -> argparse.ArgumentParser:
     from uav_energy.commands import demo_cmd
 
     demo_cmd.add_parser(sub)
+    from uav_energy.commands import calibrate_cmd, validate_cmd
+
+    calibrate_cmd.add_parser(sub)
+    validate_cmd.add_parser(sub)
     return parser
 
 

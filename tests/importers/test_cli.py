@@ -9,21 +9,36 @@ from pathlib import Path
 
 import pytest
 
-ULOG = Path(__file__).resolve().parents[2].parent / "shared" / "logs" / "px4_v1.9_uavcan_quad_esc_rpm_auterion.ulg"
-pytestmark = pytest.mark.skipif(not ULOG.exists(), reason="the real logs in ../shared/logs are not here")
+ULOG = (
+    Path(__file__).resolve().parents[2].parent
+    / "shared"
+    / "logs"
+    / "px4_v1.9_uavcan_quad_esc_rpm_auterion.ulg"
+)
+pytestmark = pytest.mark.skipif(
+    not ULOG.exists(), reason="the real logs in ../shared/logs are not here"
+)
 
 
 def test_import_command_writes_the_mcap_and_lists_what_it_converted(tmp_path):
     out = tmp_path / "px4.mcap"
-    r = subprocess.run([sys.executable, "-m", "uav_energy", "import", str(ULOG), "-o", str(out)],
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-m", "uav_energy", "import", str(ULOG), "-o", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     assert "ESC_STATUS" in r.stdout and "BATTERY_STATUS" in r.stdout and out.stat().st_size > 10_000
 
 
 def test_replay_reads_the_ulog_directly_and_reports_the_measured_charge(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "uav_energy", "replay", str(ULOG), "--headless", "--json"],
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-m", "uav_energy", "replay", str(ULOG), "--headless", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)
     assert s["imported_from"] == "ulog" and s["frames"] > 1000

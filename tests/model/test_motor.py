@@ -70,7 +70,7 @@ def test_vectorised_equals_scalar_calls():
     loop = np.array(
         [[float(rotor_current_a(MOTOR, v[i, j], a[i, j])) for j in range(4)] for i in range(50)]
     )
-    np.testing.assert_allclose(vec, loop, rtol=0, atol=0)
+    np.testing.assert_allclose(vec, loop, rtol=1e-14, atol=0)
 
 
 def test_hover_rotor_voltage_exceeds_the_pack_as_the_notes_state():

@@ -85,12 +85,13 @@ class EnergyMonitor:
         self.counters = Counters()
         self.route = RouteTracker(c.mission)
         n = 4
-        self.speeds = np.full(n, np.nan)
-        self.accels = np.zeros(n)
-        self.currents = np.zeros(n)
-        self.voltages = np.zeros(n)
-        self._prev_speeds = np.zeros(n)
-        self.measured_esc_currents = np.full(n, np.nan)
+        # plain lists of floats: four rotors are cheaper in Python than in numpy
+        self.speeds = [math.nan] * n
+        self.accels = [0.0] * n
+        self.currents = [0.0] * n
+        self.voltages = [0.0] * n
+        self._prev_speeds = [0.0] * n
+        self.measured_esc_currents = [math.nan] * n
         self.discharge_a = 0.0
         self.charge_a = 0.0
         self.harvest_w = 0.0
@@ -239,28 +240,30 @@ class EnergyMonitor:
         filtered dv/dt. The inertial part also applies to a rotor that has just stopped
         (it decelerated under drive), so its charge integrates to J dv/kappa_T over any
         stop-start cycle instead of counting only the start."""
-        v = np.nan_to_num(self.speeds, nan=0.0)
         m = self.vehicle.motor
-        spinning = (v > 0) | (self._prev_speeds > 0)
-        inertial = np.where(spinning, rotor_inertial_current_a(m, self.accels), 0.0)
-        self.currents = rotor_current_a(m, v, 0.0) + inertial
-        self.voltages = np.where(spinning, terminal_voltage_v(m, v, self.currents), 0.0)
-        self._prev_speeds = v.copy()
+        for i, speed in enumerate(self.speeds):
+            v = speed if speed > 0.0 else 0.0  # NaN (never seen) counts as stopped
+            spinning = v > 0.0 or self._prev_speeds[i] > 0.0
+            inertial = float(rotor_inertial_current_a(m, self.accels[i])) if spinning else 0.0
+            current = float(rotor_current_a(m, v, 0.0)) + inertial
+            self.currents[i] = current
+            self.voltages[i] = float(terminal_voltage_v(m, v, current)) if spinning else 0.0
+            self._prev_speeds[i] = v
         comm = self.route.comm_power_w(self.config)
         pack_v = self.measured.voltage_v if self.measured is not None else None
         if pack_v is not None and not math.isfinite(pack_v):
             pack_v = None
-        i = float(
+        i_bat = float(
             battery_current_from_rotors_a(
                 self.vehicle,
                 self.currents,
-                self.currents * self.voltages,
+                [c * e for c, e in zip(self.currents, self.voltages, strict=True)],
                 comm,
                 self.config.current_mode,
                 pack_v,
             )
         )
-        self.discharge_a = 0.0 if self.empty else i
+        self.discharge_a = 0.0 if self.empty else i_bat
         if dt > 0:
             self.load.update(self.discharge_a, dt)
 
@@ -380,7 +383,8 @@ class EnergyMonitor:
         n = max(self.load.count, 1)
         if self.rpm_noise.count > 2 and math.isfinite(self.rpm_noise.value):
             sigma_v = math.sqrt(max(self.rpm_noise.value, 0.0) / 2.0)
-            v = float(np.nanmean(self.speeds)) if np.any(np.isfinite(self.speeds)) else 0.0
+            seen = [x for x in self.speeds if math.isfinite(x)]
+            v = sum(seen) / len(seen) if seen else 0.0
             m = self.vehicle.motor
             di_dv = (
                 2 * m.drag_coefficient_n_m_s2_rad2 * v + m.viscous_damping_n_m_s_rad
@@ -628,14 +632,14 @@ class EnergyMonitor:
 
     # --- views for sinks -------------------------------------------------------------------
     def motor_state(self) -> MotorState:
-        v = tuple(float(x) for x in np.nan_to_num(self.speeds, nan=0.0))
+        v = tuple(float(x) if math.isfinite(x) else 0.0 for x in self.speeds)
         return MotorState(
             self.now_ns or 0,
             v,
             tuple(float(x) for x in self.accels),
             tuple(float(x) for x in self.currents),
             tuple(float(x) for x in self.voltages),
-            tuple(float(x) for x in self.currents * self.voltages),
+            tuple(float(c * e) for c, e in zip(self.currents, self.voltages, strict=True)),
             self.hover_speed_rad_s(),
             tuple(float(x) for x in self.measured_esc_currents),
         )

@@ -67,6 +67,14 @@ def battery_current_from_rotors_a(
 ) -> FloatArray:
     """i_dis from per-rotor currents and powers already computed (last axis = rotors)."""
     check_current_mode(mode)
+    if isinstance(rotor_currents_a, list) and isinstance(comm_power_w, float | int):
+        # plain floats (the online per-sample path): the same sums
+        volts_s = (
+            vehicle.battery.nominal_voltage_v if pack_voltage_v is None else float(pack_voltage_v)
+        )  # type: ignore[arg-type]
+        if mode == "paper":
+            return sum(rotor_currents_a) + comm_power_w / vehicle.comm.transceiver_voltage_v  # type: ignore[return-value]
+        return (sum(rotor_powers_w) + comm_power_w) / volts_s  # type: ignore[arg-type,return-value]
     p_u = np.asarray(comm_power_w, dtype=float)
     if mode == "paper":
         motors = np.sum(np.asarray(rotor_currents_a, dtype=float), axis=-1)

@@ -90,6 +90,8 @@ def rotor_current_a(
     motor: MotorParams, speed_rad_s: ArrayLike, accel_rad_s2: ArrayLike = 0.0
 ) -> FloatArray:
     """Phase current of one motor, eq. current; 0 for a stopped rotor (v <= 0)."""
+    if isinstance(speed_rad_s, float | int) and isinstance(accel_rad_s2, float | int):
+        return _rotor_current_scalar(motor, float(speed_rad_s), float(accel_rad_s2))  # type: ignore[return-value]
     v = np.asarray(speed_rad_s, dtype=float)
     a = np.asarray(accel_rad_s2, dtype=float)
     torque = (
@@ -99,6 +101,19 @@ def rotor_current_a(
         + motor.rotor_inertia_kg_m2 * a
     )
     return np.where(_spinning(v), torque / motor.torque_constant_n_m_a, 0.0)
+
+
+def _rotor_current_scalar(motor: MotorParams, v: float, a: float) -> float:
+    """The same eq. current in plain floats (the online per-sample path)."""
+    if not v > 0.0:
+        return 0.0
+    torque = (
+        motor.friction_torque_n_m
+        + motor.drag_coefficient_n_m_s2_rad2 * v * v
+        + motor.viscous_damping_n_m_s_rad * v
+        + motor.rotor_inertia_kg_m2 * a
+    )
+    return torque / motor.torque_constant_n_m_a
 
 
 def rotor_inertial_current_a(motor: MotorParams, accel_rad_s2: ArrayLike) -> FloatArray:
@@ -117,6 +132,8 @@ def terminal_voltage_v(
     motor: MotorParams, speed_rad_s: ArrayLike, current_a: ArrayLike
 ) -> FloatArray:
     """Eq. DCmotor for a given current: e = R i + kappa_E v."""
+    if isinstance(speed_rad_s, float | int) and isinstance(current_a, float | int):
+        return motor.resistance_ohm * current_a + motor.back_emf_constant_v_s_rad * speed_rad_s  # type: ignore[return-value]
     v = np.asarray(speed_rad_s, dtype=float)
     return (
         motor.resistance_ohm * np.asarray(current_a, dtype=float)

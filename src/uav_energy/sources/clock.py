@@ -3,10 +3,10 @@
 Samples must carry *source* time. Over a live link, frames carrying ``time_boot_ms``
 (ATTITUDE, GLOBAL_POSITION_INT, LOCAL_POSITION_NED, SYSTEM_TIME, ...) tie the vehicle's boot
 clock to our wall clock, and SYSTEM_TIME ties boot time to Unix time. Frames without a
-timestamp (ESC telemetry, BATTERY_STATUS) get the vehicle time extrapolated from the last
-timestamped frame at the observed clock rate. A vehicle running faster than real time (the
-simulator at --speed 10) is then monitored on its own time base; a real vehicle at 1x gives
-times within the link latency of the receive time. Times never go backwards.
+timestamp (ESC telemetry, BATTERY_STATUS) get the vehicle time of the last
+timestamped frame (see :meth:`VehicleClock.time_ns`). A vehicle running faster than real
+time (the simulator at --speed 10) is then monitored on its own time base; a real vehicle at
+1x gives times within a stream period of the receive time. Times never go backwards.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from __future__ import annotations
 from typing import Any
 
 NS_PER_MS = 1_000_000
+HOLD_S = 0.25
 
 
 class VehicleClock:

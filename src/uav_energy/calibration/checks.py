@@ -1,0 +1,209 @@
+"""What a log supports, before anything is fitted: refusals for logs that cannot be
+calibrated, and the evidence a fit report states (ESC vs battery current, what the ESC
+voltage is).
+
+A refusal is an :class:`~uav_energy.errors.InputError` (exit code 2) with one line saying
+what is missing and what would do: a fit of noise is never returned.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from uav_energy.calibration.dataset import FlightData
+from uav_energy.errors import InputError
+
+Truth = Literal["esc", "battery"]
+TRUTHS: tuple[Truth, ...] = ("esc", "battery")
+
+MIN_DURATION_S = 10.0
+MIN_SAMPLES = 50
+MIN_SPEED_VARIATION = 0.01
+"""Relative standard deviation of the rotor speed below which nothing can be fitted."""
+DISAGREEMENT = 0.10
+"""ESC and battery currents 'disagree' when their means differ by more than 10%."""
+
+
+def check_truth(truth: str) -> Truth:
+    if truth not in TRUTHS:
+        raise InputError(f"--truth {truth!r}: must be one of {', '.join(TRUTHS)}")
+    return truth  # type: ignore[return-value]
+
+
+def resolve_truth(flights: list[FlightData], requested: str | None) -> Truth:
+    """``requested``, or the default: the ESC currents where every log has them."""
+    if requested is None:
+        return "esc" if all(f.rotors.has_current for f in flights) else "battery"
+    truth = check_truth(requested)
+    for f in flights:
+        if truth == "esc" and not f.rotors.has_current:
+            raise InputError(
+                f"{f.source}: --truth esc, but the log has no ESC current "
+                "(its ESC messages carry rotor speed only)",
+                hint="use --truth battery to fit the battery current",
+            )
+        if truth == "battery" and (f.battery is None or not f.battery.has_current):
+            raise InputError(
+                f"{f.source}: --truth battery, but the log has no battery current",
+                hint="use --truth esc to fit the ESC currents",
+            )
+    return truth
+
+
+def require_calibratable(flight: FlightData, what: str = "calibration") -> None:
+    """Raise a one-line :class:`InputError` when ``flight`` cannot be fitted: no rotor
+    speed, no electrical data, too short, or a constant rotor speed."""
+    src = flight.source
+    r = flight.rotors
+    if not r.has_speed:
+        raise InputError(
+            f"{src}: no rotor speed in this log (no ESC telemetry, ESC_STATUS or RPM data); "
+            f"{what} needs rotor speeds to drive the motor model",
+            hint="log ESC telemetry with rpm (ArduPilot: ESC telemetry or RPM; PX4: esc_status)",
+        )
+    has_battery = flight.battery is not None and flight.battery.has_current
+    if not (r.has_current or has_battery):
+        raise InputError(
+            f"{src}: no electrical data in this log (neither ESC current nor battery current); "
+            f"{what} needs a measured current to fit",
+            hint="log ESC current or BATTERY_STATUS/SYS_STATUS with a current sensor",
+        )
+    spinning = np.isfinite(r.speeds_rad_s) & (r.speeds_rad_s > 0)
+    rows = np.any(spinning, axis=1)
+    span = float(r.time_s[rows][-1] - r.time_s[rows][0]) if rows.any() else 0.0
+    points = int(np.count_nonzero(spinning))
+    if span < MIN_DURATION_S or points < MIN_SAMPLES:
+        raise InputError(
+            f"{src}: too short to calibrate: {span:.1f} s and {points} rotor samples with the "
+            f"rotors spinning (needs >= {MIN_DURATION_S:g} s and >= {MIN_SAMPLES} samples)",
+            hint="give a longer log, or several logs of the same vehicle",
+        )
+    v = r.speeds_rad_s[spinning]
+    variation = float(np.std(v) / np.mean(v))
+    if variation < MIN_SPEED_VARIATION:
+        raise InputError(
+            f"{src}: the rotor speed is constant ({np.mean(v):.1f} rad/s, relative spread "
+            f"{100 * variation:.2f}% < {100 * MIN_SPEED_VARIATION:g}%): there is no variation "
+            "to fit the motor model to",
+            hint="calibrate on a flight with climbs, turns or speed changes",
+        )
+
+
+@dataclass(frozen=True)
+class CurrentAgreement:
+    """ESC current sum against the battery current, at the battery's sample times."""
+
+    samples: int
+    esc_sum_mean_a: float
+    battery_mean_a: float
+    ratio: float
+    """battery / ESC sum (means)."""
+    offset_a: float
+    slope: float
+    """battery = offset + slope x ESC sum (least squares)."""
+    r_squared: float
+
+    @property
+    def disagree(self) -> bool:
+        return not (abs(self.ratio - 1.0) <= DISAGREEMENT)
+
+    def sentence(self, truth: Truth) -> str:
+        if not self.disagree:
+            return (
+                f"ESC and battery currents agree: the ESC currents sum to {self.esc_sum_mean_a:.1f} A "
+                f"on average, the battery reads {self.battery_mean_a:.1f} A (ratio {self.ratio:.2f})"
+            )
+        other = "battery" if truth == "esc" else "esc"
+        used = "the ESC currents" if truth == "esc" else "the battery current"
+        return (
+            f"ESC and battery currents DISAGREE: the ESC currents sum to "
+            f"{self.esc_sum_mean_a:.1f} A on average while the battery reads "
+            f"{self.battery_mean_a:.1f} A at the same times (ratio {self.ratio:.2f}; battery = "
+            f"{self.offset_a:.1f} A + {self.slope:.2f} x ESC sum, R^2 {self.r_squared:.2f}, "
+            f"{self.samples} samples). The fit uses {used} (--truth {truth}); "
+            f"--truth {other} fits the other"
+        )
+
+
+def _esc_sum_at(flight: FlightData, times: np.ndarray) -> np.ndarray:
+    r = flight.rotors
+    total = np.nansum(np.where(np.isfinite(r.currents_a), r.currents_a, 0.0), axis=1)
+    return np.interp(times, r.time_s, total)
+
+
+def current_agreement(flights: list[FlightData]) -> CurrentAgreement | None:
+    """None when the logs do not have both ESC and battery current."""
+    esc: list[np.ndarray] = []
+    bat: list[np.ndarray] = []
+    for f in flights:
+        b = f.battery
+        if b is None or not b.has_current or not f.rotors.has_current or len(f.rotors) < 2:
+            continue
+        t0, t1 = f.rotor_span_s
+        m = np.isfinite(b.current_a) & (b.time_s >= t0) & (b.time_s <= t1)
+        esc.append(_esc_sum_at(f, b.time_s[m]))
+        bat.append(b.current_a[m])
+    if not esc:
+        return None
+    e, i = np.concatenate(esc), np.concatenate(bat)
+    if len(e) < 3:
+        return None
+    design = np.column_stack([np.ones_like(e), e])
+    coef = np.linalg.lstsq(design, i, rcond=None)[0]
+    resid = i - design @ coef
+    sst = float(np.sum((i - i.mean()) ** 2))
+    return CurrentAgreement(
+        samples=len(e),
+        esc_sum_mean_a=float(e.mean()),
+        battery_mean_a=float(i.mean()),
+        ratio=float(i.mean() / e.mean()) if e.mean() != 0 else math.inf,
+        offset_a=float(coef[0]),
+        slope=float(coef[1]),
+        r_squared=1.0 - float(resid @ resid) / sst if sst > 0 else math.nan,
+    )
+
+
+@dataclass(frozen=True)
+class VoltageRole:
+    """What the ESC voltage field is: the motor terminal voltage e (fit e = R i + kE v) or
+    the supply the ESC runs from (the pack: no information on R and kappa_E)."""
+
+    kind: Literal["none", "supply", "terminal"]
+    detail: str
+
+
+def esc_voltage_role(flights: list[FlightData]) -> VoltageRole:
+    volts, speeds, packs = [], [], []
+    for f in flights:
+        r = f.rotors
+        ok = np.isfinite(r.voltages_v) & (r.voltages_v > 0) & (r.speeds_rad_s > 0)
+        volts.append(r.voltages_v[ok])
+        speeds.append(r.speeds_rad_s[ok])
+        if f.battery is not None and f.battery.has_voltage:
+            packs.append(f.battery.voltage_v[np.isfinite(f.battery.voltage_v)])
+    v = np.concatenate(volts) if volts else np.zeros(0)
+    if len(v) < 3:
+        return VoltageRole("none", "the ESCs report no voltage")
+    w = np.concatenate(speeds)
+    spread = float(np.std(v) / np.mean(v))
+    speed_spread = float(np.std(w) / np.mean(w))
+    pack = float(np.median(np.concatenate(packs))) if packs else math.nan
+    med = float(np.median(v))
+    near_pack = math.isfinite(pack) and abs(med - pack) <= 0.1 * pack
+    if near_pack or spread < 0.3 * speed_spread:
+        where = f", the pack reads {pack:.2f} V" if math.isfinite(pack) else ""
+        return VoltageRole(
+            "supply",
+            f"the ESC voltage is the supply voltage, not the motor terminal voltage (median "
+            f"{med:.2f} V{where}; spread {100 * spread:.1f}% against {100 * speed_spread:.1f}% "
+            "for the rotor speed)",
+        )
+    return VoltageRole(
+        "terminal",
+        f"the ESC voltage follows the rotor speed (median {med:.2f} V, spread {100 * spread:.1f}%):"
+        " taken as the motor terminal voltage e",
+    )

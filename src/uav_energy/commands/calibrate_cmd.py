@@ -1,0 +1,101 @@
+"""`uav-energy calibrate LOG [LOG...] -o profile.toml`: fit a vehicle profile to logs."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from uav_energy.commands.common import add_profile_arg, vehicle_from
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser(
+        "calibrate",
+        help="fit the motor and pack model to a real airframe's logs; write a profile",
+        description="Fit the motor model (eqs. current and DCmotor) to the logged rotor speeds "
+        "and ESC or battery currents, and what the log says about the pack; print a fit "
+        "report, write the profile (TOML) and a figure. What the data cannot identify keeps "
+        "the base profile's value and is reported as such.",
+    )
+    p.add_argument("logs", nargs="+", type=Path, metavar="LOG", help=".mcap, .ulg, .bin or .tlog")
+    p.add_argument(
+        "-o", "--output", type=Path, required=True, metavar="PROFILE.toml", help="profile to write"
+    )
+    add_profile_arg(p)
+    p.add_argument(
+        "--truth",
+        choices=["esc", "battery"],
+        default=None,
+        help="current to fit: the ESC currents (default where the log has them) or the battery's",
+    )
+    p.add_argument(
+        "--plot",
+        type=Path,
+        default=None,
+        metavar="FIT.png",
+        help="figure of measured vs fitted power (default: next to the profile, *_fit.png)",
+    )
+    p.add_argument("--json", action="store_true", help="print the report as one JSON object")
+    p.add_argument("--pole-pairs", type=int, default=1, help="ESC rpm = mechanical rpm x this")
+    p.add_argument(
+        "--accel-window",
+        type=float,
+        default=None,
+        metavar="S",
+        help="half-width of the dv/dt smoothing window (default 1.5 x the ESC sample spacing)",
+    )
+    p.set_defaults(func=run)
+
+
+def default_plot_path(profile: Path, suffix: str) -> Path:
+    return profile.with_name(f"{profile.stem}_{suffix}.png")
+
+
+def finite_json(value: object) -> object:
+    """NaN and infinities as null, so the output is strict JSON."""
+    import math
+
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite_json(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [finite_json(v) for v in value]
+    return value
+
+
+def run(args: argparse.Namespace) -> int:
+    from uav_energy.calibration.calibrate import calibrate_logs
+    from uav_energy.calibration.plots import calibration_figure
+    from uav_energy.calibration.report import report_dict, report_lines
+    from uav_energy.errors import InputError
+    from uav_energy.model.params import dumps_profile, load_profile
+
+    base = vehicle_from(args)
+    result = calibrate_logs(
+        args.logs,
+        base,
+        truth=args.truth,
+        half_window_s=args.accel_window,
+        pole_pairs=args.pole_pairs,
+    )
+    try:
+        args.output.parent.mkdir(parents=True, exist_ok=True)
+        args.output.write_text(dumps_profile(result.vehicle), encoding="utf-8")
+    except OSError as err:
+        raise InputError(f"{args.output}: cannot write the profile: {err.strerror}") from None
+    load_profile(args.output)  # what sim, replay and live will read
+    plot = args.plot or default_plot_path(args.output, "fit")
+    calibration_figure(result, plot)
+    if args.json:
+        out = report_dict(result)
+        out["profile"] = str(args.output)
+        out["plot"] = str(plot)
+        print(json.dumps(finite_json(out), indent=2))
+        print(f"wrote {args.output}, {plot}", file=sys.stderr)
+    else:
+        print("\n".join(report_lines(result)))
+        print(f"wrote {args.output} (use it with --profile in sim, replay, live) and {plot}")
+    return 0

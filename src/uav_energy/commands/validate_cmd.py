@@ -1,0 +1,96 @@
+"""`uav-energy validate LOG --profile profile.toml [--fit-fraction 0.3]`: how accurate the
+predictions are on a flight, next to the current-only estimate a flight stack makes."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from uav_energy.commands.calibrate_cmd import default_plot_path, finite_json
+from uav_energy.commands.common import add_profile_arg, vehicle_from
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser(
+        "validate",
+        help="replay a log through the monitor and compare its predictions with the log",
+        description="Replay a log through the energy monitor with a profile and compare the "
+        "model battery current, the consumed charge and (where the log knows when the pack "
+        "was empty) the remaining flight time with what the log shows, side by side with "
+        "the current-only estimate a flight stack makes. --fit-fraction F calibrates on the "
+        "first F of the log (by time) and validates on the rest.",
+    )
+    p.add_argument("log", type=Path, metavar="LOG", help=".mcap, .ulg, .bin or .tlog")
+    add_profile_arg(p)
+    p.add_argument(
+        "--fit-fraction",
+        type=float,
+        default=None,
+        metavar="F",
+        help="calibrate on the first F of the log (the profile is then the base) and "
+        "validate on the rest, e.g. 0.3",
+    )
+    p.add_argument(
+        "--truth",
+        choices=["esc", "battery"],
+        default=None,
+        help="measured current: the ESC sum (default where the log has it) or the battery's",
+    )
+    p.add_argument("--current-mode", default="paper", choices=["paper", "power_balance"])
+    p.add_argument(
+        "--plot",
+        type=Path,
+        default=None,
+        metavar="VALIDATE.png",
+        help="figure (default: next to the profile, *_validate.png, else LOG_validate.png here)",
+    )
+    p.add_argument(
+        "--profile-out",
+        type=Path,
+        default=None,
+        metavar="FILE.toml",
+        help="with --fit-fraction: also write the profile calibrated on the first part",
+    )
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    p.add_argument("--pole-pairs", type=int, default=1, help="ESC rpm = mechanical rpm x this")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from uav_energy.calibration.plots import validation_figure
+    from uav_energy.calibration.report import report_lines
+    from uav_energy.calibration.validate import result_dict, result_lines, validate
+    from uav_energy.errors import InputError
+    from uav_energy.model.params import dumps_profile
+
+    if args.profile_out is not None and args.fit_fraction is None:
+        raise InputError("--profile-out needs --fit-fraction (nothing is calibrated otherwise)")
+    result = validate(
+        args.log,
+        vehicle_from(args),
+        fit_fraction=args.fit_fraction,
+        truth=args.truth,
+        current_mode=args.current_mode,
+        pole_pairs=args.pole_pairs,
+    )
+    if args.plot is not None:
+        plot = args.plot
+    elif args.profile:
+        plot = default_plot_path(Path(args.profile), "validate")
+    else:
+        plot = Path(f"{args.log.stem}_validate.png")
+    validation_figure(result, plot)
+    if args.profile_out is not None and result.calibration is not None:
+        args.profile_out.write_text(dumps_profile(result.vehicle), encoding="utf-8")
+    if args.json:
+        out = result_dict(result)
+        out["plot"] = str(plot)
+        print(json.dumps(finite_json(out), indent=2))
+    else:
+        if result.calibration is not None:
+            print("\n".join(report_lines(result.calibration)))
+            print()
+        print("\n".join(result_lines(result)))
+        print(f"wrote {plot}")
+    return 0

@@ -1,0 +1,40 @@
+"""A simulator log knows when its pack was empty: the remaining flight time is compared with
+that truth, for the physics model and for the flight-stack estimate."""
+
+from __future__ import annotations
+
+import json
+import math
+
+from uav_energy.cli import main
+
+from .conftest import ROOT
+
+PAPER_LOG = ROOT / "replay_logs" / "paper_experiment.mcap"
+
+
+def test_remaining_flight_time_is_compared_with_the_truth_of_a_simulator_log(tmp_path, capsys):
+    rc = main(
+        [
+            "validate",
+            str(PAPER_LOG),
+            "--fit-fraction",
+            "0.3",
+            "--plot",
+            str(tmp_path / "v.png"),
+            "--profile-out",
+            str(tmp_path / "held_out.toml"),
+            "--json",
+        ]
+    )
+    out = capsys.readouterr().out
+    assert rc == 0
+    v = json.loads(out)
+    rem = v["remaining"]
+    assert rem is not None and "593.2 s" in v["remaining_note"]
+    for who in ("model", "baseline"):
+        assert all(math.isfinite(rem[who][k]) for k in ("mean_abs", "max_abs", "at_end"))
+    # KiBaM knows the bound charge is not usable; remaining / 50 s average does not
+    assert rem["model"]["mean_abs"] < rem["baseline"]["mean_abs"]
+    assert v["consumed"]["model"]["mean_abs"] < v["consumed"]["baseline"]["mean_abs"]
+    assert (tmp_path / "held_out.toml").exists() and (tmp_path / "v.png").exists()
