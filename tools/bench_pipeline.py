@@ -41,14 +41,27 @@ def make_hour_log(path: Path) -> None:
     from uav_energy.sim.flight import SimOptions
     from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
 
-    sim = SyntheticVehicle(big_vehicle(), load_mission("survey"), SimOptions(),
-                           VehicleConfig(connect="udpout:127.0.0.1:9", speed=0.0, duration_s=3600.0,
-                                         start_unix_s=1.8e9, rates_hz={"ESC_TELEMETRY_1_TO_4": 50.0}))
+    sim = SyntheticVehicle(
+        big_vehicle(),
+        load_mission("survey"),
+        SimOptions(),
+        VehicleConfig(
+            connect="udpout:127.0.0.1:9",
+            speed=0.0,
+            duration_s=3600.0,
+            start_unix_s=1.8e9,
+            rates_hz={"ESC_TELEMETRY_1_TO_4": 50.0},
+        ),
+    )
     t0 = time.perf_counter()
     with LogWriter(path, source="tools/bench_pipeline.py", metadata={"mission": "survey"}) as w:
         sim.writer = w
-        sim.run(progress=lambda s: print(f"\r  making the one-hour log: {s.time_s:6.0f} s", end="", file=sys.stderr),
-                progress_every_s=60.0)
+        sim.run(
+            progress=lambda s: print(
+                f"\r  making the one-hour log: {s.time_s:6.0f} s", end="", file=sys.stderr
+            ),
+            progress_every_s=60.0,
+        )
     sim.link.close()
     print(f"\r  made {path} in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
 
@@ -65,11 +78,15 @@ def make_long_log(hour: Path, path: Path, hours: int) -> None:
         for t, fr in r.frames():
             frames.append((t - t0, fr))
     span = frames[-1][0] + 10_000_000
-    with LogWriter(path, source="tools/bench_pipeline.py (repeated)", metadata={"mission": "survey"}) as w:
+    with LogWriter(
+        path, source="tools/bench_pipeline.py (repeated)", metadata={"mission": "survey"}
+    ) as w:
         for h in range(hours):
             for dt, fr in frames:
                 for m in parser.parse(fr):
-                    w.write_mavlink(fr, m, t0 + h * span + dt, decoded=False, publish_time_ns=t0 + h * span + dt)
+                    w.write_mavlink(
+                        fr, m, t0 + h * span + dt, decoded=False, publish_time_ns=t0 + h * span + dt
+                    )
 
 
 def bare(path: Path) -> tuple[int, float]:
@@ -88,14 +105,19 @@ def bare(path: Path) -> tuple[int, float]:
     return n, time.perf_counter() - t0
 
 
-def pipeline(path: Path, export: Path | None, prediction_period_s: float = 0.1) -> tuple[int, int, float]:
+def pipeline(
+    path: Path, export: Path | None, prediction_period_s: float = 0.1
+) -> tuple[int, int, float]:
     from uav_energy.estimator.config import MonitorConfig
     from uav_energy.missions import load_mission
     from uav_energy.pipeline import replay_log
     from uav_energy.sinks.export import PredictionExporter
 
-    cfg = MonitorConfig(vehicle=big_vehicle(), mission=load_mission("survey"),
-                        prediction_period_s=prediction_period_s)
+    cfg = MonitorConfig(
+        vehicle=big_vehicle(),
+        mission=load_mission("survey"),
+        prediction_period_s=prediction_period_s,
+    )
     t0 = time.perf_counter()
     if export is not None:
         with PredictionExporter(export, source="bench") as ex:
@@ -108,7 +130,11 @@ def pipeline(path: Path, export: Path | None, prediction_period_s: float = 0.1) 
 def memory_child(path: str) -> None:
     frames, preds, secs = pipeline(Path(path), None)
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(json.dumps({"frames": frames, "predictions": preds, "seconds": secs, "peak_rss_mb": peak_mb}))
+    print(
+        json.dumps(
+            {"frames": frames, "predictions": preds, "seconds": secs, "peak_rss_mb": peak_mb}
+        )
+    )
 
 
 def main() -> int:
@@ -134,7 +160,9 @@ def main() -> int:
     print(f"bare read+decode:            {t_bare:7.2f} s  ({n_bare / t_bare:9.0f} msg/s)")
     print(f"pipeline (decode+estimate+export): {t_pipe:7.2f} s  ({frames / t_pipe:9.0f} msg/s)")
     print(f"ratio pipeline / bare throughput: {t_bare / t_pipe:.2f}  (goal >= 0.8)")
-    print(f"per prediction update: {per_prediction_ms:.2f} ms ({preds} predictions, every 0.1 s of flight)")
+    print(
+        f"per prediction update: {per_prediction_ms:.2f} ms ({preds} predictions, every 0.1 s of flight)"
+    )
     print(f"pipeline without predictions / bare: {t_bare / t_few:.2f}")
     if not args.skip_memory:
         long = args.work / f"flight_{args.long_hours}h_esc50hz.mcap"
@@ -142,10 +170,16 @@ def main() -> int:
             print(f"  making the {args.long_hours}-hour log ...", file=sys.stderr)
             make_long_log(hour, long, args.long_hours)
         for label, path in (("1 h", hour), (f"{args.long_hours} h", long)):
-            out = subprocess.run([sys.executable, __file__, "--memory-child", str(path)],
-                                 capture_output=True, text=True, check=True)
+            out = subprocess.run(
+                [sys.executable, __file__, "--memory-child", str(path)],
+                capture_output=True,
+                text=True,
+                check=True,
+            )
             r = json.loads(out.stdout)
-            print(f"peak RSS, {label:>5} log: {r['peak_rss_mb']:7.1f} MB  ({r['frames']} frames in {r['seconds']:.0f} s)")
+            print(
+                f"peak RSS, {label:>5} log: {r['peak_rss_mb']:7.1f} MB  ({r['frames']} frames in {r['seconds']:.0f} s)"
+            )
     return 0
 
 
