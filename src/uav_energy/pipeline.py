@@ -221,8 +221,12 @@ def run_live(
     stop: Any = None,
     on_prediction: Callable[[EnergyMonitor, Prediction], None] | None = None,
     idle_sleep_s: float = 0.005,
+    idle_predictions: bool = True,
 ) -> LiveSummary:
-    """Drive a :class:`LiveSource` until ``duration_s`` (wall) or ``stop`` is set."""
+    """Drive a :class:`LiveSource` until ``duration_s`` (wall) or ``stop`` is set.
+
+    With ``idle_predictions``, a silent link still gets predictions on the vehicle clock
+    (so staleness shows); those are not in the stream, so a replay cannot repeat them."""
     import time
     from dataclasses import asdict
 
@@ -242,7 +246,7 @@ def run_live(
                 p = monitor.update(s)
                 if p is not None:
                     _emit(summary, monitor, p, exporter, publisher, on_prediction)
-        if not items:
+        if not items and idle_predictions:
             # nothing arrived: keep predicting on wall time so staleness shows
             now = source.clock.time_ns(time.time_ns())
             last_seen = max(monitor.last_seen_ns.values(), default=None)
@@ -253,6 +257,7 @@ def run_live(
                 if p is not None:
                     summary.stale_predictions += 1
                     _emit(summary, monitor, p, exporter, publisher, on_prediction)
+        if not items:
             time.sleep(idle_sleep_s)
     summary.wall_time_s = time.monotonic() - wall0
     summary.mission_downloaded = bool(source.stats.mission_downloads)

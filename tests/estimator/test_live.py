@@ -25,7 +25,9 @@ def _port() -> int:
         return int(s.getsockname()[1])
 
 
-def _fly(port: int, speed: float, seconds: float, tmp_path, **vehicle_cfg):
+def _fly(
+    port: int, speed: float, seconds: float, tmp_path, idle_predictions: bool = True, **vehicle_cfg
+):
     source = LiveSource(f"udpin:127.0.0.1:{port}")
     config = MonitorConfig(mission=load_mission("paper"))
     monitor = EnergyMonitor(config)
@@ -51,6 +53,7 @@ def _fly(port: int, speed: float, seconds: float, tmp_path, **vehicle_cfg):
             monitor,
             exporter=ex,
             duration_s=seconds,
+            idle_predictions=idle_predictions,
             on_prediction=lambda m, p: preds.append(p),
         )
     stop.set()
@@ -72,7 +75,8 @@ def test_live_monitor_downloads_the_mission_and_predicts_on_vehicle_time(tmp_pat
 
 
 def test_the_same_stream_gives_the_same_predictions_live_and_replayed(tmp_path):
-    _, live, out, config, _ = _fly(_port(), 10.0, 2.0, tmp_path)
+    # predictions the stream caused (not the idle ticks a silent link gets)
+    _, live, out, config, _ = _fly(_port(), 10.0, 2.0, tmp_path, idle_predictions=False)
     replayed = []
     replay_log(out, config, on_prediction=lambda m, p: replayed.append(p))
     assert len(live) > 100

@@ -83,7 +83,7 @@ def test_the_dropout_is_marked_stale_and_the_monitor_recovers(runs):
 
 def test_predictions_after_recovery_stay_within_2_percent_of_a_loss_free_run(runs):
     clean, lossy, _ = runs
-    for t in (90.0, 130.0, 180.0):
-        a, b = at(clean, t), at(lossy, t)
+    for t in range(80, 200, 10):  # every 10 s from 10 s after the dropout ended
+        a, b = at(clean, float(t)), at(lossy, float(t))
         assert abs(a.elapsed_s - b.elapsed_s) < 1.0
         assert b.predicted_flight_end_s == pytest.approx(a.predicted_flight_end_s, rel=0.02)

@@ -26,8 +26,9 @@ class MonitorConfig:
     safety_factor: float = 1.2
     safety_margin_s: float = 60.0
     """Return home when remaining time < safety_factor x return time + margin (as PX4)."""
-    load_tau_s: float = 20.0
-    """Averaging time of the load that 'remaining flight time at the current load' uses."""
+    load_tau_s: float = 50.0
+    """Averaging time of the load that 'remaining flight time at the current load' uses
+    (PX4 averages the measured current over 50 s for its estimate)."""
     accel_tau_s: float = 0.2
     """Low-pass time constant of the rotor acceleration estimate dv/dt."""
     prediction_period_s: float = 0.1

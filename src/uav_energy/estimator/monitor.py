@@ -184,7 +184,11 @@ class EnergyMonitor:
         return self.tick(self.now_ns)
 
     def _integrate_to(self, t_ns: int) -> None:
-        """Advance the packs to ``t_ns`` at the load computed at the previous sample."""
+        """Advance the packs to ``t_ns`` at the load computed at the previous sample.
+
+        Across a gap in the rotor data (longer than the rotors' stale threshold: a dropout)
+        the instantaneous load of the last sample says little about the gap; the averaged
+        load (``load_tau_s``) is held instead from the threshold on."""
         if self._last_integration_ns is None:
             self._last_integration_ns = t_ns
             return
@@ -194,7 +198,16 @@ class EnergyMonitor:
         self._last_integration_ns = t_ns
         if self.empty:
             return
-        self.bank, events = advance_flight(self.bank, self.discharge_a, self.charge_a, dt)
+        hold = self.config.stale_after_s.get("rotors", 1.0)
+        if dt > hold and self.load.count:
+            self._advance_packs(self.discharge_a, hold)
+            if not self.empty:
+                self._advance_packs(max(self.load.value, 0.0), dt - hold)
+        else:
+            self._advance_packs(self.discharge_a, dt)
+
+    def _advance_packs(self, load_a: float, dt: float) -> None:
+        self.bank, events = advance_flight(self.bank, load_a, self.charge_a, dt)
         powered = dt
         for ev in events:
             if ev.kind == "empty":
@@ -207,7 +220,7 @@ class EnergyMonitor:
                     "warning",
                     f"pack {ev.pack_index + 1} now powers the flight",
                 )
-        self.consumed_model_as += self.discharge_a * powered
+        self.consumed_model_as += load_a * powered
 
     def _on_rotors(self, s: RotorSample) -> None:
         t = s.time_ns

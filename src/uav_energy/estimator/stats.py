@@ -6,35 +6,38 @@ import math
 
 
 class Ema:
-    """Exponentially weighted mean and variance with time constant ``tau_s``; ``count`` is
-    the effective number of independent samples in the window (capped by what was seen)."""
+    """Exponentially weighted, time-weighted mean and variance with time constant ``tau_s``,
+    normalised by the weight seen so far: from the start it is the plain average of what was
+    seen, and after a few ``tau_s`` the average over roughly the last ``tau_s``. ``count`` is
+    the number of samples seen."""
 
     def __init__(self, tau_s: float) -> None:
         self.tau_s = tau_s
-        self.value = 0.0
-        self._var = 0.0
+        self._s = 0.0
+        self._s2 = 0.0
+        self._w = 0.0
         self.count = 0
-        self._weight = 0.0
 
     def update(self, x: float, dt: float) -> None:
         if not math.isfinite(x) or dt < 0:
             return
-        if self.count == 0:
-            self.value, self._var, self.count, self._weight = x, 0.0, 1, 1.0
-            return
-        a = 1.0 - math.exp(-dt / self.tau_s) if dt > 0 else 0.0
-        diff = x - self.value
-        self.value += a * diff
-        self._var = (1.0 - a) * (self._var + a * diff * diff)
+        if self.count == 0 or dt == 0.0:
+            dt = dt or 1e-9
+        decay = math.exp(-dt / self.tau_s)
+        self._s = self._s * decay + x * dt
+        self._s2 = self._s2 * decay + x * x * dt
+        self._w = self._w * decay + dt
         self.count += 1
-        self._weight = min(self._weight * (1.0 - a) + 1.0, self.count)
-
-    def variance(self) -> float:
-        return self._var
 
     @property
-    def effective_count(self) -> float:
-        return self._weight
+    def value(self) -> float:
+        return self._s / self._w if self._w > 0 else 0.0
+
+    def variance(self) -> float:
+        if self._w <= 0:
+            return 0.0
+        m = self._s / self._w
+        return max(self._s2 / self._w - m * m, 0.0)
 
 
 class ErrorStats:
