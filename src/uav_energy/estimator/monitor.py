@@ -6,30 +6,29 @@ current, voltage and power (``model.motor``), the battery current in the chosen 
 (``model.pack``/``kibam``) are advanced in closed form over the interval since the previous
 sample at the previous load (zero-order hold), handing over when a pack empties.
 
-Predictions are made every ``prediction_period_s`` of source time; the remaining mission is
-re-priced every ``mission_period_s`` (and when the target changes) and aged in between.
+Predictions are made every ``prediction_period_s`` of source time (:mod:`.forecast` prices
+the remaining mission, the return and the DLC needs); the remaining mission is re-priced
+every ``mission_period_s`` (and when the target changes) and aged in between.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
-from typing import Any
+from dataclasses import replace
 
 import numpy as np
 
 from uav_energy.errors import InfeasibleError
+from uav_energy.estimator import forecast
 from uav_energy.estimator.config import MonitorConfig
-from uav_energy.estimator.mission_cost import Cost, price_route
 from uav_energy.estimator.prediction import (
     Alert,
-    Band,
     Counters,
     MotorState,
     PackWells,
     Prediction,
 )
-from uav_energy.estimator.route import Route, RouteTracker
+from uav_energy.estimator.route import RouteTracker
 from uav_energy.estimator.stats import Ema, ErrorStats
 from uav_energy.model import dlc, hover
 from uav_energy.model.load import battery_current_from_rotors_a, charge_current_a
@@ -44,7 +43,6 @@ from uav_energy.model.pack import (
     PackRole,
     advance_flight,
     flight_time_s,
-    run_profile_flight,
 )
 from uav_energy.samples import (
     BatterySample,
@@ -61,17 +59,6 @@ from uav_energy.samples import (
 
 NS = 1_000_000_000
 MAV_TYPE_GCS = 6
-
-
-@dataclass
-class _Priced:
-    time_ns: int
-    cost: Cost | None
-    feasible: bool | None
-    margin_s: float | None
-    margin_band_s: Band | None
-    note: str = ""
-    return_cost: Cost | None = None
 
 
 class EnergyMonitor:
@@ -110,7 +97,7 @@ class EnergyMonitor:
         self._measured_consumed0: float | None = None
         self.measured: BatterySample | None = None
         self._next_prediction_ns: int | None = None
-        self._priced: _Priced | None = None
+        self._priced: forecast.Priced | None = None
         self.return_now = False
         self.alerts: list[Alert] = []
         self._alert_kinds: set[str] = set()
@@ -376,36 +363,6 @@ class EnergyMonitor:
         self.latest = self._predict(now_ns)
         return self.latest
 
-    def _band(self, remaining: float, evidence_s: float) -> tuple[Band | None, float | None]:
-        if evidence_s < self.config.min_evidence_s or not math.isfinite(remaining):
-            return None, None
-        u = self.relative_uncertainty()
-        u2 = min(2.0 * u, 0.9)
-        return Band(remaining / (1.0 + u2), remaining / (1.0 - u2)), u
-
-    def relative_uncertainty(self) -> float:
-        """1-sigma relative uncertainty of the load behind the remaining-time prediction:
-        model-vs-measured bias and its scatter (when the vehicle measures current), the
-        rotor-speed noise carried through di/dv, and the load's own variability, each of
-        the last two shrinking with the number of samples averaged."""
-        load = max(abs(self.load.value), 1e-6)
-        parts = []
-        ce = self.current_error
-        if ce.count >= 5:
-            parts.append(ce.relative_bias() ** 2 + ce.relative_variance() / max(ce.count, 1))
-        n = max(self.load.count, 1)
-        if self.rpm_noise.count > 2 and math.isfinite(self.rpm_noise.value):
-            sigma_v = math.sqrt(max(self.rpm_noise.value, 0.0) / 2.0)
-            seen = [x for x in self.speeds if math.isfinite(x)]
-            v = sum(seen) / len(seen) if seen else 0.0
-            m = self.vehicle.motor
-            di_dv = (
-                2 * m.drag_coefficient_n_m_s2_rad2 * v + m.viscous_damping_n_m_s_rad
-            ) / m.torque_constant_n_m_a
-            parts.append((4 * di_dv * sigma_v / load) ** 2 / n)
-        parts.append(self.load.variance() / load**2 / n)
-        return math.sqrt(sum(parts))
-
     def _predict(self, now_ns: int) -> Prediction:
         c = self.config
         elapsed = self.elapsed_s(now_ns)
@@ -431,7 +388,7 @@ class EnergyMonitor:
                 remaining_res = flight_time_s(
                     self.bank, max(load, 0.0), self.charge_a, c.reserve_as
                 )
-            band, _ = self._band(remaining, evidence)
+            band, _ = forecast.band(self, remaining, evidence)
         status = "ok"
         if not have_rotors:
             status = "no rotor data"
@@ -444,8 +401,8 @@ class EnergyMonitor:
         if remaining_res is not None and not math.isfinite(remaining_res):
             remaining_res = None
 
-        priced = self._mission(now_ns)
-        ret_time, ret_charge, ret_margin = self._return(remaining, priced)
+        priced = forecast.priced_mission(self, now_ns)
+        ret_time, ret_charge, ret_margin = forecast.return_check(self, remaining, priced)
 
         d = self.bank.index_of(PackRole.DISCHARGING)
         wells = self.bank.packs
@@ -460,7 +417,7 @@ class EnergyMonitor:
             if math.isfinite(self.measured.consumed_as) and self._measured_consumed0 is not None:
                 consumed_measured = self.measured.consumed_as - self._measured_consumed0
                 consumed_err = self.consumed_model_as - consumed_measured
-        dlc_fields = self._dlc_needs(priced)
+        dlc_fields = forecast.dlc_needs(self, priced)
         mission_age_s = (now_ns - priced.time_ns) / NS if priced.cost is not None else 0.0
         cost = priced.cost
         mission_time = None if cost is None else max(cost.time_s - mission_age_s, 0.0)
@@ -498,150 +455,6 @@ class EnergyMonitor:
             stale=stale,
             **dlc_fields,
         )
-
-    def _mission(self, now_ns: int) -> _Priced:
-        route = self.route.remaining(self.position, now_ns)
-        due = (
-            self._priced is None
-            or (self._priced.cost is None and route is not None and self._priced.feasible is None)
-            or (now_ns - self._priced.time_ns) / NS >= self.config.mission_period_s
-            or self.route.changed
-        )
-        if not due and self._priced is not None:
-            return self._priced
-        self.route.changed = False
-        self._priced = self._price(route, now_ns)
-        self._priced.return_cost = self._return_cost()
-        return self._priced
-
-    def _price(self, route: Route | None, now_ns: int) -> _Priced:
-        if route is None or self.position is None:
-            return _Priced(now_ns, None, None, None, None, "no mission")
-        c = self.config
-        try:
-            cost = price_route(
-                self.vehicle,
-                self.coeffs,
-                c.current_mode,
-                self.position,
-                route.points_m,
-                route.holds_s,
-                route.hold_comm_w,
-                route.travel_comm_w,
-                self.external_force_n(),
-                route.rotor_speed_rad_s,
-                first_hold_s=route.first_hold_s,
-            )
-        except InfeasibleError as err:
-            self._alert("mission_infeasible", "critical", f"mission cannot be flown: {err}")
-            return _Priced(now_ns, None, False, None, None, str(err))
-        t_fail, bank_end = run_profile_flight(
-            self.bank, list(cost.segments), self.charge_a, c.reserve_as
-        )
-        if t_fail is not None:
-            margin = t_fail - cost.time_s
-            feasible = False
-        else:
-            margin = flight_time_s(bank_end, cost.end_hover_current_a, self.charge_a, c.reserve_as)
-            margin = margin if math.isfinite(margin) else 1e9
-            feasible = True
-        u = self.relative_uncertainty()
-        spread = 2.0 * u * (cost.time_s + max(margin, 0.0))
-        band = (
-            Band(margin - spread, margin + spread)
-            if self.elapsed_s(now_ns) >= c.min_evidence_s
-            else None
-        )
-        if not feasible:
-            self._alert(
-                "mission_infeasible",
-                "critical",
-                f"mission cannot be finished with the reserve: short by {-margin:.0f} s",
-            )
-        return _Priced(now_ns, cost, feasible, margin, band)
-
-    def _return_cost(self) -> Cost | None:
-        target = self.route.return_point(self.config.return_target, self.dlc_source())
-        if target is None or self.position is None:
-            return None
-        try:
-            return price_route(
-                self.vehicle,
-                self.coeffs,
-                self.config.current_mode,
-                self.position,
-                np.array([target], dtype=float),
-                np.zeros(1),
-                np.zeros(1),
-                self.route.travel_comm(self.config),
-                self.external_force_n(),
-            )
-        except InfeasibleError:
-            return None
-
-    def _return(
-        self, remaining: float | None, priced: _Priced
-    ) -> tuple[float | None, float | None, float | None]:
-        cost = priced.return_cost
-        if cost is None:
-            return None, None, None
-        if remaining is None:
-            return cost.time_s, cost.charge_as, None
-        c = self.config
-        margin = remaining - (c.safety_factor * cost.time_s + c.safety_margin_s)
-        if margin < 0 and not self.return_now and not self.empty:
-            self.return_now = True
-            self._alert(
-                "return",
-                "critical",
-                f"return now: {remaining:.0f} s left, return needs {cost.time_s:.0f} s "
-                f"x {c.safety_factor:g} + {c.safety_margin_s:g} s",
-            )
-        return cost.time_s, cost.charge_as, margin
-
-    def _dlc_needs(self, priced: _Priced) -> dict[str, Any]:
-        out: dict[str, Any] = {
-            "dlc_required_source_power_w": None,
-            "dlc_required_source_power_feasible": None,
-            "dlc_charging_time_needed_s": None,
-            "dlc_max_source_distance_m": None,
-        }
-        cost = priced.cost
-        src = self.dlc_source()
-        if cost is None or self.position is None or src is None:
-            return out
-        c = self.config
-        b = self.vehicle.battery
-        usable = sum(max(p.state.available_charge_as - c.reserve_as, 0.0) for p in self.bank.packs)
-        deficit = max(cost.charge_as - usable, 0.0)
-        if deficit == 0.0:
-            out.update(
-                dlc_required_source_power_w=0.0,
-                dlc_required_source_power_feasible=True,
-                dlc_charging_time_needed_s=0.0,
-                dlc_max_source_distance_m=math.inf,
-            )
-            return out
-        i_needed = deficit / max(cost.time_s, 1e-9)
-        p0_needed = i_needed * b.nominal_voltage_v
-        d = float(dlc.distance_m(self.position, src))
-        nu = float(dlc.transmission_efficiency(self.vehicle.dlc, d))
-        bound = float(dlc.max_source_power_w(self.vehicle.dlc, nu, b.max_charge_power_w))
-        feasible = p0_needed <= b.max_charge_power_w
-        ps = float(
-            dlc.source_power_for_w(self.vehicle.dlc, min(p0_needed, b.max_charge_power_w), nu)
-        )
-        out["dlc_required_source_power_w"] = min(ps, bound)
-        out["dlc_required_source_power_feasible"] = feasible
-        out["dlc_charging_time_needed_s"] = (
-            deficit / b.max_charge_current_a if b.max_charge_current_a > 0 else None
-        )
-        src_power = self.dlc_source_power_w()
-        if src_power is not None:
-            out["dlc_max_source_distance_m"] = dlc.max_distance_for_power_m(
-                self.vehicle.dlc, p0_needed, src_power
-            )
-        return out
 
     # --- views for sinks -------------------------------------------------------------------
     def motor_state(self) -> MotorState:

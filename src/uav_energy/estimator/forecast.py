@@ -1,0 +1,215 @@
+"""Predictions from the monitor's state: the remaining mission, the safe return, DLC needs
+and the confidence band. Functions of an :class:`EnergyMonitor`'s current state (they read
+it, and latch its alerts); the monitor calls them from its prediction tick."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from uav_energy.errors import InfeasibleError
+from uav_energy.estimator.mission_cost import Cost, price_route
+from uav_energy.estimator.prediction import Band
+from uav_energy.estimator.route import Route
+from uav_energy.model import dlc
+from uav_energy.model.pack import flight_time_s, run_profile_flight
+
+if TYPE_CHECKING:
+    from uav_energy.estimator.monitor import EnergyMonitor
+
+NS = 1_000_000_000
+
+
+@dataclass
+class Priced:
+    time_ns: int
+    cost: Cost | None
+    feasible: bool | None
+    margin_s: float | None
+    margin_band_s: Band | None
+    note: str = ""
+    return_cost: Cost | None = None
+
+
+def band(
+    mon: EnergyMonitor, remaining: float, evidence_s: float
+) -> tuple[Band | None, float | None]:
+    if evidence_s < mon.config.min_evidence_s or not math.isfinite(remaining):
+        return None, None
+    u = relative_uncertainty(mon)
+    u2 = min(2.0 * u, 0.9)
+    return Band(remaining / (1.0 + u2), remaining / (1.0 - u2)), u
+
+
+def relative_uncertainty(mon: EnergyMonitor) -> float:
+    """1-sigma relative uncertainty of the load behind the remaining-time prediction:
+    model-vs-measured bias and its scatter (when the vehicle measures current), the
+    rotor-speed noise carried through di/dv, and the load's own variability, each of
+    the last two shrinking with the number of samples averaged."""
+    load = max(abs(mon.load.value), 1e-6)
+    parts = []
+    ce = mon.current_error
+    if ce.count >= 5:
+        parts.append(ce.relative_bias() ** 2 + ce.relative_variance() / max(ce.count, 1))
+    n = max(mon.load.count, 1)
+    if mon.rpm_noise.count > 2 and math.isfinite(mon.rpm_noise.value):
+        sigma_v = math.sqrt(max(mon.rpm_noise.value, 0.0) / 2.0)
+        seen = [x for x in mon.speeds if math.isfinite(x)]
+        v = sum(seen) / len(seen) if seen else 0.0
+        m = mon.vehicle.motor
+        di_dv = (
+            2 * m.drag_coefficient_n_m_s2_rad2 * v + m.viscous_damping_n_m_s_rad
+        ) / m.torque_constant_n_m_a
+        parts.append((4 * di_dv * sigma_v / load) ** 2 / n)
+    parts.append(mon.load.variance() / load**2 / n)
+    return math.sqrt(sum(parts))
+
+
+def priced_mission(mon: EnergyMonitor, now_ns: int) -> Priced:
+    route = mon.route.remaining(mon.position, now_ns)
+    due = (
+        mon._priced is None
+        or (mon._priced.cost is None and route is not None and mon._priced.feasible is None)
+        or (now_ns - mon._priced.time_ns) / NS >= mon.config.mission_period_s
+        or mon.route.changed
+    )
+    if not due and mon._priced is not None:
+        return mon._priced
+    mon.route.changed = False
+    mon._priced = price(mon, route, now_ns)
+    mon._priced.return_cost = return_cost(mon)
+    return mon._priced
+
+
+def price(mon: EnergyMonitor, route: Route | None, now_ns: int) -> Priced:
+    if route is None or mon.position is None:
+        return Priced(now_ns, None, None, None, None, "no mission")
+    c = mon.config
+    try:
+        cost = price_route(
+            mon.vehicle,
+            mon.coeffs,
+            c.current_mode,
+            mon.position,
+            route.points_m,
+            route.holds_s,
+            route.hold_comm_w,
+            route.travel_comm_w,
+            mon.external_force_n(),
+            route.rotor_speed_rad_s,
+            first_hold_s=route.first_hold_s,
+        )
+    except InfeasibleError as err:
+        mon._alert("mission_infeasible", "critical", f"mission cannot be flown: {err}")
+        return Priced(now_ns, None, False, None, None, str(err))
+    t_fail, bank_end = run_profile_flight(mon.bank, list(cost.segments), mon.charge_a, c.reserve_as)
+    if t_fail is not None:
+        margin = t_fail - cost.time_s
+        feasible = False
+    else:
+        margin = flight_time_s(bank_end, cost.end_hover_current_a, mon.charge_a, c.reserve_as)
+        margin = margin if math.isfinite(margin) else 1e9
+        feasible = True
+    u = relative_uncertainty(mon)
+    spread = 2.0 * u * (cost.time_s + max(margin, 0.0))
+    band = (
+        Band(margin - spread, margin + spread)
+        if mon.elapsed_s(now_ns) >= c.min_evidence_s
+        else None
+    )
+    if not feasible:
+        mon._alert(
+            "mission_infeasible",
+            "critical",
+            f"mission cannot be finished with the reserve: short by {-margin:.0f} s",
+        )
+    return Priced(now_ns, cost, feasible, margin, band)
+
+
+def return_cost(mon: EnergyMonitor) -> Cost | None:
+    target = mon.route.return_point(mon.config.return_target, mon.dlc_source())
+    if target is None or mon.position is None:
+        return None
+    try:
+        return price_route(
+            mon.vehicle,
+            mon.coeffs,
+            mon.config.current_mode,
+            mon.position,
+            np.array([target], dtype=float),
+            np.zeros(1),
+            np.zeros(1),
+            mon.route.travel_comm(mon.config),
+            mon.external_force_n(),
+        )
+    except InfeasibleError:
+        return None
+
+
+def return_check(
+    mon: EnergyMonitor, remaining: float | None, priced: Priced
+) -> tuple[float | None, float | None, float | None]:
+    """Return time and charge, and the margin against the remaining flight time (PX4's
+    safety factor and margin); latches the "return now" alert once the margin goes negative."""
+    cost = priced.return_cost
+    if cost is None:
+        return None, None, None
+    if remaining is None:
+        return cost.time_s, cost.charge_as, None
+    c = mon.config
+    margin = remaining - (c.safety_factor * cost.time_s + c.safety_margin_s)
+    if margin < 0 and not mon.return_now and not mon.empty:
+        mon.return_now = True
+        mon._alert(
+            "return",
+            "critical",
+            f"return now: {remaining:.0f} s left, return needs {cost.time_s:.0f} s "
+            f"x {c.safety_factor:g} + {c.safety_margin_s:g} s",
+        )
+    return cost.time_s, cost.charge_as, margin
+
+
+def dlc_needs(mon: EnergyMonitor, priced: Priced) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "dlc_required_source_power_w": None,
+        "dlc_required_source_power_feasible": None,
+        "dlc_charging_time_needed_s": None,
+        "dlc_max_source_distance_m": None,
+    }
+    cost = priced.cost
+    src = mon.dlc_source()
+    if cost is None or mon.position is None or src is None:
+        return out
+    c = mon.config
+    b = mon.vehicle.battery
+    usable = sum(max(p.state.available_charge_as - c.reserve_as, 0.0) for p in mon.bank.packs)
+    deficit = max(cost.charge_as - usable, 0.0)
+    if deficit == 0.0:
+        out.update(
+            dlc_required_source_power_w=0.0,
+            dlc_required_source_power_feasible=True,
+            dlc_charging_time_needed_s=0.0,
+            dlc_max_source_distance_m=math.inf,
+        )
+        return out
+    i_needed = deficit / max(cost.time_s, 1e-9)
+    p0_needed = i_needed * b.nominal_voltage_v
+    d = float(dlc.distance_m(mon.position, src))
+    nu = float(dlc.transmission_efficiency(mon.vehicle.dlc, d))
+    bound = float(dlc.max_source_power_w(mon.vehicle.dlc, nu, b.max_charge_power_w))
+    feasible = p0_needed <= b.max_charge_power_w
+    ps = float(dlc.source_power_for_w(mon.vehicle.dlc, min(p0_needed, b.max_charge_power_w), nu))
+    out["dlc_required_source_power_w"] = min(ps, bound)
+    out["dlc_required_source_power_feasible"] = feasible
+    out["dlc_charging_time_needed_s"] = (
+        deficit / b.max_charge_current_a if b.max_charge_current_a > 0 else None
+    )
+    src_power = mon.dlc_source_power_w()
+    if src_power is not None:
+        out["dlc_max_source_distance_m"] = dlc.max_distance_for_power_m(
+            mon.vehicle.dlc, p0_needed, src_power
+        )
+    return out
