@@ -7,6 +7,8 @@ predicted against what happened (where the log knows), and model-vs-measured err
 
 from __future__ import annotations
 
+import atexit
+import shutil
 import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -68,7 +70,10 @@ def open_log(path: str | Path, work_dir: Path | None = None) -> tuple[Path, str 
         return p, None
     from uav_energy.importers import import_log
 
-    out = (work_dir or Path(tempfile.mkdtemp(prefix="uav-energy-"))) / (p.stem + ".mcap")
+    if work_dir is None:
+        work_dir = Path(tempfile.mkdtemp(prefix="uav-energy-"))
+        atexit.register(shutil.rmtree, work_dir, ignore_errors=True)  # the import is ours to remove
+    out = work_dir / (p.stem + ".mcap")
     report = import_log(p, out)
     return out, report.format
 
