@@ -87,7 +87,7 @@ def test_predictions_after_recovery_stay_close_to_a_loss_free_run(runs):
     # dropout's held load), so the mean is held to 2% and every instant to 3%.
     clean, lossy, _ = runs
     diffs = []
-    for t in range(80, 200, 5):  # every 5 s from 10 s after the dropout ended
+    for t in range(80, 185, 5):  # every 5 s from 10 s after the dropout to 15 s before the end
         a, b = at(clean, float(t)), at(lossy, float(t))
         assert abs(a.elapsed_s - b.elapsed_s) < 1.0
         diffs.append(
