@@ -19,15 +19,6 @@ def vehicle_from(args: argparse.Namespace) -> VehicleParams:
     return load_profile(args.profile) if getattr(args, "profile", None) else PHANTOM2_E300
 
 
-def terminate_as_exit() -> None:
-    """SIGTERM -> SystemExit, so `with` blocks (log writers) finish their files."""
-
-    def _raise(signum: int, _frame: Any) -> None:
-        raise SystemExit(128 + signum)
-
-    signal.signal(signal.SIGTERM, _raise)
-
-
 def interactive() -> bool:
     """A terminal on both ends: the dashboard can run (else commands go headless)."""
     return sys.stdin.isatty() and sys.stdout.isatty()

@@ -159,13 +159,10 @@ def run(args: argparse.Namespace) -> int:
     progress = Progress(enabled=not args.quiet)
 
     def show(s) -> None:
-        pack = s.packs[max(s.active_pack, 0)]
-        frac = pack.available_charge_as / (
-            vehicle.battery.splitting_factor * vehicle.battery.capacity_as
-        )
+        fill = sim.encoder.fill_pct(s.packs[max(s.active_pack, 0)])
         progress.update(
             f"sim t={s.time_s:7.1f} s  {s.phase:<6} wp {s.target_index + 1}/{len(mission.waypoints)}"
-            f"  I={s.discharge_current_a:6.1f} A  y1={100 * frac:5.1f}%",
+            f"  I={s.discharge_current_a:6.1f} A  y1={fill:5.1f}%",
             s.time_s,
         )
 

@@ -25,9 +25,10 @@ from uav_energy.mavlink import encode
 from uav_energy.missions.geo import enu_to_ned
 from uav_energy.missions.mission import Mission
 from uav_energy.model.hover import wind_speed_from_force_m_s
+from uav_energy.model.kibam import KibamState
 from uav_energy.model.params import VehicleParams
-from uav_energy.model.voltage import cell_count
-from uav_energy.sim.flight import TruthSample
+from uav_energy.model.voltage import available_fraction, cell_count
+from uav_energy.sim.flight import PackTruth, TruthSample
 
 DEFAULT_RATES_HZ: dict[str, float] = {
     "HEARTBEAT": 1.0,
@@ -115,13 +116,15 @@ class TelemetryEncoder:
         for i, current in enumerate(s.rotor_currents_a):
             self.esc_mah[i] += current * dt / 3.6
 
+    def fill_pct(self, pack: PackTruth) -> float:
+        """Remaining %: the available well's fill y1 / (omega B) (model.voltage)."""
+        state = KibamState(pack.available_charge_as, pack.bound_charge_as)
+        return 100.0 * available_fraction(self.vehicle.battery, state)
+
     def encode(self, name: str, s: TruthSample) -> list[object]:
         ms = self.time_boot_ms(s.time_s)
         b = self.vehicle.battery
         active = s.packs[s.active_pack] if s.active_pack >= 0 else s.packs[0]
-        remaining = 100.0 * min(
-            max(active.available_charge_as / (b.splitting_factor * b.capacity_as), 0.0), 1.0
-        )
         if name == "HEARTBEAT":
             return [
                 encode.heartbeat(
@@ -135,7 +138,7 @@ class TelemetryEncoder:
                 encode.sys_status(
                     voltage_v=active.voltage_v,
                     current_a=s.discharge_current_a,
-                    remaining_pct=remaining,
+                    remaining_pct=self.fill_pct(active),
                 )
             ]
         if name == "BATTERY_STATUS":
@@ -143,9 +146,6 @@ class TelemetryEncoder:
             active_index = max(s.active_pack, 0)
             out = []
             for i, p in enumerate(s.packs):
-                pct = 100.0 * min(
-                    max(p.available_charge_as / (b.splitting_factor * b.capacity_as), 0.0), 1.0
-                )
                 flying = i == active_index  # consumed charge/energy are the flight's, on its pack
                 out.append(
                     encode.battery_status(
@@ -154,7 +154,7 @@ class TelemetryEncoder:
                         current_a=-p.current_a,
                         consumed_mah=s.consumed_charge_as / 3.6 if flying else 0.0,
                         consumed_energy_j=s.consumed_energy_j if flying else 0.0,
-                        remaining_pct=pct,
+                        remaining_pct=self.fill_pct(p),
                         charging=p.current_a > 0,
                     )
                 )
