@@ -13,7 +13,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from uav_energy.model import hover, motion
-from uav_energy.model.load import CurrentMode, hover_battery_current_a, stage_battery_currents_a
+from uav_energy.model.load import (
+    CurrentMode,
+    discharge_current_a,
+    hover_battery_current_a,
+    stage_battery_currents_a,
+)
 from uav_energy.model.motor import MotorCoefficients, rotor_power_w
 from uav_energy.model.params import VehicleParams
 
@@ -63,14 +68,18 @@ def price_route(
     plan = motion.plan_leg(af, coeffs, starts, points_m, external_force_n, rotor_speed_rad_s=v)
     stage_i = stage_battery_currents_a(vehicle, v, mode, travel_comm_w)
     durations = np.asarray(plan.stage_durations_s).reshape(len(points_m), 5)
-    hover_i = np.array([hover_battery_current_a(vehicle, v_h, mode, c) for c in comm])
+    # one call for every hold: the hover current is affine in the comm power
+    hover_i = np.asarray(
+        discharge_current_a(vehicle, np.full((len(comm), 4), v_h), 0.0, comm, mode), dtype=float
+    ).reshape(len(comm))
     segments: list[tuple[float, float]] = []
-    for k in range(len(points_m)):
-        for s in range(5):
-            if durations[k, s] > 0:
-                segments.append((float(stage_i[s]), float(durations[k, s])))
-        if holds[k] > 0:
-            segments.append((float(hover_i[k]), float(holds[k])))
+    stage_list = [float(x) for x in stage_i]
+    for leg, hold, i_hold in zip(durations.tolist(), holds.tolist(), hover_i.tolist(), strict=True):
+        for i_stage, d in zip(stage_list, leg, strict=True):
+            if d > 0:
+                segments.append((i_stage, d))
+        if hold > 0:
+            segments.append((i_hold, hold))
     leg_time = float(durations.sum())
     hold_time = float(holds.sum())
     energy = (

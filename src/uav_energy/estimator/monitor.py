@@ -105,6 +105,7 @@ class EnergyMonitor:
         self.heartbeat: HeartbeatSample | None = None
         self.empty = False
         self._has_local = False
+        self._hover_cache: tuple[object, tuple[float, ...], float] | None = None
 
     # --- forces ---------------------------------------------------------------------------
     def external_force_n(self) -> np.ndarray:
@@ -120,12 +121,20 @@ class EnergyMonitor:
         return hover.external_force_n(self.vehicle.airframe, wind)
 
     def hover_speed_rad_s(self) -> float:
+        """v_h under the current external force (recomputed when the wind or the mission
+        changes, not with every prediction)."""
+        mission, wind = self.route.mission, tuple(self.wind_velocity)
+        cached = self._hover_cache
+        if cached is not None and cached[0] is mission and cached[1] == wind:
+            return cached[2]
         try:
-            return float(
+            v_h = float(
                 hover.hover_rotor_speed_rad_s(self.vehicle.airframe, self.external_force_n())
             )
         except InfeasibleError:
-            return math.nan
+            v_h = math.nan
+        self._hover_cache = (mission, wind, v_h)
+        return v_h
 
     # --- ingest ---------------------------------------------------------------------------
     def update(self, sample: Sample) -> Prediction | None:

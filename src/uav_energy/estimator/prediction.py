@@ -7,6 +7,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+INF = float("inf")
+
+
+def _json_number(x: float) -> float | None:
+    """``x``, or None when it is NaN or infinite (JSON has neither)."""
+    return x if -INF < x < INF else None
+
+
+def _json_numbers(xs: tuple[float, ...]) -> list[float | None]:
+    return [x if -INF < x < INF else None for x in xs]
+
 
 @dataclass(frozen=True)
 class Band:
@@ -71,15 +82,18 @@ class Prediction:
     stale: tuple[str, ...] = ()
 
     def export_dict(self) -> dict[str, object]:
-        """Flat fields for the MCAP export (Foxglove plots flat numbers best)."""
+        """Flat fields for the MCAP export (Foxglove plots flat numbers best); a number
+        that is not finite (an unbounded distance) is written as null."""
         d: dict[str, object] = {}
         for name in self.__dataclass_fields__:
             v = getattr(self, name)
             if isinstance(v, Band):
-                d[f"{name}_low"] = v.low
-                d[f"{name}_high"] = v.high
+                d[f"{name}_low"] = _json_number(v.low)
+                d[f"{name}_high"] = _json_number(v.high)
             elif name == "stale":
                 d[name] = list(v)
+            elif type(v) is float:
+                d[name] = v if -INF < v < INF else None
             else:
                 d[name] = v
         return d
@@ -96,6 +110,19 @@ class MotorState:
     hover_speed_rad_s: float
     measured_currents_a: tuple[float, ...] = ()
 
+    def export_dict(self) -> dict[str, object]:
+        """The fields as JSON values (non-finite numbers as null), without a deep copy."""
+        return {
+            "time_ns": self.time_ns,
+            "speeds_rad_s": _json_numbers(self.speeds_rad_s),
+            "accels_rad_s2": _json_numbers(self.accels_rad_s2),
+            "currents_a": _json_numbers(self.currents_a),
+            "voltages_v": _json_numbers(self.voltages_v),
+            "powers_w": _json_numbers(self.powers_w),
+            "hover_speed_rad_s": _json_number(self.hover_speed_rad_s),
+            "measured_currents_a": _json_numbers(self.measured_currents_a),
+        }
+
 
 @dataclass(frozen=True)
 class PackWells:
@@ -105,6 +132,17 @@ class PackWells:
     roles: tuple[str, ...]
     capacity_as: float
     splitting_factor: float
+
+    def export_dict(self) -> dict[str, object]:
+        """The fields as JSON values (non-finite numbers as null), without a deep copy."""
+        return {
+            "time_ns": self.time_ns,
+            "available_charge_as": _json_numbers(self.available_charge_as),
+            "bound_charge_as": _json_numbers(self.bound_charge_as),
+            "roles": list(self.roles),
+            "capacity_as": _json_number(self.capacity_as),
+            "splitting_factor": _json_number(self.splitting_factor),
+        }
 
 
 @dataclass(frozen=True)

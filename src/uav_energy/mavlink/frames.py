@@ -6,14 +6,20 @@ from collections import Counter
 from typing import Any
 
 from uav_energy.mavlink.dialect import mavlink
+from uav_energy.mavlink.fastpath import decode_frame
 from uav_energy.mavlink.json_codec import dict_to_message
 
 
 class FrameParser:
     """Parses whole frames (one per call). Bad CRCs, unknown ids and truncated frames are
-    counted in :attr:`rejects` by reason and give no message."""
+    counted in :attr:`rejects` by reason and give no message.
 
-    def __init__(self, signing_key: bytes | None = None) -> None:
+    Without a signing key a whole, well-formed frame is decoded by :mod:`.fastpath`;
+    everything else (signed, damaged, several frames in one buffer) goes through pymavlink.
+    ``fast=False`` sends every frame through pymavlink (the benchmark's bare baseline)."""
+
+    def __init__(self, signing_key: bytes | None = None, *, fast: bool = True) -> None:
+        self.fast = fast and signing_key is None
         self.mav = mavlink.MAVLink(None)
         self.mav.robust_parsing = True
         if signing_key is not None:
@@ -26,6 +32,11 @@ class FrameParser:
         self.parsed = 0
 
     def parse(self, frame: bytes) -> list[Any]:
+        if self.fast:
+            m = decode_frame(frame if isinstance(frame, bytes) else bytes(frame))
+            if m is not None:
+                self.parsed += 1
+                return [m]
         try:
             msgs = self.mav.parse_buffer(frame) or []
         except Exception as err:  # pymavlink raises bare errors on some inputs

@@ -142,8 +142,15 @@ def advance(
             f"KiBaM step needs a finite duration >= 0 and a finite current, "
             f"got {duration_s!r} s at {current_a!r} A"
         )
-    y1, y2 = wells_after(battery, state, current_a, duration_s)
-    return KibamState(float(y1), float(y2))
+    y1, y2 = _wells_scalar(
+        battery.splitting_factor,
+        flow_rate_per_s(battery),
+        float(state.available_charge_as),
+        float(state.bound_charge_as),
+        float(current_a),
+        float(duration_s),
+    )
+    return KibamState(y1, y2)
 
 
 def wells_ode(

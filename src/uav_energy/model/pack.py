@@ -12,7 +12,14 @@ from dataclasses import dataclass, replace
 from enum import Enum
 
 from uav_energy.errors import InfeasibleError
-from uav_energy.model.kibam import KibamState, advance, time_to_empty_s, wells, wells_after
+from uav_energy.model.kibam import (
+    KibamState,
+    _wells_scalar,
+    advance,
+    flow_rate_per_s,
+    time_to_empty_s,
+    wells,
+)
 from uav_energy.model.params import BatteryParams
 
 
@@ -58,7 +65,7 @@ class PackBank:
     def with_roles(self, roles: dict[int, PackRole]) -> PackBank:
         packs = list(self.packs)
         for i, role in roles.items():
-            packs[i] = replace(packs[i], role=role)
+            packs[i] = Pack(packs[i].battery, packs[i].state, role)
         if sum(p.role is PackRole.DISCHARGING for p in packs) > 1:
             raise InfeasibleError("only one pack can power the flight at a time")
         return PackBank(tuple(packs))
@@ -80,11 +87,22 @@ class PackBank:
         discharge current (a decelerating rotor's J dv/dt term) charges the pack."""
         if charge_current_a < 0:
             raise InfeasibleError(f"charge current must be >= 0, got {charge_current_a!r} A")
-        out = []
-        for i, p in enumerate(self.packs):
-            current = self.signed_current_a(i, discharge_current_a, charge_current_a)
-            out.append(replace(p, state=advance(p.battery, p.state, current, duration_s)))
-        return PackBank(tuple(out))
+        has_charging = self.index_of(PackRole.CHARGING) is not None
+        return PackBank(
+            tuple(
+                Pack(
+                    p.battery,
+                    advance(
+                        p.battery,
+                        p.state,
+                        _signed(p, discharge_current_a, charge_current_a, has_charging),
+                        duration_s,
+                    ),
+                    p.role,
+                )
+                for p in self.packs
+            )
+        )
 
     def signed_current_a(
         self, index: int, discharge_current_a: float, charge_current_a: float
@@ -94,16 +112,8 @@ class PackBank:
         Charging is capped at I_ch; a full pack takes no net charge. With no charging pack
         the harvest offsets the discharging pack's load.
         """
-        p = self.packs[index]
-        offered = min(charge_current_a, p.battery.max_charge_current_a)
-        full = p.state.total_charge_as >= p.battery.capacity_as
-        if p.role is PackRole.DISCHARGING:
-            has_charging = self.index_of(PackRole.CHARGING) is not None
-            net = -discharge_current_a + (0.0 if has_charging else offered)
-            return 0.0 if (full and net > 0) else net
-        if p.role is PackRole.CHARGING:
-            return 0.0 if full else offered
-        return 0.0
+        has_charging = self.index_of(PackRole.CHARGING) is not None
+        return _signed(self.packs[index], discharge_current_a, charge_current_a, has_charging)
 
     def next_discharging(self, min_available_fraction: float = 0.01) -> PackBank | None:
         """After the discharging pack empties: the bank with the fullest other pack
@@ -136,6 +146,21 @@ class PackBank:
             return math.inf
         p = self.packs[d]
         return time_to_empty_s(p.battery, p.state, -discharge_current_a, reserve_as=reserve_as)
+
+
+def _signed(
+    p: Pack, discharge_current_a: float, charge_current_a: float, has_charging: bool
+) -> float:
+    """:meth:`PackBank.signed_current_a` for one pack, given whether the bank has a
+    charging pack."""
+    if p.role is PackRole.IDLE:
+        return 0.0
+    offered = min(charge_current_a, p.battery.max_charge_current_a)
+    full = p.state.available_charge_as + p.state.bound_charge_as >= p.battery.capacity_as
+    if p.role is PackRole.DISCHARGING:
+        net = -discharge_current_a + (0.0 if has_charging else offered)
+        return 0.0 if (full and net > 0) else net
+    return 0.0 if full else offered
 
 
 def flight_time_s(
@@ -194,7 +219,14 @@ def advance_flight(
         p = bank.packs[d]
         signed = bank.signed_current_a(d, load, charge_current_a)
         # y1 has no interior minimum under discharge: positive at the end = positive throughout
-        y1_end, _ = wells_after(p.battery, p.state, signed, step)
+        y1_end, _ = _wells_scalar(
+            p.battery.splitting_factor,
+            flow_rate_per_s(p.battery),
+            p.state.available_charge_as,
+            p.state.bound_charge_as,
+            signed,
+            step,
+        )
         if y1_end > 0.0:
             return bank.step(load, charge_current_a, step), events
         t = min(time_to_empty_s(p.battery, p.state, signed), step)
@@ -230,12 +262,13 @@ def run_profile_flight(
     has_charging = bank.index_of(PackRole.CHARGING) is not None
     offered = 0.0 if has_charging else min(charge_current_a, p.battery.max_charge_current_a)
     y1, y2 = p.state.available_charge_as, p.state.bound_charge_as
+    w, k = p.battery.splitting_factor, flow_rate_per_s(p.battery)
     elapsed = 0.0
     for i, (load, duration) in enumerate(segments):
         net = -load + offered
-        n1, n2 = wells(p.battery, y1, y2, net, duration)
+        n1, n2 = _wells_scalar(w, k, y1, y2, net, duration)
         if n1 > reserve_as:
-            y1, y2 = float(n1), float(n2)
+            y1, y2 = n1, n2
             elapsed += duration
             continue
         t = time_to_empty_s(p.battery, KibamState(y1, y2), net, reserve_as=reserve_as)

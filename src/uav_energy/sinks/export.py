@@ -107,7 +107,7 @@ class PredictionExporter:
             "/energy/motors",
             "uav_energy.MotorState",
             MOTORS_SCHEMA,
-            dataclasses.asdict(monitor.motor_state()),
+            monitor.motor_state().export_dict(),
             t,
             publish_time_ns=t,
         )
@@ -115,7 +115,7 @@ class PredictionExporter:
             "/energy/battery",
             "uav_energy.PackWells",
             BATTERY_SCHEMA,
-            dataclasses.asdict(monitor.pack_wells()),
+            monitor.pack_wells().export_dict(),
             t,
             publish_time_ns=t,
         )

@@ -1,0 +1,115 @@
+"""The fast frame decoder is pymavlink, only faster: the same CRC, the same messages from
+random payloads of every fixed-layout message type, and, over mutated frames, the same
+accepted messages and the same counted rejects as a parser that sends everything through
+pymavlink."""
+
+from __future__ import annotations
+
+import random
+import struct
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from pymavlink.generator.mavcrc import x25crc
+
+from tests.hardening.test_fuzz_frames import base_frames, mutate
+from uav_energy.mavlink import fastpath
+from uav_energy.mavlink.dialect import mavlink
+from uav_energy.mavlink.frames import FrameParser
+
+
+@given(st.binary(max_size=300), st.integers(0, 0xFFFF))
+def test_crc_x25_equals_pymavlinks_x25crc(data: bytes, init: int) -> None:
+    ref = x25crc()
+    ref.crc = init
+    ref.accumulate(data)
+    assert fastpath.crc_x25(data, init) == ref.crc
+
+
+def frame_of(msg_id: int, payload: bytes, seq: int = 7, sysid: int = 1, compid: int = 1) -> bytes:
+    """A MAVLink 2 frame built by hand, its CRC by pymavlink's x25crc (not ours)."""
+    cls = mavlink.mavlink_map[msg_id]
+    while len(payload) > 1 and payload[-1] == 0:
+        payload = payload[:-1]  # MAVLink 2 truncates trailing zeros
+    head = struct.pack(
+        "<BBBBBBBHB", 0xFD, len(payload), 0, 0, seq, sysid, compid, msg_id & 0xFFFF, msg_id >> 16
+    )
+    crc = x25crc(bytearray(head[1:] + payload + bytes((cls.crc_extra,)))).crc
+    return head + payload + struct.pack("<H", crc)
+
+
+def same(a: object, b: object) -> bool:
+    # repr: NaN fields compare equal to themselves
+    return repr(a.to_dict()) == repr(b.to_dict()) and (  # type: ignore[attr-defined]
+        a.get_header().__dict__ == b.get_header().__dict__  # type: ignore[attr-defined]
+    )
+
+
+FAST_IDS = sorted(fastpath._LAYOUTS)
+
+
+def test_most_of_the_dialect_takes_the_fast_path_including_the_high_rate_messages() -> None:
+    for name in (
+        "ESC_TELEMETRY_1_TO_4",
+        "ESC_STATUS",
+        "GLOBAL_POSITION_INT",
+        "LOCAL_POSITION_NED",
+        "ATTITUDE",
+        "BATTERY_STATUS",
+        "SYS_STATUS",
+        "RPM",
+        "RAW_RPM",
+        "HEARTBEAT",
+    ):
+        assert getattr(mavlink, f"MAVLINK_MSG_ID_{name}") in fastpath._LAYOUTS, name
+    assert len(FAST_IDS) > 0.7 * len(mavlink.mavlink_map)
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.sampled_from(FAST_IDS), st.randoms(use_true_random=False), st.integers(0, 255))
+def test_a_random_payload_of_any_fast_type_decodes_as_pymavlink_decodes_it(
+    msg_id: int, rnd: random.Random, seq: int
+) -> None:
+    size = mavlink.mavlink_map[msg_id].unpacker.size
+    payload = bytes(rnd.randrange(256) for _ in range(size))
+    frame = frame_of(msg_id, payload, seq=seq, sysid=rnd.randrange(1, 255))
+    ref = FrameParser(fast=False).parse(frame)
+    got = fastpath.decode_frame(frame)
+    assert len(ref) == 1 and got is not None
+    assert same(ref[0], got)
+    assert got.get_srcSystem() == ref[0].get_srcSystem()
+    assert got.get_type() == ref[0].get_type()
+
+
+def test_mutated_frames_give_the_same_messages_and_the_same_counted_rejects() -> None:
+    rng = random.Random(20261212)
+    frames = base_frames()
+    fast, slow = FrameParser(), FrameParser(fast=False)
+    taken_fast = 0
+    for _ in range(20_000):
+        f = mutate(rng, rng.choice(frames)) if rng.random() < 0.8 else rng.choice(frames)
+        a, b = fast.parse(f), slow.parse(f)
+        assert len(a) == len(b)
+        for x, y in zip(a, b, strict=True):
+            assert same(x, y)
+        taken_fast += fastpath.decode_frame(f) is not None
+    assert fast.rejects == slow.rejects
+    assert fast.parsed == slow.parsed
+    assert taken_fast > 3000  # the fast path did part of the work
+
+
+def test_frames_it_does_not_take_are_left_to_pymavlink() -> None:
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    hb = mavlink.MAVLink_heartbeat_message(2, 3, 0, 3, 4, 3)
+    v2 = hb.pack(mav)
+    assert fastpath.decode_frame(v2) is not None
+    assert fastpath.decode_frame(hb.pack(mav, force_mavlink1=True)) is None  # MAVLink 1
+    assert fastpath.decode_frame(v2 + v2) is None  # two frames in one buffer
+    assert fastpath.decode_frame(v2[:-1]) is None  # truncated
+    bad = bytearray(v2)
+    bad[-1] ^= 0x01
+    assert fastpath.decode_frame(bytes(bad)) is None  # bad CRC
+    flagged = bytearray(v2)
+    flagged[2] = 0x01  # signed: the signature is pymavlink's to check
+    assert fastpath.decode_frame(bytes(flagged)) is None
+    assert FrameParser(signing_key=b"k" * 32).fast is False
