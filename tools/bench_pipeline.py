@@ -3,9 +3,11 @@
 
 1. Makes (once, cached in --work) a one-hour flight of the synthetic vehicle with ESC
    telemetry at 50 Hz: the survey, then loitering, on packs six times Table I's so it lasts.
-2. In one process, times the bare read-and-decode of that file (MCAP read + pymavlink parse
-   + our decoder to samples) and the whole pipeline (read + decode + monitor + MCAP export);
-   reports the throughput ratio pipeline / bare (goal >= 0.8), and the cost of one
+2. In one process, times the bare read-and-decode of that file with the standard tools (the
+   mcap library's reader + pymavlink parse + our decoder to samples), the pipeline's own
+   read-and-decode (our chunk reader + the fast frame decoder, no monitor), and the whole
+   pipeline (read + decode + monitor + MCAP export); reports the throughput ratio
+   pipeline / bare (goal >= 0.8), pipeline / our read-and-decode, and the cost of one
    prediction update (the pipeline with predictions every 0.1 s minus the same without).
 3. Peak memory (ru_maxrss of a fresh subprocess) of the pipeline over the one-hour log and
    over a --long-hours log (the one-hour frames repeated with shifted times, raw channel
@@ -90,6 +92,28 @@ def make_long_log(hour: Path, path: Path, hours: int) -> None:
 
 
 def bare(path: Path) -> tuple[int, float]:
+    """The baseline: the standard tools, read and decoded with nothing else. The mcap
+    library's reader over the raw channel, pymavlink parsing every frame, our decoder to
+    samples."""
+    from mcap.reader import make_reader
+
+    from uav_energy.mavlink.decode import Decoder
+    from uav_energy.mavlink.frames import FrameParser
+
+    parser, decoder = FrameParser(fast=False), Decoder()
+    n = 0
+    t0 = time.perf_counter()
+    with open(path, "rb") as f:
+        for _schema, _channel, message in make_reader(f).iter_messages(topics=["/mavlink/raw"]):
+            for m in parser.parse(message.data):
+                decoder.decode(m, message.log_time)
+                n += 1
+    return n, time.perf_counter() - t0
+
+
+def read_decode_ours(path: Path) -> tuple[int, float]:
+    """The pipeline's own read and decode (our chunk reader, the fast frame decoder), with
+    no monitor: what the estimate and the export add is the rest."""
     from uav_energy.logfile.reader import LogReader
     from uav_energy.mavlink.decode import Decoder
     from uav_energy.mavlink.frames import FrameParser
@@ -152,18 +176,26 @@ def main() -> int:
     if not hour.exists():
         make_hour_log(hour)
     n_bare, t_bare = bare(hour)
+    n_ours, t_ours = read_decode_ours(hour)
     frames, preds, t_pipe = pipeline(hour, args.work / "export_1h.mcap")
     _, preds_few, t_few = pipeline(hour, None, prediction_period_s=3600.0)
     _, _, t_all = pipeline(hour, None)
     per_prediction_ms = (t_all - t_few) / max(preds - preds_few, 1) * 1e3
     print(f"one-hour log: {frames} frames, {hour.stat().st_size / 1e6:.1f} MB")
-    print(f"bare read+decode:            {t_bare:7.2f} s  ({n_bare / t_bare:9.0f} msg/s)")
+    print(
+        f"bare read+decode (mcap reader + pymavlink): {t_bare:7.2f} s  ({n_bare / t_bare:9.0f} msg/s)"
+    )
+    print(
+        f"our read+decode (chunk reader + fast decoder): {t_ours:7.2f} s  ({n_ours / t_ours:9.0f} msg/s)"
+        f"  = {t_bare / t_ours:.2f} x bare"
+    )
     print(f"pipeline (decode+estimate+export): {t_pipe:7.2f} s  ({frames / t_pipe:9.0f} msg/s)")
     print(f"ratio pipeline / bare throughput: {t_bare / t_pipe:.2f}  (goal >= 0.8)")
+    print(f"ratio pipeline / our read+decode: {t_ours / t_pipe:.2f}")
     print(
-        f"per prediction update: {per_prediction_ms:.2f} ms ({preds} predictions, every 0.1 s of flight)"
+        f"per prediction update: {per_prediction_ms:.3f} ms ({preds} predictions, every 0.1 s of flight)"
     )
-    print(f"pipeline without predictions / bare: {t_bare / t_few:.2f}")
+    print(f"pipeline without predictions or export / bare: {t_bare / t_few:.2f}")
     if not args.skip_memory:
         long = args.work / f"flight_{args.long_hours}h_esc50hz.mcap"
         if not long.exists():

@@ -32,12 +32,7 @@ from uav_energy.estimator.route import RouteTracker
 from uav_energy.estimator.stats import Ema, ErrorStats
 from uav_energy.model import dlc, hover
 from uav_energy.model.load import battery_current_from_rotors_a, charge_current_a
-from uav_energy.model.motor import (
-    coefficients,
-    rotor_current_a,
-    rotor_inertial_current_a,
-    terminal_voltage_v,
-)
+from uav_energy.model.motor import coefficients, operating_point
 from uav_energy.model.pack import (
     PackBank,
     PackRole,
@@ -223,23 +218,26 @@ class EnergyMonitor:
         self._integrate_to(t)
         prev_t = self._last_rotor_ns
         dt = (t - prev_t) / NS if prev_t is not None else 0.0
-        tau = self.config.accel_tau_s
+        a = dt / (self.config.accel_tau_s + dt) if dt > 0 else 0.0
+        speeds, accels = self.speeds, self.accels
+        currents = s.currents_a
+        jumps = []
         for k, v in enumerate(s.speeds_rad_s):
             i = s.first_index + k
-            if i >= len(self.speeds):
+            if i >= len(speeds):
                 continue
             if not math.isfinite(v):
                 self.counters.unknown_rotor_values += 1
                 continue
-            old = self.speeds[i]
-            if math.isfinite(old) and dt > 0:
-                raw = (v - old) / dt
-                a = dt / (tau + dt)
-                self.accels[i] += a * (raw - self.accels[i])
-                self.rpm_noise.update((v - old) ** 2, dt)
-            self.speeds[i] = v
-            if k < len(s.currents_a) and math.isfinite(s.currents_a[k]):
-                self.measured_esc_currents[i] = s.currents_a[k]
+            old = speeds[i]
+            if dt > 0 and math.isfinite(old):
+                accels[i] += a * ((v - old) / dt - accels[i])
+                jumps.append((v - old) ** 2)
+            speeds[i] = v
+            if k < len(currents) and math.isfinite(currents[k]):
+                self.measured_esc_currents[i] = currents[k]
+        if jumps:
+            self.rpm_noise.update_each(jumps, dt)
         self._last_rotor_ns = t
         self.last_seen_ns["rotors"] = t
         self._recompute_load(dt)
@@ -250,26 +248,22 @@ class EnergyMonitor:
         (it decelerated under drive), so its charge integrates to J dv/kappa_T over any
         stop-start cycle instead of counting only the start."""
         m = self.vehicle.motor
+        prev = self._prev_speeds
+        powers = []
         for i, speed in enumerate(self.speeds):
             v = speed if speed > 0.0 else 0.0  # NaN (never seen) counts as stopped
-            spinning = v > 0.0 or self._prev_speeds[i] > 0.0
-            inertial = float(rotor_inertial_current_a(m, self.accels[i])) if spinning else 0.0
-            current = float(rotor_current_a(m, v, 0.0)) + inertial
+            current, volts = operating_point(m, v, self.accels[i], v > 0.0 or prev[i] > 0.0)
             self.currents[i] = current
-            self.voltages[i] = float(terminal_voltage_v(m, v, current)) if spinning else 0.0
-            self._prev_speeds[i] = v
+            self.voltages[i] = volts
+            powers.append(current * volts)
+            prev[i] = v
         comm = self.route.comm_power_w(self.config)
         pack_v = self.measured.voltage_v if self.measured is not None else None
         if pack_v is not None and not math.isfinite(pack_v):
             pack_v = None
         i_bat = float(
             battery_current_from_rotors_a(
-                self.vehicle,
-                self.currents,
-                [c * e for c, e in zip(self.currents, self.voltages, strict=True)],
-                comm,
-                self.config.current_mode,
-                pack_v,
+                self.vehicle, self.currents, powers, comm, self.config.current_mode, pack_v
             )
         )
         self.discharge_a = 0.0 if self.empty else i_bat

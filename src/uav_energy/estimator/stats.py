@@ -17,17 +17,41 @@ class Ema:
         self._s2 = 0.0
         self._w = 0.0
         self.count = 0
+        self._last_dt = -1.0
+        self._last_decay = 1.0
 
     def update(self, x: float, dt: float) -> None:
         if not math.isfinite(x) or dt < 0:
             return
         if self.count == 0 or dt == 0.0:
             dt = dt or 1e-9
-        decay = math.exp(-dt / self.tau_s)
+        decay = self._decay(dt)
         self._s = self._s * decay + x * dt
         self._s2 = self._s2 * decay + x * x * dt
         self._w = self._w * decay + dt
         self.count += 1
+
+    def update_each(self, xs: list[float], dt: float) -> None:
+        """:meth:`update` with each of ``xs`` in turn, all at the same ``dt`` (one exp)."""
+        if dt < 0:
+            return
+        for x in xs:
+            if not math.isfinite(x):
+                continue
+            if self.count == 0 or dt == 0.0:
+                self.update(x, dt)
+                continue
+            decay = self._decay(dt)
+            self._s = self._s * decay + x * dt
+            self._s2 = self._s2 * decay + x * x * dt
+            self._w = self._w * decay + dt
+            self.count += 1
+
+    def _decay(self, dt: float) -> float:
+        if dt != self._last_dt:
+            self._last_dt = dt
+            self._last_decay = math.exp(-dt / self.tau_s)
+        return self._last_decay
 
     @property
     def value(self) -> float:

@@ -16,12 +16,15 @@ import io
 import json
 import mmap
 import os
+import struct
 import zlib
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType, TracebackType
 from typing import IO, Any, NamedTuple, cast
 
+import lz4.frame
+import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.records import (
@@ -37,7 +40,7 @@ from mcap.records import (
     Schema,
     Statistics,
 )
-from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
+from mcap.stream_reader import CRCValidationError, StreamReader
 
 from uav_energy.errors import InputError, LogFormatError
 from uav_energy.logfile import format as fmt
@@ -316,7 +319,7 @@ class LogReader:
             inner: list[McapRecord] = [record]
             if isinstance(record, Chunk):
                 try:
-                    inner = breakup_chunk(record, validate_crc=True)
+                    inner = _chunk_records(record)
                 except Exception as exc:
                     problems.append(
                         _Problem(pos, f"damaged chunk, its messages are lost ({_why(exc)})")
@@ -469,7 +472,7 @@ class LogReader:
         if end > self._size or self._map[at] != Opcode.CHUNK:
             raise InputError("the chunk index points at no chunk")
         chunk = Chunk.read(ReadDataStream(io.BytesIO(self._map[at + _RECORD_HEAD : end])))
-        return breakup_chunk(chunk, validate_crc=True)
+        return _chunk_records(chunk)
 
     def _summary_from_index(self, index: _Index) -> LogSummary:
         stats = index.statistics
@@ -555,6 +558,54 @@ class _Cursor:
 
     def tell(self) -> int:
         return self._pos
+
+
+_U64 = struct.Struct("<Q")
+_MESSAGE_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
+_MESSAGE_HEAD_SIZE = _MESSAGE_HEAD.size
+
+
+def _chunk_records(chunk: Chunk) -> list[McapRecord]:
+    """The records in a chunk, as mcap's ``breakup_chunk(chunk, validate_crc=True)`` gives
+    them, with message records parsed by one ``struct`` call each instead of a stream read
+    per field (the replay's hot loop). Raises ValueError if the chunk is damaged."""
+    if chunk.compression == "zstd":
+        data = zstandard.decompress(chunk.data, chunk.uncompressed_size)
+    elif chunk.compression == "lz4":
+        data = lz4.frame.decompress(chunk.data)
+    else:
+        data = chunk.data
+    if chunk.uncompressed_crc != 0 and zlib.crc32(data) != chunk.uncompressed_crc:
+        raise CRCValidationError(chunk.uncompressed_crc, zlib.crc32(data), chunk)
+    out: list[McapRecord] = []
+    pos, size = 0, len(data)
+    message, channel, schema = int(Opcode.MESSAGE), int(Opcode.CHANNEL), int(Opcode.SCHEMA)
+    while pos < size:
+        if pos + _RECORD_HEAD > size:
+            raise ValueError(f"a record header at byte {pos} of the chunk is cut short")
+        opcode = data[pos]
+        body = pos + _RECORD_HEAD
+        end = body + _U64.unpack_from(data, pos + 1)[0]
+        if end > size:
+            raise ValueError(f"a record at byte {pos} of the chunk runs past its end")
+        if opcode == message:
+            if end - body < _MESSAGE_HEAD_SIZE:
+                raise ValueError(f"a message record at byte {pos} of the chunk is too short")
+            channel_id, sequence, log_time, publish_time = _MESSAGE_HEAD.unpack_from(data, body)
+            out.append(
+                Message(
+                    channel_id=channel_id,
+                    log_time=log_time,
+                    data=data[body + _MESSAGE_HEAD_SIZE : end],
+                    publish_time=publish_time,
+                    sequence=sequence,
+                )
+            )
+        elif opcode in (channel, schema):
+            stream = ReadDataStream(io.BytesIO(data[body:end]))
+            out.append(Channel.read(stream) if opcode == channel else Schema.read(stream))
+        pos = end
+    return out
 
 
 def _wanted(

@@ -43,7 +43,7 @@ def _rev16(x: int) -> int:
 class _Layout:
     """How one message type's unpacked tuple becomes its constructor's arguments."""
 
-    __slots__ = ("cls", "crc_extra", "size", "unpack", "fields", "flat")
+    __slots__ = ("cls", "crc_extra", "fields", "flat", "size", "unpack")
 
     def __init__(self, cls: Any) -> None:
         self.cls = cls

@@ -121,11 +121,29 @@ def rotor_inertial_current_a(motor: MotorParams, accel_rad_s2: ArrayLike) -> Flo
     while it decelerates under drive). ``rotor_current_a(v, a) = rotor_current_a(v, 0) +
     rotor_inertial_current_a(a)`` for a spinning rotor. Its time integral is J dv / kappa_T,
     a function of the speed change alone (MODEL_NOTES erratum 9)."""
+    if isinstance(accel_rad_s2, float | int):
+        return motor.rotor_inertia_kg_m2 * accel_rad_s2 / motor.torque_constant_n_m_a  # type: ignore[return-value]
     return (
         motor.rotor_inertia_kg_m2
         * np.asarray(accel_rad_s2, dtype=float)
         / motor.torque_constant_n_m_a
     )
+
+
+def operating_point(
+    motor: MotorParams, speed_rad_s: float, accel_rad_s2: float, spinning: bool
+) -> tuple[float, float]:
+    """(phase current, terminal voltage) of one motor in plain floats, for the online
+    per-sample path: the steady eq. current at the speed plus the inertial part, which also
+    applies to a rotor that is ``spinning`` down to a stop (``speed_rad_s`` <= 0); eq. DCmotor
+    for the voltage; (0, 0) for a rotor at rest."""
+    if not spinning:
+        return 0.0, 0.0
+    current = _rotor_current_scalar(motor, speed_rad_s, 0.0) + (
+        motor.rotor_inertia_kg_m2 * accel_rad_s2 / motor.torque_constant_n_m_a
+    )
+    volts = motor.resistance_ohm * current + motor.back_emf_constant_v_s_rad * speed_rad_s
+    return current, volts
 
 
 def terminal_voltage_v(

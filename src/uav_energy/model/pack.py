@@ -123,20 +123,16 @@ class PackBank:
         well (omega B): a rested empty pack recovers a little charge from its bound well
         (the KiBaM recovery effect), not enough to fly on.
         """
-        d = self.index_of(PackRole.DISCHARGING)
-        candidates = [
-            i
-            for i, p in enumerate(self.packs)
-            if i != d
-            and p.state.available_charge_as
-            > min_available_fraction * p.battery.splitting_factor * p.battery.capacity_as
-        ]
-        if d is None or not candidates:
+        roles = _next_roles(
+            [p.role for p in self.packs],
+            [p.state.available_charge_as for p in self.packs],
+            [p.battery for p in self.packs],
+            min_available_fraction,
+        )
+        if roles is None:
             return None
-        best = max(candidates, key=lambda i: self.packs[i].state.available_charge_as)
-        was_charging = self.packs[best].role is PackRole.CHARGING
-        return self.with_roles({d: PackRole.IDLE, best: PackRole.DISCHARGING}).with_roles(
-            {d: PackRole.CHARGING if was_charging else PackRole.IDLE}
+        return PackBank(
+            tuple(Pack(p.battery, p.state, r) for p, r in zip(self.packs, roles, strict=True))
         )
 
     def time_to_empty_s(self, discharge_current_a: float, reserve_as: float = 0.0) -> float:
@@ -153,14 +149,57 @@ def _signed(
 ) -> float:
     """:meth:`PackBank.signed_current_a` for one pack, given whether the bank has a
     charging pack."""
-    if p.role is PackRole.IDLE:
+    s = p.state
+    return _signed_floats(
+        p.battery,
+        p.role,
+        s.available_charge_as + s.bound_charge_as,
+        discharge_current_a,
+        charge_current_a,
+        has_charging,
+    )
+
+
+def _signed_floats(
+    battery: BatteryParams,
+    role: PackRole,
+    total_charge_as: float,
+    discharge_current_a: float,
+    charge_current_a: float,
+    has_charging: bool,
+) -> float:
+    if role is PackRole.IDLE:
         return 0.0
-    offered = min(charge_current_a, p.battery.max_charge_current_a)
-    full = p.state.available_charge_as + p.state.bound_charge_as >= p.battery.capacity_as
-    if p.role is PackRole.DISCHARGING:
+    offered = min(charge_current_a, battery.max_charge_current_a)
+    full = total_charge_as >= battery.capacity_as
+    if role is PackRole.DISCHARGING:
         net = -discharge_current_a + (0.0 if has_charging else offered)
         return 0.0 if (full and net > 0) else net
     return 0.0 if full else offered
+
+
+def _next_roles(
+    roles: list[PackRole],
+    available_as: list[float],
+    batteries: list[BatteryParams],
+    min_available_fraction: float,
+) -> list[PackRole] | None:
+    """The roles of :meth:`PackBank.next_discharging` (None: no pack can take over)."""
+    if PackRole.DISCHARGING not in roles:
+        return None
+    d = roles.index(PackRole.DISCHARGING)
+    candidates = [
+        i
+        for i, b in enumerate(batteries)
+        if i != d and available_as[i] > min_available_fraction * b.splitting_factor * b.capacity_as
+    ]
+    if not candidates:
+        return None
+    best = max(candidates, key=available_as.__getitem__)
+    out = list(roles)
+    out[d] = PackRole.CHARGING if roles[best] is PackRole.CHARGING else PackRole.IDLE
+    out[best] = PackRole.DISCHARGING
+    return out
 
 
 def flight_time_s(
@@ -175,23 +214,48 @@ def flight_time_s(
 
     ``charge_current_a`` (DLC) goes to the charging pack, or into the discharging pack when
     none is charging. Returns ``inf`` if the load never empties the packs.
+
+    The same steps as stepping the bank (:meth:`PackBank.step`, ``next_discharging``), on
+    plain floats: it runs with every prediction.
     """
+    if charge_current_a < 0:
+        raise InfeasibleError(f"charge current must be >= 0, got {charge_current_a!r} A")
+    packs = bank.packs
+    batteries = [p.battery for p in packs]
+    y1 = [p.state.available_charge_as for p in packs]
+    y2 = [p.state.bound_charge_as for p in packs]
+    roles = [p.role for p in packs]
+    n = len(packs)
     total = 0.0
-    for _ in range(len(bank.packs) + 1):
-        d = bank.index_of(PackRole.DISCHARGING)
-        if d is None:
+    for _ in range(n + 1):
+        if PackRole.DISCHARGING not in roles:
             return total
-        p = bank.packs[d]
-        signed = bank.signed_current_a(d, discharge_current_a, charge_current_a)
-        t = time_to_empty_s(p.battery, p.state, signed, reserve_as=reserve_as)
+        d = roles.index(PackRole.DISCHARGING)
+        has_charging = PackRole.CHARGING in roles
+        signs = [
+            _signed_floats(
+                batteries[i],
+                roles[i],
+                y1[i] + y2[i],
+                discharge_current_a,
+                charge_current_a,
+                has_charging,
+            )
+            for i in range(n)
+        ]
+        t = time_to_empty_s(batteries[d], KibamState(y1[d], y2[d]), signs[d], reserve_as=reserve_as)
         if math.isinf(t):
             return math.inf
         total += t
-        bank = bank.step(discharge_current_a, charge_current_a, t)
-        nxt = bank.next_discharging()
+        for i in range(n):
+            b = batteries[i]
+            y1[i], y2[i] = _wells_scalar(
+                b.splitting_factor, flow_rate_per_s(b), y1[i], y2[i], signs[i], t
+            )
+        nxt = _next_roles(roles, y1, batteries, 0.01)
         if nxt is None:
             return total
-        bank = nxt
+        roles = nxt
     return total
 
 
