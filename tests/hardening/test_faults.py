@@ -1,6 +1,6 @@
 """A lossy live link: 20% loss, duplicates, reordering and a 10 s dropout. The monitor marks
 the data stale during the dropout, recovers by itself, and its predictions afterwards stay
-close to a loss-free run of the same flight (see the last test for the figures)."""
+within 2% of a loss-free run of the same flight at every instant."""
 
 from __future__ import annotations
 
@@ -81,17 +81,15 @@ def test_the_dropout_is_marked_stale_and_the_monitor_recovers(runs):
     assert after and all("rotors" not in p.stale for p in after[-20:])
 
 
-def test_predictions_after_recovery_stay_close_to_a_loss_free_run(runs):
-    # The issue asks for 2% at every instant. Measured over several runs: within 1.6-1.9% at
-    # most instants, single instants up to 2.5% (live timing jitter under 20% loss and the
-    # dropout's held load), so the mean is held to 2% and every instant to 3%.
+def test_predictions_after_recovery_stay_within_2pct_of_a_loss_free_run(runs):
+    # Every second from 10 s after the dropout to 15 s before the stream ends. Measured at
+    # 20x over seeds 3, 4 and 5: at most 0.98%, 1.19% and 0.70% (two loss-free runs differ
+    # by up to 0.74% from the live timing at 20x alone).
     clean, lossy, _ = runs
-    diffs = []
-    for t in range(80, 185, 5):  # every 5 s from 10 s after the dropout to 15 s before the end
+    worst = 0.0
+    for t in range(80, 186):
         a, b = at(clean, float(t)), at(lossy, float(t))
         assert abs(a.elapsed_s - b.elapsed_s) < 1.0
-        diffs.append(
-            abs(b.predicted_flight_end_s - a.predicted_flight_end_s) / a.predicted_flight_end_s
-        )
-    assert sum(diffs) / len(diffs) < 0.02
-    assert max(diffs) < 0.03
+        diff = abs(b.predicted_flight_end_s - a.predicted_flight_end_s) / a.predicted_flight_end_s
+        worst = max(worst, diff)
+    assert worst < 0.02, f"{100 * worst:.2f}% at worst"

@@ -179,25 +179,38 @@ class EnergyMonitor:
 
         Across a gap in the rotor data (longer than the rotors' stale threshold: a dropout)
         the instantaneous load of the last sample says little about the gap; the averaged
-        load (``load_tau_s``) is held instead from the threshold on."""
-        if self._last_integration_ns is None:
+        load (``load_tau_s``) is held instead from the threshold on. The threshold counts
+        from the last rotor sample, however finely the gap is cut by other samples and by
+        idle prediction ticks."""
+        start = self._last_integration_ns
+        if start is None:
             self._last_integration_ns = t_ns
             return
-        dt = (t_ns - self._last_integration_ns) / NS
-        if dt <= 0:
+        if t_ns <= start:
             return
         self._last_integration_ns = t_ns
         if self.empty:
             return
-        hold = self.config.stale_after_s.get("rotors", 1.0)
-        if dt > hold and self.load.count:
-            self._advance_packs(self.discharge_a, hold)
-            if not self.empty:
-                self._advance_packs(max(self.load.value, 0.0), dt - hold)
-        else:
-            self._advance_packs(self.discharge_a, dt)
+        last_rotor = self._last_rotor_ns
+        stale_from = (
+            None
+            if last_rotor is None or not self.load.count
+            else last_rotor + int(self.config.stale_after_s.get("rotors", 1.0) * NS)
+        )
+        if stale_from is None or t_ns <= stale_from:
+            self._advance_packs(self.discharge_a, (t_ns - start) / NS)
+            return
+        if stale_from > start:
+            self._advance_packs(self.discharge_a, (stale_from - start) / NS)
+            start = stale_from
+        if not self.empty:
+            self._advance_packs(max(self.load.value, 0.0), (t_ns - start) / NS)
 
     def _advance_packs(self, load_a: float, dt: float) -> None:
+        """Advance the packs at ``load_a`` for ``dt``; the averaged load is the time average
+        of exactly this, the current the packs were charged with (a sample after a gap
+        weighs its own interval, not the gap)."""
+        self.load.update(load_a, dt)
         self.bank, events = advance_flight(self.bank, load_a, self.charge_a, dt)
         powered = dt
         for ev in events:
@@ -267,8 +280,6 @@ class EnergyMonitor:
             )
         )
         self.discharge_a = 0.0 if self.empty else i_bat
-        if dt > 0:
-            self.load.update(self.discharge_a, dt)
 
     def _dlc(self) -> tuple[float, float, float | None]:
         src = self.dlc_source()
