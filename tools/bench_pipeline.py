@@ -151,12 +151,33 @@ def pipeline(
     return s.frames, s.predictions, time.perf_counter() - t0
 
 
+def _status_mb(field: str) -> float | None:
+    """A memory figure of this process from /proc/self/status (Linux), in MB."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith(field + ":"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return None
+
+
 def memory_child(path: str) -> None:
     frames, preds, secs = pipeline(Path(path), None)
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(
         json.dumps(
-            {"frames": frames, "predictions": preds, "seconds": secs, "peak_rss_mb": peak_mb}
+            {
+                "frames": frames,
+                "predictions": preds,
+                "seconds": secs,
+                "peak_rss_mb": peak_mb,
+                # the log is memory-mapped: pages of it that were read count in RSS as
+                # file-backed memory (RssFile), which the kernel can drop; a leak shows in
+                # the anonymous memory (RssAnon)
+                "rss_anon_mb": _status_mb("RssAnon"),
+                "rss_file_mb": _status_mb("RssFile"),
+            }
         )
     )
 
@@ -211,6 +232,7 @@ def main() -> int:
             r = json.loads(out.stdout)
             print(
                 f"peak RSS, {label:>5} log: {r['peak_rss_mb']:7.1f} MB  ({r['frames']} frames in {r['seconds']:.0f} s)"
+                f"; at the end: anonymous {r['rss_anon_mb']} MB, mapped file {r['rss_file_mb']} MB"
             )
     return 0
 

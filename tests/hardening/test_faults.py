@@ -4,6 +4,7 @@ within 2% of a loss-free run of the same flight at every instant."""
 
 from __future__ import annotations
 
+import bisect
 import socket
 import threading
 
@@ -82,14 +83,21 @@ def test_the_dropout_is_marked_stale_and_the_monitor_recovers(runs):
 
 
 def test_predictions_after_recovery_stay_within_2pct_of_a_loss_free_run(runs):
-    # Every second from 10 s after the dropout to 15 s before the stream ends. Measured at
-    # 20x over seeds 3, 4 and 5: at most 0.98%, 1.19% and 0.70% (two loss-free runs differ
+    # Every prediction from 10 s after the dropout to 15 s before the stream ends. Measured at
+    # 20x over seeds 3, 4 and 5, sampled every 5 s: at most 0.98%, 1.19% and 0.70% (two loss-free runs differ
     # by up to 0.74% from the live timing at 20x alone).
     clean, lossy, _ = runs
-    worst = 0.0
-    for t in range(80, 186):
-        a, b = at(clean, float(t)), at(lossy, float(t))
-        assert abs(a.elapsed_s - b.elapsed_s) < 1.0
+    times = [p.elapsed_s for p in clean]
+    worst, compared = 0.0, 0
+    for b in lossy:  # every prediction of the lossy run in the window
+        if not 80.0 <= b.elapsed_s <= 185.0:
+            continue
+        i = bisect.bisect_left(times, b.elapsed_s)
+        a = min(clean[max(i - 1, 0) : i + 1], key=lambda p: abs(p.elapsed_s - b.elapsed_s))
+        if abs(a.elapsed_s - b.elapsed_s) > 0.2:
+            continue  # no loss-free prediction at this instant to compare with
+        compared += 1
         diff = abs(b.predicted_flight_end_s - a.predicted_flight_end_s) / a.predicted_flight_end_s
         worst = max(worst, diff)
+    assert compared > 500  # of ~1,050 instants (0.1 s apart)
     assert worst < 0.02, f"{100 * worst:.2f}% at worst"

@@ -11,6 +11,7 @@ how many records were read. It never raises mcap's or struct's exceptions.
 
 from __future__ import annotations
 
+import contextlib
 import heapq
 import io
 import json
@@ -472,7 +473,18 @@ class LogReader:
         if end > self._size or self._map[at] != Opcode.CHUNK:
             raise InputError("the chunk index points at no chunk")
         chunk = Chunk.read(ReadDataStream(io.BytesIO(self._map[at + _RECORD_HEAD : end])))
+        self._release(at, end)
         return _chunk_records(chunk)
+
+    def _release(self, start: int, end: int) -> None:
+        """Let go of the mapped pages of a chunk that was copied out: otherwise every page of
+        the file read so far stays resident in this process (memory that grows with the log).
+        The pages stay in the OS cache; reading them again maps them again."""
+        if self._map is None or not hasattr(mmap, "MADV_DONTNEED"):
+            return
+        first = start - start % mmap.PAGESIZE
+        with contextlib.suppress(OSError, ValueError):  # only an optimisation
+            self._map.madvise(mmap.MADV_DONTNEED, first, end - first)
 
     def _summary_from_index(self, index: _Index) -> LogSummary:
         stats = index.statistics

@@ -25,6 +25,7 @@ from pymavlink import mavutil
 
 from uav_energy.errors import InputError, UavEnergyError
 from uav_energy.mavlink.dialect import DIALECT, mavlink
+from uav_energy.mavlink.fastpath import decode_frame
 
 NETWORK_SCHEMES = ("udpout", "udpin", "udp", "udpbcast", "tcp", "tcpin")
 RECEIVE_BUFFER_BYTES = 8 * 1024 * 1024
@@ -222,6 +223,13 @@ class Link:
                 break
             self.stats.bytes_in += len(data)
             now = time.time()
+            if self.datagrams and self.mav.signing.secret_key is None:
+                frame = bytes(data) if isinstance(data, bytearray | bytes) else None
+                m = decode_frame(frame) if frame is not None else None
+                if m is not None:  # one whole unsigned frame (see .fastpath); else pymavlink
+                    self.stats.frames_in += 1
+                    out.append(Received(frame, m, now))  # type: ignore[arg-type]
+                    continue
             try:
                 msgs = self.mav.parse_buffer(
                     bytes(data) if isinstance(data, bytearray | bytes) else data.encode("latin-1")
