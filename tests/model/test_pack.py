@@ -1,6 +1,8 @@
 """Packs with roles: one powers the flight while WPT charges another; roles swap."""
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from uav_energy.errors import InfeasibleError
 from uav_energy.model.pack import PackBank, PackRole
@@ -65,3 +67,58 @@ def test_flight_time_of_a_bank_adds_the_packs_in_turn():
     assert t2 == pytest.approx(2 * t1, rel=1e-9)
     assert flight_time_s(one, 100.0, reserve_as=2880.0) < t1
     assert flight_time_s(one, 5.0, charge_current_a=10.0) == float("inf")
+
+
+def _flight_time_by_stepping(bank: PackBank, load: float, charge: float, reserve: float) -> float:
+    """flight_time_s's rule spelled out with the bank's own operations (step, then
+    next_discharging), pack by pack: the reference the float implementation must match."""
+    import math
+
+    from uav_energy.model.kibam import time_to_empty_s
+
+    total = 0.0
+    for _ in range(len(bank.packs) + 1):
+        d = bank.index_of(PackRole.DISCHARGING)
+        if d is None:
+            return total
+        p = bank.packs[d]
+        t = time_to_empty_s(
+            p.battery, p.state, bank.signed_current_a(d, load, charge), reserve_as=reserve
+        )
+        if math.isinf(t):
+            return math.inf
+        total += t
+        nxt = bank.step(load, charge, t).next_discharging()
+        if nxt is None:
+            return total
+        bank = nxt
+    return total
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    st.integers(1, 3),
+    st.lists(st.floats(0.05, 1.0), min_size=3, max_size=3),
+    st.lists(st.sampled_from(list(PackRole)), min_size=3, max_size=3),
+    st.floats(0.0, 150.0),
+    st.floats(0.0, 15.0),
+    st.sampled_from([0.0, 500.0]),
+)
+def test_flight_time_on_floats_takes_the_same_steps_as_the_bank(
+    count: int,
+    fills: list[float],
+    roles: list[PackRole],
+    load: float,
+    charge: float,
+    reserve: float,
+) -> None:
+    from uav_energy.model.kibam import KibamState
+    from uav_energy.model.pack import Pack, flight_time_s
+
+    packs = [Pack(B, KibamState.full(B, f), r) for f, r in zip(fills, roles, strict=True)][:count]
+    if sum(p.role is PackRole.DISCHARGING for p in packs) > 1:
+        packs = [Pack(p.battery, p.state, PackRole.IDLE) if i else p for i, p in enumerate(packs)]
+    bank = PackBank(tuple(packs))
+    want = _flight_time_by_stepping(bank, load, charge, reserve)
+    got = flight_time_s(bank, load, charge, reserve)
+    assert got == pytest.approx(want, rel=1e-12, abs=1e-9)
