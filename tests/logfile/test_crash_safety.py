@@ -171,3 +171,33 @@ def test_a_signal_turned_into_an_exception_lets_the_with_block_finish_the_file(t
         summary = reader.summary()
     assert summary.has_summary and summary.problem is None
     assert summary.message_count == len(got)
+
+
+def test_a_write_interrupted_inside_mcap_leaves_a_summary_that_matches_the_messages(tmp_path):
+    # mcap counts a message in its statistics before the message reaches the chunk; a
+    # signal handler raising in between (SIGTERM, Ctrl-C) must not leave a summary that
+    # claims one message more than the file holds (seen once in a fresh-clone run)
+    path = tmp_path / "interrupted.mcap"
+    link = Link()
+    with pytest.raises(KeyboardInterrupt), LogWriter(path, source="test", clock=FakeClock()) as w:
+        for i in range(5):
+            w.write_mavlink(
+                *link.frame(mavlink.MAVLink_heartbeat_message(2, 3, 81, i, 4, 3)), T0_NS + i
+            )
+        builder = w._internals[1]
+        real = builder.add_message
+
+        def interrupted(message):  # the signal lands after the statistics were updated
+            builder.add_message = real
+            raise KeyboardInterrupt
+
+        builder.add_message = interrupted
+        w.write_mavlink(
+            *link.frame(mavlink.MAVLink_heartbeat_message(2, 3, 81, 9, 4, 3)), T0_NS + 9
+        )
+    got, error = _read(path)
+    assert error is None and len(got) == 10  # 5 frames, each raw + JSON
+    with LogReader(path) as reader:
+        summary = reader.summary()
+    assert summary.has_summary and summary.message_count == len(got)
+    assert summary.end_log_time_ns == T0_NS + 4

@@ -146,6 +146,12 @@ class LogWriter:
                 enable_data_crcs=True,
             )
             self._mcap.start(profile="", library=f"uav-energy/{__version__} {LIBRARY_IDENTIFIER}")
+            # mcap's statistics and chunk builder, to keep them consistent when a signal
+            # interrupts a write (see _undo_counted_but_unwritten); None if mcap changes
+            self._internals: tuple[Any, Any] = (
+                getattr(self._mcap, "_Writer__statistics", None),
+                getattr(self._mcap, "_Writer__chunk_builder", None),
+            )
             self._mcap.add_metadata(
                 fmt.METADATA_NAME,
                 {
@@ -325,8 +331,42 @@ class LogWriter:
         self, topic: str, channel_id: int, log_time_ns: int, publish_ns: int, data: bytes
     ) -> None:
         count = self._counts.get(topic, 0)
-        self._mcap.add_message(channel_id, log_time_ns, data, publish_ns, sequence=count % 2**32)
+        stats, chunk = self._internals
+        before = (
+            None
+            if stats is None or chunk is None
+            else (
+                stats.message_count,
+                stats.message_start_time,
+                stats.message_end_time,
+                stats.channel_message_counts.get(channel_id, 0),
+                chunk.num_messages,
+            )
+        )
+        try:
+            self._mcap.add_message(
+                channel_id, log_time_ns, data, publish_ns, sequence=count % 2**32
+            )
+        except BaseException:
+            self._undo_counted_but_unwritten(channel_id, before)
+            raise
         self._counts[topic] = count + 1
+
+    def _undo_counted_but_unwritten(
+        self, channel_id: int, before: tuple[int, int, int, int, int] | None
+    ) -> None:
+        """A signal handler that raises (SIGTERM -> SystemExit, Ctrl-C -> KeyboardInterrupt)
+        can interrupt mcap's ``add_message`` after it counted the message in the file's
+        statistics and before the message reached the chunk: the summary would then claim
+        one message more than the file holds. Take the count back in that case."""
+        stats, chunk = self._internals
+        if before is None or stats is None or chunk is None:
+            return
+        count, start, end, on_channel, in_chunk = before
+        if chunk.num_messages == in_chunk:  # the message did not reach the chunk
+            stats.message_count = count
+            stats.message_start_time, stats.message_end_time = start, end
+            stats.channel_message_counts[channel_id] = on_channel
 
     def _maybe_flush(self) -> None:
         elapsed_ns = self._clock() - self._last_flush_ns
