@@ -187,3 +187,14 @@ def test_bad_step_raises_the_projects_error(bad):
     duration, current = bad
     with pytest.raises(InfeasibleError):
         advance(BATTERY, KibamState.full(BATTERY), current, duration)
+
+
+def test_a_vanishing_discharge_gives_an_infinite_time_not_a_solver_failure():
+    # found by the pack property test: a denormal load made Brent's bracket overflow
+    from uav_energy.model.kibam import KibamState, time_to_empty_s
+    from uav_energy.model.params import PHANTOM2_E300
+
+    b = PHANTOM2_E300.battery
+    for current in (-2.2250738585e-313, -1e-300, -1e-9):
+        assert time_to_empty_s(b, KibamState.full(b), current) == math.inf
+    assert time_to_empty_s(b, KibamState.full(b), -1e-3) < math.inf

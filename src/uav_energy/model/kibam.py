@@ -36,6 +36,10 @@ from uav_energy.model.params import BatteryParams
 FloatArray = NDArray[np.float64]
 
 
+MAX_HORIZON_S = 1e12
+"""Times to empty beyond this (some 30,000 years: a vanishing discharge) are reported as inf."""
+
+
 @dataclass(frozen=True)
 class KibamState:
     """Charge in the two wells, in ampere-seconds."""
@@ -218,7 +222,8 @@ def time_to_empty_s(
     - I >= 0: y1 can only fall (towards its turning point, or towards omega y when I = 0)
       while it is above equilibrium; the crossing, if any, lies before that point.
 
-    Returns ``inf`` when y1 never gets there, 0.0 when it is already at or below the reserve.
+    Returns ``inf`` when y1 never gets there (or only after more than ``MAX_HORIZON_S``),
+    0.0 when it is already at or below the reserve.
     """
     if not (math.isfinite(current_a) and math.isfinite(reserve_as)):
         raise InfeasibleError(
@@ -234,6 +239,8 @@ def time_to_empty_s(
 
     if current_a < 0.0:
         hi = (y - target) / -current_a
+        if not hi <= MAX_HORIZON_S:
+            return math.inf  # a discharge so small (down to denormals) it never matters
         t = _newton_discharge(battery, state, current_a, target, hi)
         return t if t is not None else _brent(excess, hi)
     k = flow_rate_per_s(battery)
