@@ -69,15 +69,21 @@ def relative_uncertainty(mon: EnergyMonitor) -> float:
 
 
 def priced_mission(mon: EnergyMonitor, now_ns: int) -> Priced:
-    route = mon.route.remaining(mon.position, now_ns)
+    last = mon._priced
     due = (
-        mon._priced is None
-        or (mon._priced.cost is None and route is not None and mon._priced.feasible is None)
-        or (now_ns - mon._priced.time_ns) / NS >= mon.config.mission_period_s
+        last is None
+        or (now_ns - last.time_ns) / NS >= mon.config.mission_period_s
         or mon.route.changed
     )
-    if not due and mon._priced is not None:
-        return mon._priced
+    route = None
+    if not due and last is not None and last.cost is None and last.feasible is None:
+        # nothing priced yet: price as soon as there is a route
+        route = mon.route.remaining(mon.position, now_ns)
+        due = route is not None
+    if not due and last is not None:
+        return last
+    if route is None:
+        route = mon.route.remaining(mon.position, now_ns)
     mon.route.changed = False
     mon._priced = price(mon, route, now_ns)
     mon._priced.return_cost = return_cost(mon)

@@ -18,6 +18,8 @@ Erratum 6: the printed E_harv has one nu too many (a1 a2 nu * integral(nu P_s dt
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -36,6 +38,12 @@ def attenuation_per_m(dlc: DlcParams) -> float:
 
 def transmission_efficiency(dlc: DlcParams, distance_m: ArrayLike) -> FloatArray:
     """nu(d) = exp(-alpha d), d in metres (negative distances are rejected as invalid)."""
+    if isinstance(distance_m, float | int):  # one distance (the online path): plain floats
+        if not 0.0 <= distance_m < math.inf:
+            from uav_energy.errors import InfeasibleError
+
+            raise InfeasibleError("DLC distance must be a finite number of metres >= 0")
+        return math.exp(-attenuation_per_m(dlc) * distance_m)  # type: ignore[return-value]
     d = np.asarray(distance_m, dtype=float)
     if np.any(d < 0) or not np.all(np.isfinite(d)):
         from uav_energy.errors import InfeasibleError
@@ -46,6 +54,8 @@ def transmission_efficiency(dlc: DlcParams, distance_m: ArrayLike) -> FloatArray
 
 def distance_m(position_m: ArrayLike, source_m: ArrayLike) -> FloatArray:
     """d(w, w_s) = ||w - w_s||."""
+    if isinstance(position_m, tuple) and isinstance(source_m, tuple):
+        return math.dist(position_m, source_m)  # type: ignore[return-value]
     return np.linalg.norm(np.asarray(position_m, float) - np.asarray(source_m, float), axis=-1)
 
 
@@ -62,11 +72,16 @@ def harvested_power_w(
     dlc: DlcParams, source_power_w: ArrayLike, nu: ArrayLike, max_charge_power_w: float
 ) -> FloatArray:
     """P0 of eq. DLC, clipped to 0 <= P0 <= P_ch (what the receiver can put into the pack)."""
+    if isinstance(source_power_w, float | int) and isinstance(nu, float | int):
+        p0 = dlc.a1 * dlc.a2 * nu * source_power_w + dlc.a2 * dlc.b1_w * nu + dlc.b2_w
+        return min(max(p0, 0.0), max_charge_power_w)  # type: ignore[return-value]
     return np.clip(harvested_power_unclipped_w(dlc, source_power_w, nu), 0.0, max_charge_power_w)
 
 
 def max_source_power_w(dlc: DlcParams, nu: ArrayLike, max_charge_power_w: float) -> FloatArray:
     """Eq. DLC2: the source power at which P0 reaches P_ch; more is wasted."""
+    if isinstance(nu, float | int):
+        return (max_charge_power_w - dlc.a2 * dlc.b1_w * nu - dlc.b2_w) / (dlc.a1 * dlc.a2 * nu)  # type: ignore[return-value]
     n = np.asarray(nu, dtype=float)
     return (max_charge_power_w - dlc.a2 * dlc.b1_w * n - dlc.b2_w) / (dlc.a1 * dlc.a2 * n)
 

@@ -87,6 +87,8 @@ def battery_current_from_rotors_a(
 def charge_current_a(vehicle: VehicleParams, harvested_power_w: ArrayLike) -> FloatArray:
     """i_ch = min(P0, P_ch) / e_nom: what DLC puts into the charging pack."""
     b = vehicle.battery
+    if isinstance(harvested_power_w, float | int):
+        return min(max(harvested_power_w, 0.0), b.max_charge_power_w) / b.nominal_voltage_v  # type: ignore[return-value]
     p0 = np.clip(np.asarray(harvested_power_w, dtype=float), 0.0, b.max_charge_power_w)
     return p0 / b.nominal_voltage_v
 
