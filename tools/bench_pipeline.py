@@ -9,9 +9,9 @@
    pipeline (read + decode + monitor + MCAP export); reports the throughput ratio
    pipeline / bare (goal >= 0.8), pipeline / our read-and-decode, and the cost of one
    prediction update (the pipeline with predictions every 0.1 s minus the same without).
-3. Peak memory (ru_maxrss of a fresh subprocess) of the pipeline over the one-hour log and
-   over a --long-hours log (the one-hour frames repeated with shifted times, raw channel
-   only): it must stay flat.
+3. Peak memory (ru_maxrss of a fresh subprocess) of the pipeline over the one-hour log, and
+   over the first hour and the whole of a --long-hours log (the one-hour frames repeated
+   with shifted times, raw channel only): it must stay flat.
 
 Machines are noisy: read the ratios. Usage:
   python tools/bench_pipeline.py [--work out/bench] [--long-hours 10] [--skip-memory]
@@ -130,7 +130,7 @@ def read_decode_ours(path: Path) -> tuple[int, float]:
 
 
 def pipeline(
-    path: Path, export: Path | None, prediction_period_s: float = 0.1
+    path: Path, export: Path | None, prediction_period_s: float = 0.1, end_s: float | None = None
 ) -> tuple[int, int, float]:
     from uav_energy.estimator.config import MonitorConfig
     from uav_energy.missions import load_mission
@@ -145,9 +145,9 @@ def pipeline(
     t0 = time.perf_counter()
     if export is not None:
         with PredictionExporter(export, source="bench") as ex:
-            s = replay_log(path, cfg, exporter=ex)
+            s = replay_log(path, cfg, exporter=ex, end_s=end_s)
     else:
-        s = replay_log(path, cfg)
+        s = replay_log(path, cfg, end_s=end_s)
     return s.frames, s.predictions, time.perf_counter() - t0
 
 
@@ -162,8 +162,8 @@ def _status_mb(field: str) -> float | None:
     return None
 
 
-def memory_child(path: str) -> None:
-    frames, preds, secs = pipeline(Path(path), None)
+def memory_child(path: str, end_s: float | None = None) -> None:
+    frames, preds, secs = pipeline(Path(path), None, end_s=end_s)
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(
         json.dumps(
@@ -188,9 +188,10 @@ def main() -> int:
     ap.add_argument("--long-hours", type=int, default=10)
     ap.add_argument("--skip-memory", action="store_true")
     ap.add_argument("--memory-child", default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--memory-end-s", type=float, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.memory_child:
-        memory_child(args.memory_child)
+        memory_child(args.memory_child, args.memory_end_s)
         return 0
     args.work.mkdir(parents=True, exist_ok=True)
     hour = args.work / "flight_1h_esc50hz.mcap"
@@ -222,16 +223,24 @@ def main() -> int:
         if not long.exists():
             print(f"  making the {args.long_hours}-hour log ...", file=sys.stderr)
             make_long_log(hour, long, args.long_hours)
-        for label, path in (("1 h", hour), (f"{args.long_hours} h", long)):
+        # the long log is the hour's raw frames only, so its chunks hold more messages than
+        # the hour's log (which also has decoded topics): compare it with its own first hour
+        runs = (
+            ("1-hour log", hour, None),
+            (f"{args.long_hours}-hour log, first hour", long, 3600.0),
+            (f"{args.long_hours}-hour log, all", long, None),
+        )
+        for label, path, end in runs:
+            extra = [] if end is None else ["--memory-end-s", str(end)]
             out = subprocess.run(
-                [sys.executable, __file__, "--memory-child", str(path)],
+                [sys.executable, __file__, "--memory-child", str(path), *extra],
                 capture_output=True,
                 text=True,
                 check=True,
             )
             r = json.loads(out.stdout)
             print(
-                f"peak RSS, {label:>5} log: {r['peak_rss_mb']:7.1f} MB  ({r['frames']} frames in {r['seconds']:.0f} s)"
+                f"peak RSS, {label}: {r['peak_rss_mb']:7.1f} MB  ({r['frames']} frames in {r['seconds']:.0f} s)"
                 f"; at the end: anonymous {r['rss_anon_mb']} MB, mapped file {r['rss_file_mb']} MB"
             )
     return 0
