@@ -48,12 +48,15 @@ def _timestamp(name: str, value: object) -> int:
     return value
 
 
+_ENCODER = json.JSONEncoder(separators=(",", ":"), allow_nan=False)  # one, not one per call
+
+
 def _json_bytes(payload: Any) -> bytes:
     """Compact ASCII JSON; NaN and +-inf (not JSON) are written as null."""
     try:
-        text = json.dumps(payload, separators=(",", ":"), allow_nan=False)
+        text = _ENCODER.encode(payload)
     except ValueError:
-        text = json.dumps(_finite(payload), separators=(",", ":"), allow_nan=False)
+        text = _ENCODER.encode(_finite(payload))
     return text.encode("ascii")
 
 
