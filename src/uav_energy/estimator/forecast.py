@@ -70,20 +70,15 @@ def relative_uncertainty(mon: EnergyMonitor) -> float:
 
 def priced_mission(mon: EnergyMonitor, now_ns: int) -> Priced:
     last = mon._priced
+    waiting = last is not None and last.cost is None and last.feasible is None
     due = (
         last is None
         or (now_ns - last.time_ns) / NS >= mon.config.mission_period_s
         or mon.route.changed
     )
-    route = None
-    if not due and last is not None and last.cost is None and last.feasible is None:
-        # nothing priced yet: price as soon as there is a route
-        route = mon.route.remaining(mon.position, now_ns)
-        due = route is not None
-    if not due and last is not None:
-        return last
-    if route is None:
-        route = mon.route.remaining(mon.position, now_ns)
+    route = mon.route.remaining(mon.position, now_ns) if due or waiting else None
+    if last is not None and not due and route is None:
+        return last  # priced less than a period ago (or nothing to price yet)
     mon.route.changed = False
     mon._priced = price(mon, route, now_ns)
     mon._priced.return_cost = return_cost(mon)

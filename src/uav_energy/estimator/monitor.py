@@ -249,8 +249,8 @@ class EnergyMonitor:
             speeds[i] = v
             if k < len(currents) and math.isfinite(currents[k]):
                 self.measured_esc_currents[i] = currents[k]
-        if jumps:
-            self.rpm_noise.update_each(jumps, dt)
+        for jump in jumps:
+            self.rpm_noise.update(jump, dt)
         self._last_rotor_ns = t
         self.last_seen_ns["rotors"] = t
         self._recompute_load(dt)

@@ -93,7 +93,7 @@ class Prediction:
             elif name == "stale":
                 d[name] = list(v)
             elif type(v) is float:
-                d[name] = v if -INF < v < INF else None
+                d[name] = _json_number(v)
             else:
                 d[name] = v
         return d

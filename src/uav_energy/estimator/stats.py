@@ -31,23 +31,8 @@ class Ema:
         self._w = self._w * decay + dt
         self.count += 1
 
-    def update_each(self, xs: list[float], dt: float) -> None:
-        """:meth:`update` with each of ``xs`` in turn, all at the same ``dt`` (one exp)."""
-        if dt < 0:
-            return
-        for x in xs:
-            if not math.isfinite(x):
-                continue
-            if self.count == 0 or dt == 0.0:
-                self.update(x, dt)
-                continue
-            decay = self._decay(dt)
-            self._s = self._s * decay + x * dt
-            self._s2 = self._s2 * decay + x * x * dt
-            self._w = self._w * decay + dt
-            self.count += 1
-
     def _decay(self, dt: float) -> float:
+        """exp(-dt / tau), computed once for a run of equal intervals (a sample's rotors)."""
         if dt != self._last_dt:
             self._last_dt = dt
             self._last_decay = math.exp(-dt / self.tau_s)

@@ -587,8 +587,10 @@ def _chunk_records(chunk: Chunk) -> list[McapRecord]:
         data = lz4.frame.decompress(chunk.data)
     else:
         data = chunk.data
-    if chunk.uncompressed_crc != 0 and zlib.crc32(data) != chunk.uncompressed_crc:
-        raise CRCValidationError(chunk.uncompressed_crc, zlib.crc32(data), chunk)
+    if chunk.uncompressed_crc != 0:
+        crc = zlib.crc32(data)
+        if crc != chunk.uncompressed_crc:
+            raise CRCValidationError(chunk.uncompressed_crc, crc, chunk)
     out: list[McapRecord] = []
     pos, size = 0, len(data)
     message, channel, schema = int(Opcode.MESSAGE), int(Opcode.CHANNEL), int(Opcode.SCHEMA)

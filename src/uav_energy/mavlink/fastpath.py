@@ -33,7 +33,7 @@ _HEADER_LEN = 10
 
 def crc_x25(data: bytes | bytearray, init: int = 0xFFFF) -> int:
     """MAVLink's CRC-16/MCRF4XX of ``data`` (the value pymavlink's ``x25crc`` computes)."""
-    return _rev16(binascii.crc_hqx(bytes(data).translate(_REV8), _rev16(init)))
+    return _rev16(binascii.crc_hqx(data.translate(_REV8), _rev16(init)))
 
 
 def _rev16(x: int) -> int:
@@ -85,8 +85,7 @@ def decode_frame(frame: bytes) -> Any | None:
         return None
     end = _HEADER_LEN + mlen
     crc = frame[end] | frame[end + 1] << 8
-    body = frame[1:end] + layout.crc_extra
-    if crc != _rev16(binascii.crc_hqx(body.translate(_REV8), 0xFFFF)):
+    if crc != crc_x25(frame[1:end] + layout.crc_extra):
         return None
     payload = frame[_HEADER_LEN:end]
     if mlen < layout.size:

@@ -38,18 +38,20 @@ def attenuation_per_m(dlc: DlcParams) -> float:
 
 def transmission_efficiency(dlc: DlcParams, distance_m: ArrayLike) -> FloatArray:
     """nu(d) = exp(-alpha d), d in metres (negative distances are rejected as invalid)."""
-    if isinstance(distance_m, float | int):  # one distance (the online path): plain floats
-        if not 0.0 <= distance_m < math.inf:
-            from uav_energy.errors import InfeasibleError
-
-            raise InfeasibleError("DLC distance must be a finite number of metres >= 0")
-        return math.exp(-attenuation_per_m(dlc) * distance_m)  # type: ignore[return-value]
-    d = np.asarray(distance_m, dtype=float)
-    if np.any(d < 0) or not np.all(np.isfinite(d)):
+    one = isinstance(distance_m, float | int)  # one distance (the online path): plain floats
+    d = distance_m if one else np.asarray(distance_m, dtype=float)
+    valid = 0.0 <= d < math.inf if one else bool(np.all((d >= 0) & np.isfinite(d)))  # type: ignore[operator]
+    if not valid:
         from uav_energy.errors import InfeasibleError
 
         raise InfeasibleError("DLC distance must be a finite number of metres >= 0")
-    return np.exp(-attenuation_per_m(dlc) * d)
+    alpha = attenuation_per_m(dlc)
+    return math.exp(-alpha * d) if one else np.exp(-alpha * d)  # type: ignore[arg-type,operator,return-value]
+
+
+def _plain_or_array(x: ArrayLike) -> float | FloatArray:
+    """A plain number stays one (the online per-sample path); anything else becomes an array."""
+    return x if isinstance(x, float | int) else np.asarray(x, dtype=float)
 
 
 def distance_m(position_m: ArrayLike, source_m: ArrayLike) -> FloatArray:
@@ -63,9 +65,8 @@ def harvested_power_unclipped_w(
     dlc: DlcParams, source_power_w: ArrayLike, nu: ArrayLike
 ) -> FloatArray:
     """a1 a2 nu P_s + a2 b1 nu + b2, the curve fit of eq. DLC (may be negative or above P_ch)."""
-    ps = np.asarray(source_power_w, dtype=float)
-    n = np.asarray(nu, dtype=float)
-    return dlc.a1 * dlc.a2 * n * ps + dlc.a2 * dlc.b1_w * n + dlc.b2_w
+    ps, n = _plain_or_array(source_power_w), _plain_or_array(nu)
+    return dlc.a1 * dlc.a2 * n * ps + dlc.a2 * dlc.b1_w * n + dlc.b2_w  # type: ignore[return-value]
 
 
 def harvested_power_w(
@@ -73,17 +74,15 @@ def harvested_power_w(
 ) -> FloatArray:
     """P0 of eq. DLC, clipped to 0 <= P0 <= P_ch (what the receiver can put into the pack)."""
     if isinstance(source_power_w, float | int) and isinstance(nu, float | int):
-        p0 = dlc.a1 * dlc.a2 * nu * source_power_w + dlc.a2 * dlc.b1_w * nu + dlc.b2_w
+        p0 = float(harvested_power_unclipped_w(dlc, source_power_w, nu))
         return min(max(p0, 0.0), max_charge_power_w)  # type: ignore[return-value]
     return np.clip(harvested_power_unclipped_w(dlc, source_power_w, nu), 0.0, max_charge_power_w)
 
 
 def max_source_power_w(dlc: DlcParams, nu: ArrayLike, max_charge_power_w: float) -> FloatArray:
     """Eq. DLC2: the source power at which P0 reaches P_ch; more is wasted."""
-    if isinstance(nu, float | int):
-        return (max_charge_power_w - dlc.a2 * dlc.b1_w * nu - dlc.b2_w) / (dlc.a1 * dlc.a2 * nu)  # type: ignore[return-value]
-    n = np.asarray(nu, dtype=float)
-    return (max_charge_power_w - dlc.a2 * dlc.b1_w * n - dlc.b2_w) / (dlc.a1 * dlc.a2 * n)
+    n = _plain_or_array(nu)
+    return (max_charge_power_w - dlc.a2 * dlc.b1_w * n - dlc.b2_w) / (dlc.a1 * dlc.a2 * n)  # type: ignore[return-value]
 
 
 def min_source_power_w(dlc: DlcParams, nu: ArrayLike) -> FloatArray:

@@ -139,11 +139,10 @@ def operating_point(
     for the voltage; (0, 0) for a rotor at rest."""
     if not spinning:
         return 0.0, 0.0
-    current = _rotor_current_scalar(motor, speed_rad_s, 0.0) + (
-        motor.rotor_inertia_kg_m2 * accel_rad_s2 / motor.torque_constant_n_m_a
+    current = _rotor_current_scalar(motor, speed_rad_s, 0.0) + float(
+        rotor_inertial_current_a(motor, accel_rad_s2)
     )
-    volts = motor.resistance_ohm * current + motor.back_emf_constant_v_s_rad * speed_rad_s
-    return current, volts
+    return current, float(terminal_voltage_v(motor, speed_rad_s, current))
 
 
 def terminal_voltage_v(
