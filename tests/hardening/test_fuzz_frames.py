@@ -110,7 +110,9 @@ def test_mutated_frames_through_the_live_udp_path(count):
                 for item in src.poll():
                     for s in item.samples:
                         mon.update(s)
-        deadline = time.monotonic() + 5
+        # a correctness bound, not a timing one: wait (up to 60 s) until every datagram is
+        # accounted for; the background receiver holds them, so waiting loses none
+        deadline = time.monotonic() + 60
         st = src.link.stats
         while time.monotonic() < deadline:
             for item in src.poll():
@@ -122,6 +124,7 @@ def test_mutated_frames_through_the_live_udp_path(count):
     src.close()
     # every datagram became at least one accepted frame or one counted rejection
     assert st.frames_in + st.bad_data >= sent
+    assert st.dropped == 0
     if mon.latest is not None:
         assert all(
             not (isinstance(v, float) and math.isnan(v)) for v in mon.latest.export_dict().values()

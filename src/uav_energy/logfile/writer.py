@@ -19,6 +19,7 @@ from collections.abc import Callable, Mapping
 from types import MappingProxyType, TracebackType
 from typing import IO, Any
 
+import orjson
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType
 from mcap.writer import Writer as McapWriter
 
@@ -49,10 +50,20 @@ def _timestamp(name: str, value: object) -> int:
 
 
 _ENCODER = json.JSONEncoder(separators=(",", ":"), allow_nan=False)  # one, not one per call
+_ORJSON_OPTIONS = orjson.OPT_SERIALIZE_NUMPY
 
 
 def _json_bytes(payload: Any) -> bytes:
-    """Compact ASCII JSON; NaN and +-inf (not JSON) are written as null."""
+    """Compact JSON (UTF-8); NaN and +-inf (not JSON) are written as null.
+
+    orjson writes the common payloads (dicts of numbers, strings, lists, tuples, numpy
+    scalars) about 20x faster than the standard library, with NaN/inf as null already;
+    anything it declines (ints beyond 64 bits, str subclasses with surrogates...) goes
+    through the standard encoder, which raises the TypeError/ValueError callers report."""
+    try:
+        return orjson.dumps(payload, option=_ORJSON_OPTIONS)
+    except TypeError:
+        pass
     try:
         text = _ENCODER.encode(payload)
     except ValueError:

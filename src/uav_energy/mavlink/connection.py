@@ -13,10 +13,13 @@ autopilot sends to 14550), ``udpin:HOST:PORT`` (bind and learn the peer), ``tcp:
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import hashlib
 import ipaddress
+import select
 import socket
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -29,6 +32,8 @@ from uav_energy.mavlink.fastpath import decode_frame
 
 NETWORK_SCHEMES = ("udpout", "udpin", "udp", "udpbcast", "tcp", "tcpin")
 RECEIVE_BUFFER_BYTES = 8 * 1024 * 1024
+RECEIVE_QUEUE_DATAGRAMS = 1_000_000
+"""Datagrams the background receiver holds for ``poll`` (~100 s at 10,000 frames/s)."""
 
 
 class LinkError(UavEnergyError):
@@ -128,6 +133,8 @@ class LinkStats:
     bad_signature: int = 0
     """Unsigned or wrongly signed frames rejected while signing is required."""
     write_errors: int = 0
+    dropped: int = 0
+    """Datagrams lost because the background receiver's queue was full (poll not called)."""
     reasons: dict[str, int] = field(default_factory=dict)
 
 
@@ -153,7 +160,13 @@ class Link:
         signing_key: bytes | None = None,
         sign_outgoing: bool = True,
         accept_unsigned: bool = False,
+        background_receive: bool = False,
     ) -> None:
+        """``background_receive`` (datagram links only): a thread drains the socket as
+        datagrams arrive and ``poll`` takes them from its queue. Without it the kernel's
+        receive buffer (a few thousand small datagrams) is all that holds a burst while the
+        caller is busy, e.g. sharing the interpreter with a dashboard; with it the thread
+        gets the interpreter every few milliseconds and nothing is dropped."""
         check_address(url, allow_remote)
         try:
             self.conn = mavutil.mavlink_connection(
@@ -184,6 +197,15 @@ class Link:
                 signing_key, sign_outgoing=sign_outgoing, allow_unsigned_callback=allow
             )
             guard_stream_timestamps(self.mav)
+        self._queue: collections.deque[tuple[Any, float]] | None = None
+        self._receiver: threading.Thread | None = None
+        self._closing = threading.Event()
+        if background_receive and self.datagrams:
+            self._queue = collections.deque()
+            self._receiver = threading.Thread(
+                target=self._receive_loop, name=f"mavlink receive {url}", daemon=True
+            )
+            self._receiver.start()
 
     def pack(self, msg: mavlink.MAVLink_message) -> bytes:
         """The wire frame for ``msg`` (sequence number and signature applied)."""
@@ -211,18 +233,49 @@ class Link:
         else:
             self.stats.bad_data += 1
 
+    def _receive_loop(self) -> None:
+        """The background receiver: wait for the socket, then read all that is there."""
+        queue = self._queue
+        assert queue is not None
+        sock = self.conn.port
+        while not self._closing.is_set():
+            try:
+                ready, _, _ = select.select([sock], [], [], 0.05)
+            except (OSError, ValueError):
+                return  # the socket was closed
+            if not ready:
+                continue
+            while True:
+                try:
+                    data = self.conn.recv()
+                except OSError:
+                    break
+                if not data:
+                    break
+                if len(queue) >= RECEIVE_QUEUE_DATAGRAMS:
+                    self.stats.dropped += 1
+                    continue
+                queue.append((data, time.time()))
+
+    def _next_datagram(self) -> tuple[Any, float] | None:
+        if self._queue is not None:
+            return self._queue.popleft() if self._queue else None
+        try:
+            data = self.conn.recv()
+        except OSError:
+            return None
+        return (data, time.time()) if data else None
+
     def poll(self, max_reads: int = 1000) -> list[Received]:
-        """Everything that arrived since the last poll, decoded; garbage is counted."""
+        """Everything that arrived since the last poll (up to ``max_reads`` reads),
+        decoded; garbage is counted."""
         out: list[Received] = []
         for _ in range(max_reads):
-            try:
-                data = self.conn.recv()
-            except OSError:
+            got = self._next_datagram()
+            if got is None:
                 break
-            if not data:
-                break
+            data, now = got
             self.stats.bytes_in += len(data)
-            now = time.time()
             if self.datagrams and self.mav.signing.secret_key is None:
                 frame = bytes(data) if isinstance(data, bytearray | bytes) else None
                 m = decode_frame(frame) if frame is not None else None
@@ -261,5 +314,8 @@ class Link:
         mav.expected_length = mavlink.HEADER_LEN_V1 + 2
 
     def close(self) -> None:
+        self._closing.set()
+        if self._receiver is not None:
+            self._receiver.join(timeout=1.0)
         with contextlib.suppress(OSError):
             self.conn.close()

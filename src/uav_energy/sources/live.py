@@ -55,6 +55,7 @@ class LiveSource:
             source_component=GCS_COMPONENT_ID,
             allow_remote=allow_remote,
             signing_key=signing_key,
+            background_receive=True,
         )
         self.decoder = decoder or Decoder()
         self.system_id = system_id
