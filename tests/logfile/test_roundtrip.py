@@ -297,3 +297,34 @@ def test_mavlink1_and_signed_frames_are_kept_verbatim(tmp_path):
 
 def test_the_format_names_the_adapters_dialect():
     assert fmt.DIALECT == dialect.DIALECT
+
+
+@pytest.mark.parametrize("shuffled", [False, True], ids=["chunks-in-order", "chunks-overlap"])
+def test_frames_come_in_mcap_log_time_order_with_windows(tmp_path, shuffled):
+    """``frames()`` concatenates chunks that follow each other in log time and merges
+    chunks that overlap: either way the order (ties in file order) and the half-open window
+    are those of mcap's own reader in log-time order."""
+    path = tmp_path / "frames.mcap"
+    link = Link()
+    msgs = sample_messages() * 40
+    times = [T0_NS + ((i * 7919) % 997 if shuffled else i // 3) * STEP_NS for i in range(len(msgs))]
+    with LogWriter(path, source="test", chunk_size_bytes=600) as w:
+        for msg, t in zip(msgs, times, strict=True):
+            frame, decoded = link.frame(msg)
+            w.write_mavlink(frame, decoded, t)
+            w.write_json("/truth", "uav_energy.Truth", {"type": "object"}, {"t": t}, t)
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+        assert summary is not None and len(summary.chunk_indexes) > 10
+        f.seek(0)
+        expected = [
+            (m.log_time, bytes(m.data))
+            for _, _, m in make_reader(f).iter_messages(
+                topics=[fmt.RAW_TOPIC], log_time_order=True
+            )
+        ]
+    start, end = sorted(times)[len(times) // 4], sorted(times)[3 * len(times) // 4]
+    with LogReader(path) as reader:
+        assert list(reader.frames()) == expected
+        window = list(reader.frames(start_ns=start, end_ns=end))
+    assert window == [(t, d) for t, d in expected if start <= t < end]

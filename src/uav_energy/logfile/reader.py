@@ -14,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import heapq
 import io
+import itertools
 import json
 import mmap
 import os
@@ -204,8 +205,29 @@ class LogReader:
         self, start_ns: int | None = None, end_ns: int | None = None
     ) -> Iterator[tuple[int, bytes]]:
         """(log_time_ns, MAVLink wire frame) of every raw frame, as :meth:`records` reads them."""
-        for _, record in self._records(fmt.RAW_TOPIC, start_ns, end_ns):
-            yield record.log_time_ns, record.data
+        index = self._read_index()
+        chunks = None if index is None else _in_order_chunks(index, fmt.RAW_TOPIC, start_ns, end_ns)
+        if index is None or chunks is None:
+            for _, record in self._records(fmt.RAW_TOPIC, start_ns, end_ns):
+                yield record.log_time_ns, record.data
+            return
+        # chunks one after the other in log time: the merge is their concatenation
+        ids = frozenset(i for i, c in index.channels.items() if c.topic == fmt.RAW_TOPIC)
+        problems: list[_Problem] = []
+        count = 0
+        for ci in chunks:
+            try:
+                payloads = _chunk_payloads(self._chunk_record_at(ci), ids, start_ns, end_ns)
+            except Exception as exc:
+                problems.append(
+                    _Problem(
+                        ci.chunk_start_offset, f"damaged chunk, its messages are lost ({_why(exc)})"
+                    )
+                )
+                continue
+            count += len(payloads)
+            yield from payloads
+        self._raise_problems(problems, count)
 
     def json_messages(
         self,
@@ -248,6 +270,10 @@ class LogReader:
         for item in messages:
             count += 1
             yield item
+        self._raise_problems(problems, count)
+
+    def _raise_problems(self, problems: list[_Problem], readable: int) -> None:
+        """At the end of a read: LogFormatError for the first problem met, if any."""
         if self._index_problem is not None:
             problems.insert(0, self._index_problem)
         if problems:
@@ -255,7 +281,7 @@ class LogReader:
             more = (
                 f" (and {len(problems) - 1} more problems further on)" if len(problems) > 1 else ""
             )
-            raise LogFormatError(self.path, first.offset, first.reason + more, readable=count)
+            raise LogFormatError(self.path, first.offset, first.reason + more, readable=readable)
 
     def _checked_map(self) -> mmap.mmap:
         """The mapped file, once it is known to start with the MCAP magic."""
@@ -468,13 +494,16 @@ class LogReader:
                         heapq.heappush(heap, (record.log_time, offset, n, record))
 
     def _chunk_at(self, ci: ChunkIndex) -> list[McapRecord]:
+        return _chunk_records(self._chunk_record_at(ci))
+
+    def _chunk_record_at(self, ci: ChunkIndex) -> Chunk:
         assert self._map is not None
         at, end = ci.chunk_start_offset, ci.chunk_start_offset + ci.chunk_length
         if end > self._size or self._map[at] != Opcode.CHUNK:
             raise InputError("the chunk index points at no chunk")
         chunk = Chunk.read(ReadDataStream(io.BytesIO(self._map[at + _RECORD_HEAD : end])))
         self._release(at, end)
-        return _chunk_records(chunk)
+        return chunk
 
     def _release(self, start: int, end: int) -> None:
         """Let go of the mapped pages of a chunk that was copied out: otherwise every page of
@@ -577,10 +606,8 @@ _MESSAGE_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publis
 _MESSAGE_HEAD_SIZE = _MESSAGE_HEAD.size
 
 
-def _chunk_records(chunk: Chunk) -> list[McapRecord]:
-    """The records in a chunk, as mcap's ``breakup_chunk(chunk, validate_crc=True)`` gives
-    them, with message records parsed by one ``struct`` call each instead of a stream read
-    per field (the replay's hot loop). Raises ValueError if the chunk is damaged."""
+def _chunk_data(chunk: Chunk) -> bytes:
+    """A chunk's records, decompressed and checked against its CRC."""
     if chunk.compression == "zstd":
         data = zstandard.decompress(chunk.data, chunk.uncompressed_size)
     elif chunk.compression == "lz4":
@@ -591,9 +618,14 @@ def _chunk_records(chunk: Chunk) -> list[McapRecord]:
         crc = zlib.crc32(data)
         if crc != chunk.uncompressed_crc:
             raise CRCValidationError(chunk.uncompressed_crc, crc, chunk)
-    out: list[McapRecord] = []
+    return data
+
+
+def _record_spans(data: bytes) -> Iterator[tuple[int, int, int]]:
+    """(opcode, start of body, end) of each record in a chunk's data; ValueError where a
+    record is cut short or a message record is too short to hold its header."""
     pos, size = 0, len(data)
-    message, channel, schema = int(Opcode.MESSAGE), int(Opcode.CHANNEL), int(Opcode.SCHEMA)
+    message = int(Opcode.MESSAGE)
     while pos < size:
         if pos + _RECORD_HEAD > size:
             raise ValueError(f"a record header at byte {pos} of the chunk is cut short")
@@ -602,9 +634,21 @@ def _chunk_records(chunk: Chunk) -> list[McapRecord]:
         end = body + _U64.unpack_from(data, pos + 1)[0]
         if end > size:
             raise ValueError(f"a record at byte {pos} of the chunk runs past its end")
+        if opcode == message and end - body < _MESSAGE_HEAD_SIZE:
+            raise ValueError(f"a message record at byte {pos} of the chunk is too short")
+        yield opcode, body, end
+        pos = end
+
+
+def _chunk_records(chunk: Chunk) -> list[McapRecord]:
+    """The records in a chunk, as mcap's ``breakup_chunk(chunk, validate_crc=True)`` gives
+    them, with message records parsed by one ``struct`` call each instead of a stream read
+    per field (the replay's hot loop). Raises ValueError if the chunk is damaged."""
+    data = _chunk_data(chunk)
+    out: list[McapRecord] = []
+    message, channel, schema = int(Opcode.MESSAGE), int(Opcode.CHANNEL), int(Opcode.SCHEMA)
+    for opcode, body, end in _record_spans(data):
         if opcode == message:
-            if end - body < _MESSAGE_HEAD_SIZE:
-                raise ValueError(f"a message record at byte {pos} of the chunk is too short")
             channel_id, sequence, log_time, publish_time = _MESSAGE_HEAD.unpack_from(data, body)
             out.append(
                 Message(
@@ -618,8 +662,64 @@ def _chunk_records(chunk: Chunk) -> list[McapRecord]:
         elif opcode in (channel, schema):
             stream = ReadDataStream(io.BytesIO(data[body:end]))
             out.append(Channel.read(stream) if opcode == channel else Schema.read(stream))
-        pos = end
     return out
+
+
+def _chunk_payloads(
+    chunk: Chunk, channel_ids: frozenset[int], start_ns: int | None, end_ns: int | None
+) -> list[tuple[int, bytes]]:
+    """(log time, data) of a chunk's messages on ``channel_ids`` in [start_ns, end_ns), in
+    log-time order (ties in file order), without building a record object per message."""
+    data = _chunk_data(chunk)
+    out: list[tuple[int, bytes]] = []
+    message = int(Opcode.MESSAGE)
+    head = _MESSAGE_HEAD.unpack_from
+    for opcode, body, end in _record_spans(data):
+        if opcode != message:
+            continue
+        channel_id, _sequence, log_time, _publish = head(data, body)
+        if channel_id not in channel_ids:
+            continue
+        if (start_ns is not None and log_time < start_ns) or (
+            end_ns is not None and log_time >= end_ns
+        ):
+            continue
+        out.append((log_time, data[body + _MESSAGE_HEAD_SIZE : end]))
+    out.sort(key=_log_time)  # stable, and linear when already in order
+    return out
+
+
+def _log_time(item: tuple[int, bytes]) -> int:
+    return item[0]
+
+
+def _in_order_chunks(
+    index: _Index, topic: str, start_ns: int | None, end_ns: int | None
+) -> list[ChunkIndex] | None:
+    """The chunks that may hold ``topic`` in the window, in file order, if each starts (in
+    log time) no earlier than the one before it ends: the log-time merge of their messages
+    is then their concatenation. None if they overlap (the merge is needed) or if a chunk
+    has no message index to tell which topics it holds."""
+    ids = {i for i, c in index.channels.items() if c.topic == topic}
+    chunks = []
+    for ci in index.chunk_indexes:
+        if start_ns is not None and ci.message_end_time < start_ns:
+            continue
+        if end_ns is not None and ci.message_start_time >= end_ns:
+            continue
+        if not ci.message_index_offsets:
+            return None
+        if ids & ci.message_index_offsets.keys():
+            chunks.append(ci)
+    chunks.sort(key=_chunk_offset)
+    for before, after in itertools.pairwise(chunks):
+        if after.message_start_time < before.message_end_time:
+            return None
+    return chunks
+
+
+def _chunk_offset(ci: ChunkIndex) -> int:
+    return ci.chunk_start_offset
 
 
 def _wanted(
