@@ -64,8 +64,9 @@ def burst(seconds: float, rate: float = 10_000.0):
     t.start()
     out, _ = proc.communicate(timeout=seconds * 5 + 30)
     sent, wall = out.split()
-    # let the monitor drain what is still queued, then stop
-    for _ in range(200):
+    # let the monitor drain what is still queued (up to 60 s: the receiver's queue holds a
+    # backlog a slow machine builds up over a long burst), then stop
+    for _ in range(1200):
         if src.stats.frames + src.link.stats.bad_data >= int(sent):
             break
         threading.Event().wait(0.05)
