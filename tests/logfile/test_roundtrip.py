@@ -319,9 +319,7 @@ def test_frames_come_in_mcap_log_time_order_with_windows(tmp_path, shuffled):
         f.seek(0)
         expected = [
             (m.log_time, bytes(m.data))
-            for _, _, m in make_reader(f).iter_messages(
-                topics=[fmt.RAW_TOPIC], log_time_order=True
-            )
+            for _, _, m in make_reader(f).iter_messages(topics=[fmt.RAW_TOPIC], log_time_order=True)
         ]
     start, end = sorted(times)[len(times) // 4], sorted(times)[3 * len(times) // 4]
     with LogReader(path) as reader:

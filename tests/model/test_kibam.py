@@ -14,6 +14,8 @@ from uav_energy.model.kibam import (
     KibamState,
     advance,
     consumed_fraction,
+    profile_states,
+    run_profile,
     time_to_empty_profile_s,
     time_to_empty_s,
     wells,
@@ -198,3 +200,26 @@ def test_a_vanishing_discharge_gives_an_infinite_time_not_a_solver_failure():
     for current in (-2.2250738585e-313, -1e-300, -1e-9):
         assert time_to_empty_s(b, KibamState.full(b), current) == math.inf
     assert time_to_empty_s(b, KibamState.full(b), -1e-3) < math.inf
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    st.data(),
+    batteries,
+    st.lists(st.tuples(st.floats(-150.0, 50.0), st.floats(0.0, 400.0)), min_size=1, max_size=60),
+)
+def test_profile_states_at_once_equal_the_segment_by_segment_steps(data, battery, profile):
+    """The vectorised profile (the z = y1 - omega y form) gives the states that stepping
+    the closed form segment by segment gives, whenever it takes the profile."""
+    state = data.draw(states(battery))
+    currents, durations = zip(*profile, strict=True)
+    got = profile_states(battery, state, currents, durations)
+    flow = battery.rate_constant_per_s / (battery.splitting_factor * (1 - battery.splitting_factor))
+    if flow * sum(durations) > 20.0:
+        assert got is None  # beyond its range it declines instead of losing digits
+        return
+    assert got is not None
+    steps = run_profile(battery, state, [CurrentSegment(i, d) for i, d in profile])
+    scale = battery.capacity_as + sum(abs(i) * d for i, d in profile)
+    np.testing.assert_allclose(got[0], [s.available_charge_as for s in steps], atol=1e-9 * scale)
+    np.testing.assert_allclose(got[1], [s.bound_charge_as for s in steps], atol=1e-9 * scale)

@@ -122,3 +122,41 @@ def test_flight_time_on_floats_takes_the_same_steps_as_the_bank(
     want = _flight_time_by_stepping(bank, load, charge, reserve)
     got = flight_time_s(bank, load, charge, reserve)
     assert got == pytest.approx(want, rel=1e-12, abs=1e-9)
+
+
+@settings(max_examples=120, deadline=None)
+@given(
+    st.integers(1, 3),
+    st.floats(0.3, 1.0),
+    st.floats(0.0, 8.0),
+    st.floats(0.0, 0.3),
+    st.lists(st.tuples(st.floats(-5.0, 120.0), st.floats(0.0, 300.0)), min_size=9, max_size=80),
+)
+def test_a_profile_flies_the_same_vectorised_as_step_by_step(
+    count, soc, charge, reserve_fraction, segments
+):
+    """run_profile_flight finds the segment where the reserve is reached from every
+    segment's end state at once; the time it fails and the bank at the end are those of
+    stepping every segment in turn (the vectorisation switched off)."""
+    from uav_energy.model import pack as pack_module
+    from uav_energy.model.kibam import KibamState
+
+    battery = PHANTOM2_E300.battery
+    full = PackBank.full(battery, count)
+    bank = PackBank(
+        tuple(
+            pack_module.Pack(p.battery, KibamState.full(battery, soc), p.role) for p in full.packs
+        )
+    )
+    reserve = reserve_fraction * battery.splitting_factor * battery.capacity_as
+    fast = pack_module.run_profile_flight(bank, segments, charge, reserve)
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(pack_module, "profile_states", lambda *a, **k: None)
+        slow = pack_module.run_profile_flight(bank, segments, charge, reserve)
+    assert (fast[0] is None) == (slow[0] is None)
+    if fast[0] is not None:
+        assert fast[0] == pytest.approx(slow[0], rel=1e-9, abs=1e-6)
+    for a, b in zip(fast[1].packs, slow[1].packs, strict=True):
+        assert a.role is b.role
+        assert a.state.available_charge_as == pytest.approx(b.state.available_charge_as, abs=1e-6)
+        assert a.state.bound_charge_as == pytest.approx(b.state.bound_charge_as, abs=1e-6)

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from uav_energy.errors import InfeasibleError
-from uav_energy.estimator.mission_cost import Cost, price_route
+from uav_energy.estimator.mission_cost import Cost, RouteSpec, price_routes
 from uav_energy.estimator.prediction import Band
 from uav_energy.estimator.route import Route
 from uav_energy.model import dlc
@@ -80,32 +80,82 @@ def priced_mission(mon: EnergyMonitor, now_ns: int) -> Priced:
     if last is not None and not due and route is None:
         return last  # priced less than a period ago (or nothing to price yet)
     mon.route.changed = False
-    mon._priced = price(mon, route, now_ns)
-    mon._priced.return_cost = return_cost(mon)
+    mission_cost, return_cost, error = _costs(mon, route)
+    mon._priced = price(mon, mission_cost, error, now_ns)
+    mon._priced.return_cost = return_cost
     return mon._priced
 
 
-def price(mon: EnergyMonitor, route: Route | None, now_ns: int) -> Priced:
-    if route is None or mon.position is None:
+def _costs(
+    mon: EnergyMonitor, route: Route | None
+) -> tuple[Cost | None, Cost | None, InfeasibleError | None]:
+    """The cost of the rest of the mission and of the return (None where there is nothing
+    to price or the leg cannot be flown), both from one leg plan when both can be flown;
+    and why the mission cannot be flown, if it cannot."""
+    if mon.position is None:
+        return None, None, None
+    c = mon.config
+    specs = []
+    if route is not None:
+        specs.append(
+            RouteSpec(
+                route.points_m,
+                route.holds_s,
+                route.hold_comm_w,
+                route.travel_comm_w,
+                route.rotor_speed_rad_s,
+                route.first_hold_s,
+            )
+        )
+    target = mon.route.return_point(c.return_target, mon.dlc_source())
+    if target is not None:
+        specs.append(
+            RouteSpec(
+                np.array([target], dtype=float),
+                np.zeros(1),
+                np.zeros(1),
+                mon.route.travel_comm(c),
+            )
+        )
+    force = mon.external_force_n()
+
+    def priced(chosen: list[RouteSpec]) -> list[Cost]:
+        return price_routes(mon.vehicle, mon.coeffs, c.current_mode, mon.position, force, chosen)  # type: ignore[arg-type]
+
+    try:
+        costs = priced(specs)
+    except InfeasibleError:
+        costs = []  # one of them cannot be flown: price each on its own
+    if costs:
+        mission = costs[0] if route is not None else None
+        back = costs[-1] if target is not None else None
+        return mission, back, None
+    mission = back = None
+    error = None
+    if route is not None:
+        try:
+            mission = priced(specs[:1])[0]
+        except InfeasibleError as err:
+            error = err
+    if target is not None:
+        try:
+            back = priced(specs[-1:])[0]
+        except InfeasibleError:
+            back = None
+    return mission, back, error
+
+
+def price(
+    mon: EnergyMonitor, cost: Cost | None, error: InfeasibleError | None, now_ns: int
+) -> Priced:
+    """Whether the rest of the mission (``cost``) can be flown with the reserve, and the
+    margin with its band; ``error`` says why it cannot be flown at all."""
+    if error is not None:
+        mon._alert("mission_infeasible", "critical", f"mission cannot be flown: {error}")
+        return Priced(now_ns, None, False, None, None, str(error))
+    if cost is None:
         return Priced(now_ns, None, None, None, None, "no mission")
     c = mon.config
-    try:
-        cost = price_route(
-            mon.vehicle,
-            mon.coeffs,
-            c.current_mode,
-            mon.position,
-            route.points_m,
-            route.holds_s,
-            route.hold_comm_w,
-            route.travel_comm_w,
-            mon.external_force_n(),
-            route.rotor_speed_rad_s,
-            first_hold_s=route.first_hold_s,
-        )
-    except InfeasibleError as err:
-        mon._alert("mission_infeasible", "critical", f"mission cannot be flown: {err}")
-        return Priced(now_ns, None, False, None, None, str(err))
     t_fail, bank_end = run_profile_flight(mon.bank, list(cost.segments), mon.charge_a, c.reserve_as)
     if t_fail is not None:
         margin = t_fail - cost.time_s
@@ -128,26 +178,6 @@ def price(mon: EnergyMonitor, route: Route | None, now_ns: int) -> Priced:
             f"mission cannot be finished with the reserve: short by {-margin:.0f} s",
         )
     return Priced(now_ns, cost, feasible, margin, band)
-
-
-def return_cost(mon: EnergyMonitor) -> Cost | None:
-    target = mon.route.return_point(mon.config.return_target, mon.dlc_source())
-    if target is None or mon.position is None:
-        return None
-    try:
-        return price_route(
-            mon.vehicle,
-            mon.coeffs,
-            mon.config.current_mode,
-            mon.position,
-            np.array([target], dtype=float),
-            np.zeros(1),
-            np.zeros(1),
-            mon.route.travel_comm(mon.config),
-            mon.external_force_n(),
-        )
-    except InfeasibleError:
-        return None
 
 
 def return_check(

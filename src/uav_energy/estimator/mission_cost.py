@@ -35,6 +35,118 @@ class Cost:
     end_hover_current_a: float
 
 
+@dataclass(frozen=True)
+class _Fixed:
+    """What pricing a route needs that does not depend on where the vehicle is: the hover
+    speed and currents, the stage currents, and legs 2.. between the route's own points
+    (legs 0 and 1 start at or near the vehicle: the first from it, the second from a first
+    point that is the vehicle's position while it hovers there)."""
+
+    v_h: float
+    p_hover_motors: float
+    stage_i: tuple[float, ...]
+    stage_i_array: np.ndarray
+    hover_i: np.ndarray
+    tail_segments: tuple[tuple[float, float], ...]
+    """Legs 2.. with their holds, in flight order."""
+    tail_leg_time_s: float
+    tail_energy_j: float
+    tail_charge_as: float
+
+
+_FIXED_CACHE: dict[tuple[object, ...], _Fixed] = {}
+_FIXED_CACHE_SIZE = 16
+
+
+def _fixed_part(
+    vehicle: VehicleParams,
+    coeffs: MotorCoefficients,
+    mode: CurrentMode,
+    points_m: np.ndarray,
+    holds_s: np.ndarray,
+    comm: np.ndarray,
+    travel_comm_w: float,
+    external_force_n: np.ndarray,
+    v: float,
+) -> _Fixed:
+    key = (
+        vehicle,
+        coeffs,
+        mode,
+        points_m.shape,
+        points_m.tobytes(),
+        holds_s.tobytes(),
+        comm.tobytes(),
+        travel_comm_w,
+        external_force_n.tobytes(),
+        v,
+    )
+    fixed = _FIXED_CACHE.get(key)
+    if fixed is not None:
+        return fixed
+    af = vehicle.airframe
+    v_h = float(hover.hover_rotor_speed_rad_s(af, external_force_n))
+    p_hover_motors = 4.0 * float(rotor_power_w(vehicle.motor, v_h))
+    stage_i = np.asarray(stage_battery_currents_a(vehicle, v, mode, travel_comm_w), dtype=float)
+    # one call for every hold: the hover current is affine in the comm power
+    hover_i = np.asarray(
+        discharge_current_a(vehicle, np.full((len(comm), 4), v_h), 0.0, comm, mode), dtype=float
+    ).reshape(len(comm))
+    tail_segments: tuple[tuple[float, float], ...] = ()
+    tail_leg_time = tail_energy = tail_charge = 0.0
+    if len(points_m) > 2:
+        plan = motion.plan_leg(
+            af, coeffs, points_m[1:-1], points_m[2:], external_force_n, rotor_speed_rad_s=v
+        )
+        durations = np.asarray(plan.stage_durations_s).reshape(len(points_m) - 2, 5)
+        tail_segments = _segments(durations, holds_s[2:], hover_i[2:], stage_i)
+        tail_leg_time = float(durations.sum())
+        tail_energy = float(np.sum(plan.stage_energies_j)) + travel_comm_w * tail_leg_time
+        tail_charge = float(np.sum(durations @ stage_i))
+    fixed = _Fixed(
+        v_h,
+        p_hover_motors,
+        tuple(float(x) for x in stage_i),
+        stage_i,
+        hover_i,
+        tail_segments,
+        tail_leg_time,
+        tail_energy,
+        tail_charge,
+    )
+    if len(_FIXED_CACHE) >= _FIXED_CACHE_SIZE:
+        _FIXED_CACHE.pop(next(iter(_FIXED_CACHE)))  # the oldest
+    _FIXED_CACHE[key] = fixed
+    return fixed
+
+
+def _segments(
+    durations: np.ndarray, holds: np.ndarray, hover_i: np.ndarray, stage_i: np.ndarray
+) -> tuple[tuple[float, float], ...]:
+    """(current, duration) of each leg's stages then its hold, skipping empty ones."""
+    segments: list[tuple[float, float]] = []
+    stage_list = [float(x) for x in stage_i]
+    for leg, hold, i_hold in zip(durations.tolist(), holds.tolist(), hover_i.tolist(), strict=True):
+        for i_stage, d in zip(stage_list, leg, strict=True):
+            if d > 0:
+                segments.append((i_stage, d))
+        if hold > 0:
+            segments.append((i_hold, hold))
+    return tuple(segments)
+
+
+@dataclass(frozen=True)
+class RouteSpec:
+    """A route to price from the vehicle's position: :func:`price_route`'s arguments."""
+
+    points_m: np.ndarray
+    holds_s: np.ndarray
+    hold_comm_w: np.ndarray
+    travel_comm_w: float
+    rotor_speed_rad_s: float | None = None
+    first_hold_s: float | None = None
+
+
 def price_route(
     vehicle: VehicleParams,
     coeffs: MotorCoefficients,
@@ -52,40 +164,87 @@ def price_route(
 
     ``first_hold_s`` replaces the first hold (the vehicle is already hovering at the first
     point: ``points_m[0] == start_m``). Raises InfeasibleError for a leg the UAV cannot fly.
+    The part of the price that does not depend on ``start_m`` and the first point (legs
+    2.., the currents) is computed once per route and reused while the vehicle flies it.
     """
+    spec = RouteSpec(points_m, holds_s, hold_comm_w, travel_comm_w, rotor_speed_rad_s, first_hold_s)
+    return price_routes(vehicle, coeffs, mode, start_m, external_force_n, [spec])[0]
+
+
+def price_routes(
+    vehicle: VehicleParams,
+    coeffs: MotorCoefficients,
+    mode: CurrentMode,
+    start_m: Vec3,
+    external_force_n: np.ndarray,
+    routes: list[RouteSpec],
+) -> list[Cost]:
+    """:func:`price_route` for several routes from the same start (the rest of the mission
+    and the way home), their legs from the vehicle planned in one ``plan_leg`` call."""
     af = vehicle.airframe
-    v = af.max_rotor_speed_rad_s if rotor_speed_rad_s is None else rotor_speed_rad_s
-    v_h = float(hover.hover_rotor_speed_rad_s(af, external_force_n))
-    p_hover_motors = 4.0 * float(rotor_power_w(vehicle.motor, v_h))
-    holds = np.asarray(holds_s, dtype=float).copy()
-    if first_hold_s is not None and len(holds):
-        holds[0] = first_hold_s
-    comm = np.asarray(hold_comm_w, dtype=float)
-    if len(points_m) == 0:
-        i_h = hover_battery_current_a(vehicle, v_h, mode, 0.0)
-        return Cost(0.0, 0.0, 0.0, (), i_h)
-    starts = np.vstack([np.asarray(start_m, dtype=float)[None, :], points_m[:-1]])
-    plan = motion.plan_leg(af, coeffs, starts, points_m, external_force_n, rotor_speed_rad_s=v)
-    stage_i = stage_battery_currents_a(vehicle, v, mode, travel_comm_w)
-    durations = np.asarray(plan.stage_durations_s).reshape(len(points_m), 5)
-    # one call for every hold: the hover current is affine in the comm power
-    hover_i = np.asarray(
-        discharge_current_a(vehicle, np.full((len(comm), 4), v_h), 0.0, comm, mode), dtype=float
-    ).reshape(len(comm))
-    segments: list[tuple[float, float]] = []
-    stage_list = [float(x) for x in stage_i]
-    for leg, hold, i_hold in zip(durations.tolist(), holds.tolist(), hover_i.tolist(), strict=True):
-        for i_stage, d in zip(stage_list, leg, strict=True):
-            if d > 0:
-                segments.append((i_stage, d))
-        if hold > 0:
-            segments.append((i_hold, hold))
-    leg_time = float(durations.sum())
-    hold_time = float(holds.sum())
-    energy = (
-        float(np.sum(plan.stage_energies_j))
-        + travel_comm_w * leg_time
-        + float(np.dot(holds, p_hover_motors + comm))
+    force = np.asarray(external_force_n, dtype=float)
+    start = np.asarray(start_m, dtype=float)[None, :]
+    parts: list[tuple[_Fixed, np.ndarray, np.ndarray, int, float] | None] = []
+    starts: list[np.ndarray] = []
+    ends: list[np.ndarray] = []
+    speeds: list[np.ndarray] = []
+    for r in routes:
+        v = float(af.max_rotor_speed_rad_s if r.rotor_speed_rad_s is None else r.rotor_speed_rad_s)
+        points = np.asarray(r.points_m, dtype=float)
+        holds = np.asarray(r.holds_s, dtype=float)
+        comm = np.asarray(r.hold_comm_w, dtype=float)
+        if len(points) == 0:
+            parts.append(None)
+            continue
+        fixed = _fixed_part(vehicle, coeffs, mode, points, holds, comm, r.travel_comm_w, force, v)
+        if r.first_hold_s is not None:
+            holds = holds.copy()
+            holds[0] = r.first_hold_s
+        head = min(len(points), 2)  # legs 0 and 1: from the vehicle, and from the first point
+        starts.append(np.vstack([start, points[: head - 1]]))
+        ends.append(points[:head])
+        speeds.append(np.full(head, v))
+        parts.append((fixed, holds, comm, head, r.travel_comm_w))
+    plan = (
+        motion.plan_leg(
+            af,
+            coeffs,
+            np.vstack(starts),
+            np.vstack(ends),
+            force,
+            rotor_speed_rad_s=np.concatenate(speeds),
+        )
+        if starts
+        else None
     )
-    charge = float(np.sum(durations @ stage_i) + np.dot(holds, hover_i))
-    return Cost(leg_time + hold_time, energy, charge, tuple(segments), float(hover_i[-1]))
+    out = []
+    at = 0
+    for part in parts:
+        if part is None:
+            v_h = float(hover.hover_rotor_speed_rad_s(af, force))
+            out.append(Cost(0.0, 0.0, 0.0, (), hover_battery_current_a(vehicle, v_h, mode, 0.0)))
+            continue
+        assert plan is not None
+        fixed, holds, comm, head, travel_comm_w = part
+        durations = np.asarray(plan.stage_durations_s[at : at + head]).reshape(head, 5)
+        energies = plan.stage_energies_j[at : at + head]
+        at += head
+        segments = (
+            _segments(durations, holds[:head], fixed.hover_i[:head], fixed.stage_i_array)
+            + fixed.tail_segments
+        )
+        head_time = float(durations.sum())
+        energy = (
+            float(np.sum(energies))
+            + travel_comm_w * head_time
+            + fixed.tail_energy_j
+            + float(np.dot(holds, fixed.p_hover_motors + comm))
+        )
+        charge = (
+            float(np.sum(durations @ fixed.stage_i_array))
+            + fixed.tail_charge_as
+            + float(np.dot(holds, fixed.hover_i))
+        )
+        time_s = head_time + fixed.tail_leg_time_s + float(holds.sum())
+        out.append(Cost(time_s, energy, charge, segments, float(fixed.hover_i[-1])))
+    return out

@@ -204,6 +204,46 @@ def run_profile(
     return out
 
 
+PROFILE_MAX_FLOW_EXPONENT = 20.0
+"""k' times a profile's length up to which :func:`profile_states` is vectorised (beyond it
+the rescaled sums would lose digits; the caller steps the segments one by one)."""
+
+
+def profile_states(
+    battery: BatteryParams,
+    state: KibamState,
+    currents_a: ArrayLike,
+    durations_s: ArrayLike,
+) -> tuple[FloatArray, FloatArray] | None:
+    """(y1, y2) at the end of every segment of a piecewise-constant current profile, all at
+    once: the states :func:`run_profile` steps to one by one, without a Python step each.
+
+    The same closed form (eqs. y1, y2), written in the total y = y1 + y2 and the offset
+    z = y1 - omega y from the wells' equilibrium: y moves by I delta, and z relaxes at k'
+    towards I (1 - omega) / k', z(delta) = z e^{-k' delta} + I (1 - omega)(1 - e^{-k' delta})/k'.
+    Over segments ending at times D_n that recurrence sums to
+    z_n = e^{-k' D_n} (z_0 + sum_{j <= n} I_j (1 - omega) e^{k' D_{j-1}} (e^{k' d_j} - 1)/k').
+    None when k' D is too large for that sum in floating point (see
+    ``PROFILE_MAX_FLOW_EXPONENT``) or an input is not finite.
+    """
+    i = np.asarray(currents_a, dtype=float)
+    d = np.asarray(durations_s, dtype=float)
+    w = battery.splitting_factor
+    k = flow_rate_per_s(battery)
+    ends = np.cumsum(d)
+    if len(d) == 0 or not (np.all(np.isfinite(i)) and np.all(np.isfinite(d))):
+        return None
+    if k * ends[-1] > PROFILE_MAX_FLOW_EXPONENT or np.any(d < 0):
+        return None
+    y0, z0 = state.total_charge_as, state.available_charge_as - w * state.total_charge_as
+    totals = y0 + np.cumsum(i * d)
+    starts = ends - d
+    growth = np.exp(k * starts) * _phi1(k, d) * np.exp(k * d)  # e^{k'D_{j-1}} (e^{k'd_j} - 1)/k'
+    z = np.exp(-k * ends) * (z0 + np.cumsum(i * (1.0 - w) * growth))
+    y1 = w * totals + z
+    return y1, totals - y1
+
+
 def time_to_empty_s(
     battery: BatteryParams,
     state: KibamState,

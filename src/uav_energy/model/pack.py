@@ -11,12 +11,15 @@ import math
 from dataclasses import dataclass, replace
 from enum import Enum
 
+import numpy as np
+
 from uav_energy.errors import InfeasibleError
 from uav_energy.model.kibam import (
     KibamState,
     _wells_scalar,
     advance,
     flow_rate_per_s,
+    profile_states,
     time_to_empty_s,
     wells,
 )
@@ -328,7 +331,21 @@ def run_profile_flight(
     y1, y2 = p.state.available_charge_as, p.state.bound_charge_as
     w, k = p.battery.splitting_factor, flow_rate_per_s(p.battery)
     elapsed = 0.0
-    for i, (load, duration) in enumerate(segments):
+    first = 0
+    if len(segments) > 8:
+        # every segment's end state at once; the first that ends at or below the reserve
+        # (y1 has no interior minimum under discharge) is where the steps below take over
+        loads, durations = zip(*segments, strict=True)
+        ends = profile_states(
+            p.battery, p.state, offered - np.asarray(loads, dtype=float), durations
+        )
+        if ends is not None:
+            below = np.flatnonzero(ends[0] <= reserve_as)
+            first = int(below[0]) if len(below) else len(segments)
+            if first > 0:
+                y1, y2 = float(ends[0][first - 1]), float(ends[1][first - 1])
+                elapsed = float(np.sum(durations[:first]))
+    for i, (load, duration) in enumerate(segments[first:], start=first):
         net = -load + offered
         n1, n2 = _wells_scalar(w, k, y1, y2, net, duration)
         if n1 > reserve_as:
