@@ -305,14 +305,30 @@ def time_to_empty_s(
 def _newton_discharge(
     battery: BatteryParams, state: KibamState, current_a: float, target: float, hi: float
 ) -> float | None:
-    """Newton's method on the closed form, from the no-flow guess (y1 - target)/|I|, with
-    the analytic derivative; y1 is concave under discharge past its turning point, so the
-    iterates approach the root from one side. None if it does not settle (Brent then)."""
+    """Newton's method on the closed form with the analytic derivative. y1 is either
+    convex or concave for all t (y1'' = -k' e^{-k't} A with A = k'(omega y - y1) + I (1 - omega)
+    keeps its sign), so past its turning point the iterates approach the root from one
+    side after at most one step. The start is the root of y1's second-order Taylor
+    expansion at t = 0 (slope I + k'(omega y - y1), curvature -k' A), which is within
+    (k't)^2 of the root where the no-flow guess (y1 - target)/|I| is within k't: one or
+    two Newton steps fewer. None if it does not settle (Brent then)."""
     w = battery.splitting_factor
     k = flow_rate_per_s(battery)
     y1, y2 = state.available_charge_as, state.bound_charge_as
     y = y1 + y2
-    t = min((y1 - target) / -current_a, hi)
+    excess = y1 - target
+    t = excess / -current_a  # no flow
+    s0 = current_a + k * (w * y - y1)
+    if s0 < 0.0:
+        curvature = -k * (k * (w * y - y1) + current_a * (1.0 - w))
+        disc = s0 * s0 - 2.0 * curvature * excess
+        if disc >= 0.0:
+            # the smaller positive root of excess + s0 t + curvature t^2 / 2, written
+            # without cancellation: 2 excess / (-s0 + sqrt(disc))
+            t = 2.0 * excess / (-s0 + math.sqrt(disc))
+        else:
+            t = excess / -s0
+    t = min(max(t, 0.0), hi)
     for _ in range(30):
         f1, _ = _wells_scalar(w, k, y1, y2, current_a, t)
         e = math.exp(-k * t)

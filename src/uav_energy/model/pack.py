@@ -276,6 +276,9 @@ def advance_flight(
     where the discharging one empties (exactly, by root finding) and stopping the load when
     none is left. Returns the new bank and what happened, with offsets into the interval."""
     events: list[BankEvent] = []
+    stepped = _step_unless_empty(bank, discharge_current_a, charge_current_a, duration_s)
+    if stepped is not None:
+        return stepped, events
     done = 0.0
     load = discharge_current_a
     while done < duration_s:
@@ -307,6 +310,49 @@ def advance_flight(
             bank = nxt
             events.append(BankEvent(done, "swap", nxt.index_of(PackRole.DISCHARGING) or 0))
     return bank, events
+
+
+def _step_unless_empty(
+    bank: PackBank, discharge_current_a: float, charge_current_a: float, duration_s: float
+) -> PackBank | None:
+    """:meth:`PackBank.step` in one pass over the packs, if the discharging pack's available
+    well is still above 0 at the end (so no hand-over happened inside the step); else None.
+    The common case of :func:`advance_flight` (one sample interval of a long flight)."""
+    if not (
+        charge_current_a >= 0.0
+        and duration_s >= 0.0
+        and math.isfinite(duration_s)
+        and math.isfinite(discharge_current_a)
+    ):
+        return None  # step() raises the project's error for these
+    roles = [p.role for p in bank.packs]
+    if PackRole.DISCHARGING not in roles or discharge_current_a == 0.0:
+        return None
+    has_charging = PackRole.CHARGING in roles
+    packs = []
+    for p in bank.packs:
+        s = p.state
+        b = p.battery
+        signed = _signed_floats(
+            b,
+            p.role,
+            s.available_charge_as + s.bound_charge_as,
+            discharge_current_a,
+            charge_current_a,
+            has_charging,
+        )
+        y1, y2 = _wells_scalar(
+            b.splitting_factor,
+            flow_rate_per_s(b),
+            s.available_charge_as,
+            s.bound_charge_as,
+            signed,
+            duration_s,
+        )
+        if p.role is PackRole.DISCHARGING and not y1 > 0.0:
+            return None
+        packs.append(Pack(b, KibamState(y1, y2), p.role))
+    return PackBank(tuple(packs))
 
 
 def run_profile_flight(
