@@ -49,6 +49,19 @@ def test_unknown_and_absurd_rpm_never_reach_a_prediction_as_nan():
     assert preds[-1].battery_current_a == pytest.approx(preds[15].battery_current_a, rel=1e-6)
 
 
+@pytest.mark.parametrize("pole_pairs", [1, 7])
+def test_an_absurd_rpm_after_an_unknown_one_is_still_rejected(pole_pairs):
+    """ESC_TELEMETRY speeds: the unknown sentinel and an implausible rpm in the same
+    message each become NaN (the absurd one counted), the plausible ones convert with the
+    pole pairs."""
+    dec = Decoder(pole_pairs=pole_pairs)
+    (s,) = dec.decode(esc([65535, 60000 * pole_pairs, 9000 * pole_pairs, 0]), T0)
+    assert math.isnan(s.speeds_rad_s[0]) and math.isnan(s.speeds_rad_s[1])
+    assert s.speeds_rad_s[2] == pytest.approx(9000 * 2 * math.pi / 60)
+    assert s.speeds_rad_s[3] == 0.0
+    assert sum(n for k, n in dec.rejects.items() if "implausible" in k) == 1
+
+
 def test_nan_and_negative_speeds_from_esc_status_are_rejected():
     dec, mon = Decoder(), EnergyMonitor(MonitorConfig())
     msg = mavlink.MAVLink_esc_status_message(

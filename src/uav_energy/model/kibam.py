@@ -322,12 +322,9 @@ def _newton_discharge(
     if s0 < 0.0:
         curvature = -k * (k * (w * y - y1) + current_a * (1.0 - w))
         disc = s0 * s0 - 2.0 * curvature * excess
-        if disc >= 0.0:
-            # the smaller positive root of excess + s0 t + curvature t^2 / 2, written
-            # without cancellation: 2 excess / (-s0 + sqrt(disc))
-            t = 2.0 * excess / (-s0 + math.sqrt(disc))
-        else:
-            t = excess / -s0
+        # the smaller positive root of excess + s0 t + curvature t^2 / 2, written without
+        # cancellation as 2 excess / (-s0 + sqrt(disc)); the linear guess if there is none
+        t = 2.0 * excess / (-s0 + math.sqrt(disc)) if disc >= 0.0 else excess / -s0
     t = min(max(t, 0.0), hi)
     for _ in range(30):
         f1, _ = _wells_scalar(w, k, y1, y2, current_a, t)

@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from uav_energy.logfile.reader import LogReader
 from uav_energy.mavlink.decode import Decoder
@@ -22,8 +21,11 @@ from uav_energy.samples import Sample
 RAW_TOPIC = "/mavlink/raw"
 
 
-@dataclass(frozen=True)
-class ReplayItem:
+class ReplayItem(NamedTuple):
+    """One received or recorded message: its time (source, Unix ns), the wire frame (None
+    when rebuilt from JSON), the pymavlink message and the samples decoded from it. A named
+    tuple: one is made per frame, at a third of a frozen dataclass's cost."""
+
     time_ns: int
     frame: bytes | None
     msg: Any
