@@ -1,7 +1,7 @@
 """Packs with roles: one powers the flight while WPT charges another; roles swap."""
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from uav_energy.errors import InfeasibleError
@@ -153,6 +153,17 @@ def test_a_profile_flies_the_same_vectorised_as_step_by_step(
     with pytest.MonkeyPatch.context() as m:
         m.setattr(pack_module, "profile_states", lambda *a, **k: None)
         slow = pack_module.run_profile_flight(bank, segments, charge, reserve)
+    # a pack that ends exactly at the hand-over threshold (the reserve) takes over or not
+    # by the last bit of its charge: a knife edge either way, not a difference to test
+    threshold = max(0.01, reserve / (battery.splitting_factor * battery.capacity_as))
+    threshold *= battery.splitting_factor * battery.capacity_as
+    assume(
+        all(
+            abs(p.state.available_charge_as - threshold) > 1e-6 * battery.capacity_as
+            for result in (fast, slow)
+            for p in result[1].packs
+        )
+    )
     assert (fast[0] is None) == (slow[0] is None)
     if fast[0] is not None:
         assert fast[0] == pytest.approx(slow[0], rel=1e-9, abs=1e-6)

@@ -326,10 +326,17 @@ def _newton_discharge(
         # cancellation as 2 excess / (-s0 + sqrt(disc)); the linear guess if there is none
         t = 2.0 * excess / (-s0 + math.sqrt(disc)) if disc >= 0.0 else excess / -s0
     t = min(max(t, 0.0), hi)
+    # y1(t) in the form of profile_states: omega (y + I t) + z e^{-k't} + I (1 - omega) phi1(t),
+    # with z = y1 - omega y; its derivative reuses the same exponential
+    z = y1 - w * y
+    drive = current_a * (1.0 - w)
+    pull = drive - k * z  # dz/dt at t = 0
     for _ in range(30):
-        f1, _ = _wells_scalar(w, k, y1, y2, current_a, t)
-        e = math.exp(-k * t)
-        slope = e * (k * (w * y - y1) + current_a * (1.0 - w)) + current_a * w
+        x = k * t
+        e = math.exp(-x)
+        p1 = -math.expm1(-x) / k if x > 1e-8 else t * (1.0 - x / 2.0)
+        f1 = w * (y + current_a * t) + z * e + drive * p1
+        slope = e * pull + current_a * w
         if slope >= 0.0:
             return None
         step = (f1 - target) / slope

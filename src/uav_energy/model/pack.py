@@ -281,6 +281,7 @@ def advance_flight(
         return stepped, events
     done = 0.0
     load = discharge_current_a
+    swaps_left = len(bank.packs)  # as in flight_time_s: no endless back-and-forth
     while done < duration_s:
         step = duration_s - done
         d = bank.index_of(PackRole.DISCHARGING)
@@ -302,7 +303,8 @@ def advance_flight(
         t = min(time_to_empty_s(p.battery, p.state, signed), step)
         bank = bank.step(load, charge_current_a, t)
         done += t
-        nxt = bank.next_discharging()
+        nxt = bank.next_discharging() if swaps_left > 0 else None
+        swaps_left -= 1
         if nxt is None:
             events.append(BankEvent(done, "empty"))
             load = 0.0
@@ -360,6 +362,7 @@ def run_profile_flight(
     segments: list[tuple[float, float]],
     charge_current_a: float = 0.0,
     reserve_as: float = 0.0,
+    _handovers_left: int | None = None,
 ) -> tuple[float | None, PackBank]:
     """Fly a piecewise-constant load profile [(discharge A, duration s), ...] on the bank.
 
@@ -367,7 +370,13 @@ def run_profile_flight(
     completes; the bank at the end, or at that time). The discharging pack is stepped
     segment by segment in closed form; the other packs hold a constant current over the
     whole profile (rest, or the charge current), so they are advanced once.
+
+    As in :func:`flight_time_s`, the packs take over from each other at most as many times
+    as there are packs: two packs at the reserve with a charge current would otherwise
+    hand over back and forth in ever shorter turns without end.
     """
+    if _handovers_left is None:
+        _handovers_left = len(bank.packs)
     d = bank.index_of(PackRole.DISCHARGING)
     if d is None:
         return (0.0 if segments else None), bank
@@ -405,10 +414,12 @@ def run_profile_flight(
             bank, d, KibamState(float(a1), float(a2)), elapsed + t, charge_current_a
         )
         nxt = at.next_discharging(min_available_fraction=_reserve_fraction(p, reserve_as))
-        if nxt is None:
+        if nxt is None or _handovers_left <= 0:
             return elapsed + t, at
         rest = [(load, duration - t), *segments[i + 1 :]]
-        t_fail, end_bank = run_profile_flight(nxt, rest, charge_current_a, reserve_as)
+        t_fail, end_bank = run_profile_flight(
+            nxt, rest, charge_current_a, reserve_as, _handovers_left - 1
+        )
         return (None if t_fail is None else elapsed + t + t_fail), end_bank
     return None, _with_discharging_state(bank, d, KibamState(y1, y2), elapsed, charge_current_a)
 
