@@ -34,7 +34,7 @@ def feed(mon, dec, msgs, start_ns=T0, step_ns=100_000_000):
 
 
 def all_finite(p):
-    return all(not (isinstance(v, float) and math.isnan(v)) for v in p.export_dict().values())
+    return not p.nan_fields()
 
 
 def test_unknown_and_absurd_rpm_never_reach_a_prediction_as_nan():
@@ -120,3 +120,20 @@ def test_frames_from_another_system_never_mix_into_the_state():
     mon = EnergyMonitor(MonitorConfig(system_id=1))
     mon.update(RotorSample(T0, 7, 0, (2000.0,) * 4))
     assert mon.counters.foreign_system == 1 and "rotors" not in mon.last_seen_ns
+
+
+def test_nan_fields_names_a_nan_in_a_field_or_a_band_end():
+    """The NaN check the other tests rely on sees a NaN where export_dict would write null."""
+    import dataclasses
+
+    from uav_energy.estimator.prediction import Band
+
+    dec, mon = Decoder(), EnergyMonitor(MonitorConfig())
+    good = round(HOVER * RPM_PER_RAD_S)
+    p = feed(mon, dec, [esc([good] * 4)] * 30)[-1]
+    assert p.nan_fields() == []
+    bad = dataclasses.replace(
+        p, battery_current_a=math.nan, remaining_flight_time_band_s=Band(1.0, math.nan)
+    )
+    assert bad.nan_fields() == ["remaining_flight_time_band_s_high", "battery_current_a"]
+    assert bad.export_dict()["battery_current_a"] is None  # what the old checks looked at

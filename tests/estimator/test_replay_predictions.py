@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-import math
 from pathlib import Path
 
 import pytest
@@ -56,8 +55,7 @@ def test_predictions_come_at_least_10_per_second_of_source_time(survey_run):
 def test_no_prediction_carries_nan(survey_run):
     _, preds = survey_run
     for p in preds[::50]:
-        for k, v in p.export_dict().items():
-            assert not (isinstance(v, float) and math.isnan(v)), k
+        assert not p.nan_fields()
 
 
 def test_model_consumed_charge_tracks_the_measured_one(survey_run):

@@ -4,7 +4,6 @@ hang, every rejected frame counted, every accepted frame valid, predictions neve
 
 from __future__ import annotations
 
-import math
 import random
 import socket
 import time
@@ -88,8 +87,7 @@ def test_100k_mutated_frames_through_the_replay_path():
             for s in decoder.decode(m, T0 + k * 1_000_000):
                 p = mon.update(s)
                 if p is not None:
-                    for key, v in p.export_dict().items():
-                        assert not (isinstance(v, float) and math.isnan(v)), key
+                    assert not p.nan_fields()
     assert accepted + rejected_inputs == 100_000  # every frame either accepted or counted
     assert accepted > 14_000 and rejected_inputs > 60_000
 
@@ -126,6 +124,4 @@ def test_mutated_frames_through_the_live_udp_path(count):
     assert st.frames_in + st.bad_data >= sent
     assert st.dropped == 0
     if mon.latest is not None:
-        assert all(
-            not (isinstance(v, float) and math.isnan(v)) for v in mon.latest.export_dict().values()
-        )
+        assert not mon.latest.nan_fields()

@@ -81,6 +81,19 @@ class Prediction:
 
     stale: tuple[str, ...] = ()
 
+    def nan_fields(self) -> list[str]:
+        """The fields (and band ends) that are NaN: none, in any prediction the monitor
+        makes. (``export_dict`` writes NaN as null like any non-finite number, so a check
+        on it could not see one.)"""
+        out = []
+        for name in self.__dataclass_fields__:
+            v = getattr(self, name)
+            if isinstance(v, Band):
+                out += [f"{name}_{end}" for end, x in (("low", v.low), ("high", v.high)) if x != x]
+            elif isinstance(v, float) and v != v:
+                out.append(name)
+        return out
+
     def export_dict(self) -> dict[str, object]:
         """Flat fields for the MCAP export (Foxglove plots flat numbers best); a number
         that is not finite (an unbounded distance) is written as null."""
