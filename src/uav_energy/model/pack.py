@@ -228,6 +228,8 @@ def flight_time_s(
     y1 = [p.state.available_charge_as for p in packs]
     y2 = [p.state.bound_charge_as for p in packs]
     roles = [p.role for p in packs]
+    ws = [b.splitting_factor for b in batteries]
+    ks = [flow_rate_per_s(b) for b in batteries]
     n = len(packs)
     total = 0.0
     for _ in range(n + 1):
@@ -251,10 +253,7 @@ def flight_time_s(
             return math.inf
         total += t
         for i in range(n):
-            b = batteries[i]
-            y1[i], y2[i] = _wells_scalar(
-                b.splitting_factor, flow_rate_per_s(b), y1[i], y2[i], signs[i], t
-            )
+            y1[i], y2[i] = _wells_scalar(ws[i], ks[i], y1[i], y2[i], signs[i], t)
         nxt = _next_roles(roles, y1, batteries, 0.01)
         if nxt is None:
             return total
