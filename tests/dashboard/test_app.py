@@ -173,14 +173,14 @@ def test_help_lists_the_keys_and_every_key_is_in_the_footer():
     async def body() -> None:
         app, _player = replay_app(end_s=5.0, paused=True)
         async with app.run_test(size=SIZE) as pilot:
-            await pilot.pause(0.2)
-            footer = screen_text(app)
-            for desc in ("Pause/Play", "Speed", "Seek", "Start/End", "Help", "Quit"):
-                assert desc in footer
+            keys = ("Pause/Play", "Speed", "Seek", "Start/End", "Help", "Quit")
+            # the footer is drawn after the first frame: wait for it rather than a fixed
+            # pause (a loaded machine took longer than 0.2 s once); a missing key times out
+            await until(pilot, lambda: all(desc in screen_text(app) for desc in keys))
             await pilot.press("question_mark")
-            assert "seek back / forward" in screen_text(app)
+            await until(pilot, lambda: "seek back / forward" in screen_text(app))
             await pilot.press("escape")
-            assert "seek back / forward" not in screen_text(app)
+            await until(pilot, lambda: "seek back / forward" not in screen_text(app))
 
     asyncio.run(body())
 
