@@ -38,14 +38,12 @@ class Cost:
 @dataclass(frozen=True)
 class _Fixed:
     """What pricing a route needs that does not depend on where the vehicle is: the hover
-    speed and currents, the stage currents, and legs 2.. between the route's own points
+    power and currents, the stage currents, and legs 2.. between the route's own points
     (legs 0 and 1 start at or near the vehicle: the first from it, the second from a first
     point that is the vehicle's position while it hovers there)."""
 
-    v_h: float
     p_hover_motors: float
-    stage_i: tuple[float, ...]
-    stage_i_array: np.ndarray
+    stage_i: np.ndarray
     hover_i: np.ndarray
     tail_segments: tuple[tuple[float, float], ...]
     """Legs 2.. with their holds, in flight order."""
@@ -104,9 +102,7 @@ def _fixed_part(
         tail_energy = float(np.sum(plan.stage_energies_j)) + travel_comm_w * tail_leg_time
         tail_charge = float(np.sum(durations @ stage_i))
     fixed = _Fixed(
-        v_h,
         p_hover_motors,
-        tuple(float(x) for x in stage_i),
         stage_i,
         hover_i,
         tail_segments,
@@ -230,7 +226,7 @@ def price_routes(
         energies = plan.stage_energies_j[at : at + head]
         at += head
         segments = (
-            _segments(durations, holds[:head], fixed.hover_i[:head], fixed.stage_i_array)
+            _segments(durations, holds[:head], fixed.hover_i[:head], fixed.stage_i)
             + fixed.tail_segments
         )
         head_time = float(durations.sum())
@@ -241,7 +237,7 @@ def price_routes(
             + float(np.dot(holds, fixed.p_hover_motors + comm))
         )
         charge = (
-            float(np.sum(durations @ fixed.stage_i_array))
+            float(np.sum(durations @ fixed.stage_i))
             + fixed.tail_charge_as
             + float(np.dot(holds, fixed.hover_i))
         )

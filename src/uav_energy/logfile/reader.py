@@ -463,9 +463,7 @@ class LogReader:
         )
         heap: list[tuple[int, int, int, ChunkIndex | Message]] = []
         for ci in index.chunk_indexes:
-            if start_ns is not None and ci.message_end_time < start_ns:
-                continue
-            if end_ns is not None and ci.message_start_time >= end_ns:
+            if not _chunk_in_window(ci, start_ns, end_ns):
                 continue
             if (
                 ids is not None
@@ -703,9 +701,7 @@ def _in_order_chunks(
     ids = {i for i, c in index.channels.items() if c.topic == topic}
     chunks = []
     for ci in index.chunk_indexes:
-        if start_ns is not None and ci.message_end_time < start_ns:
-            continue
-        if end_ns is not None and ci.message_start_time >= end_ns:
+        if not _chunk_in_window(ci, start_ns, end_ns):
             continue
         if not ci.message_index_offsets:
             return None
@@ -716,6 +712,13 @@ def _in_order_chunks(
         if after.message_start_time < before.message_end_time:
             return None
     return chunks
+
+
+def _chunk_in_window(ci: ChunkIndex, start_ns: int | None, end_ns: int | None) -> bool:
+    """Whether a chunk may hold messages with log times in [start_ns, end_ns)."""
+    if start_ns is not None and ci.message_end_time < start_ns:
+        return False
+    return end_ns is None or ci.message_start_time < end_ns
 
 
 def _chunk_offset(ci: ChunkIndex) -> int:

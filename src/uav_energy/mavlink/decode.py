@@ -101,13 +101,9 @@ class Decoder:
 
     def _esc_telemetry(self, m: Any, t: int, first: int) -> list[Sample]:
         kind = m.get_type()
-        rpm = m.rpm  # uint16 electrical rpm: finite; UINT16_MAX = unknown
-        pp, limit = self.pole_pairs, self.max_plausible_rad_s
-        speeds = tuple([NAN if r == UINT16_MAX else r * RAD_S_PER_RPM / pp for r in rpm])
-        if any([x > limit for x in speeds]):  # NaN compares False: unknowns pass
-            speeds = tuple(
-                [NAN if r == UINT16_MAX else self._speed(kind, float(r), True) for r in rpm]
-            )
+        speeds = tuple(
+            [NAN if r == UINT16_MAX else self._speed(kind, float(r), True) for r in m.rpm]
+        )
         currents = tuple([NAN if c == UINT16_MAX else c / 100.0 for c in m.current])
         volts = tuple([NAN if v in (0, UINT16_MAX) else v / 100.0 for v in m.voltage])
         return [RotorSample(t, m.get_srcSystem(), first, speeds, currents, volts, kind)]

@@ -316,44 +316,22 @@ def advance_flight(
 def _step_unless_empty(
     bank: PackBank, discharge_current_a: float, charge_current_a: float, duration_s: float
 ) -> PackBank | None:
-    """:meth:`PackBank.step` in one pass over the packs, if the discharging pack's available
-    well is still above 0 at the end (so no hand-over happened inside the step); else None.
-    The common case of :func:`advance_flight` (one sample interval of a long flight)."""
+    """:meth:`PackBank.step`, if the discharging pack's available well is still above 0 at
+    the end (so no hand-over happened inside the step); else None. The common case of
+    :func:`advance_flight` (one sample interval of a long flight), without the separate
+    look at the end state that the general case takes first."""
     if not (
         charge_current_a >= 0.0
         and duration_s >= 0.0
         and math.isfinite(duration_s)
         and math.isfinite(discharge_current_a)
     ):
-        return None  # step() raises the project's error for these
-    roles = [p.role for p in bank.packs]
-    if PackRole.DISCHARGING not in roles or discharge_current_a == 0.0:
+        return None  # the general case handles (or reports) these
+    d = bank.index_of(PackRole.DISCHARGING)
+    if d is None or discharge_current_a == 0.0:
         return None
-    has_charging = PackRole.CHARGING in roles
-    packs = []
-    for p in bank.packs:
-        s = p.state
-        b = p.battery
-        signed = _signed_floats(
-            b,
-            p.role,
-            s.available_charge_as + s.bound_charge_as,
-            discharge_current_a,
-            charge_current_a,
-            has_charging,
-        )
-        y1, y2 = _wells_scalar(
-            b.splitting_factor,
-            flow_rate_per_s(b),
-            s.available_charge_as,
-            s.bound_charge_as,
-            signed,
-            duration_s,
-        )
-        if p.role is PackRole.DISCHARGING and not y1 > 0.0:
-            return None
-        packs.append(Pack(b, KibamState(y1, y2), p.role))
-    return PackBank(tuple(packs))
+    stepped = bank.step(discharge_current_a, charge_current_a, duration_s)
+    return stepped if stepped.packs[d].state.available_charge_as > 0.0 else None
 
 
 def run_profile_flight(
