@@ -32,9 +32,10 @@ from uav_energy.estimator.route import RouteTracker
 from uav_energy.estimator.stats import Ema, ErrorStats
 from uav_energy.model import dlc, hover
 from uav_energy.model.load import battery_current_from_rotors_a, charge_current_a
-from uav_energy.model.motor import coefficients, operating_point
+from uav_energy.model.motor import coefficients, operating_points
 from uav_energy.model.pack import (
     PackBank,
+    PackCells,
     PackRole,
     advance_flight,
     flight_time_s,
@@ -101,6 +102,15 @@ class EnergyMonitor:
         self.empty = False
         self._has_local = False
         self._hover_cache: tuple[object, tuple[float, ...], float] | None = None
+
+    @property
+    def bank(self) -> PackBank:
+        """The packs now (a value: stepping the monitor does not change a bank read before)."""
+        return self._cells.bank()
+
+    @bank.setter
+    def bank(self, bank: PackBank) -> None:
+        self._cells = PackCells(bank)
 
     # --- forces ---------------------------------------------------------------------------
     def external_force_n(self) -> np.ndarray:
@@ -211,6 +221,9 @@ class EnergyMonitor:
         of exactly this, the current the packs were charged with (a sample after a gap
         weighs its own interval, not the gap)."""
         self.load.update(load_a, dt)
+        if self._cells.step_unless_empty(load_a, self.charge_a, dt):
+            self.consumed_model_as += load_a * dt  # the common case: no pack emptied
+            return
         self.bank, events = advance_flight(self.bank, load_a, self.charge_a, dt)
         powered = dt
         for ev in events:
@@ -249,8 +262,7 @@ class EnergyMonitor:
             speeds[i] = v
             if k < len(currents) and math.isfinite(currents[k]):
                 self.measured_esc_currents[i] = currents[k]
-        for jump in jumps:
-            self.rpm_noise.update(jump, dt)
+        self.rpm_noise.update_each(jumps, dt)
         self._last_rotor_ns = t
         self.last_seen_ns["rotors"] = t
         self._recompute_load(dt)
@@ -260,16 +272,14 @@ class EnergyMonitor:
         filtered dv/dt. The inertial part also applies to a rotor that has just stopped
         (it decelerated under drive), so its charge integrates to J dv/kappa_T over any
         stop-start cycle instead of counting only the start."""
-        m = self.vehicle.motor
         prev = self._prev_speeds
-        powers = []
-        for i, speed in enumerate(self.speeds):
-            v = speed if speed > 0.0 else 0.0  # NaN (never seen) counts as stopped
-            current, volts = operating_point(m, v, self.accels[i], v > 0.0 or prev[i] > 0.0)
-            self.currents[i] = current
-            self.voltages[i] = volts
-            powers.append(current * volts)
-            prev[i] = v
+        speeds = [v if v > 0.0 else 0.0 for v in self.speeds]  # NaN (never seen): stopped
+        spinning = [v > 0.0 or p > 0.0 for v, p in zip(speeds, prev, strict=True)]
+        currents, volts = operating_points(self.vehicle.motor, speeds, self.accels, spinning)
+        self.currents[:] = currents
+        self.voltages[:] = volts
+        prev[:] = speeds
+        powers = [c * e for c, e in zip(currents, volts, strict=True)]
         comm = self.route.comm_power_w(self.config)
         pack_v = self.measured.voltage_v if self.measured is not None else None
         if pack_v is not None and not math.isfinite(pack_v):

@@ -21,15 +21,23 @@ class Ema:
         self._last_decay = 1.0
 
     def update(self, x: float, dt: float) -> None:
-        if not math.isfinite(x) or dt < 0:
+        self.update_each((x,), dt)
+
+    def update_each(self, xs: tuple[float, ...] | list[float], dt: float) -> None:
+        """:meth:`update` with each of ``xs`` in turn, all over the same ``dt`` (a sample's
+        rotors) in one call. A non-finite value or a negative ``dt`` is ignored; a zero
+        ``dt`` counts as 1 ns of weight (a sample at the same time as the last)."""
+        if dt < 0:
             return
-        if self.count == 0 or dt == 0.0:
-            dt = dt or 1e-9
+        dt = dt or 1e-9
         decay = self._decay(dt)
-        self._s = self._s * decay + x * dt
-        self._s2 = self._s2 * decay + x * x * dt
-        self._w = self._w * decay + dt
-        self.count += 1
+        for x in xs:
+            if not math.isfinite(x):
+                continue
+            self._s = self._s * decay + x * dt
+            self._s2 = self._s2 * decay + x * x * dt
+            self._w = self._w * decay + dt
+            self.count += 1
 
     def _decay(self, dt: float) -> float:
         """exp(-dt / tau), computed once for a run of equal intervals (a sample's rotors)."""

@@ -269,22 +269,34 @@ def time_to_empty_s(
         raise InfeasibleError(
             f"time to empty needs a finite current and reserve, got {current_a!r} A"
         )
-    target = float(reserve_as)
-    y1, y = state.available_charge_as, state.total_charge_as
+    return time_to_empty_floats(
+        battery.splitting_factor,
+        flow_rate_per_s(battery),
+        float(state.available_charge_as),
+        float(state.bound_charge_as),
+        float(current_a),
+        float(reserve_as),
+    )
+
+
+def time_to_empty_floats(
+    w: float, k: float, y1: float, y2: float, current_a: float, target: float
+) -> float:
+    """:func:`time_to_empty_s` on plain floats (omega, k', the wells, the finite signed
+    current and reserve), for callers that already hold them (flight-time predictions)."""
     if y1 <= target:
         return 0.0
+    y = y1 + y2
 
     def excess(t: float) -> float:
-        return float(wells_after(battery, state, current_a, t)[0]) - target
+        return _wells_scalar(w, k, y1, y2, current_a, t)[0] - target
 
     if current_a < 0.0:
         hi = (y - target) / -current_a
         if not hi <= MAX_HORIZON_S:
             return math.inf  # a discharge so small (down to denormals) it never matters
-        t = _newton_discharge(battery, state, current_a, target, hi)
+        t = _newton_discharge(w, k, y1, y, current_a, target, hi)
         return t if t is not None else _brent(excess, hi)
-    k = flow_rate_per_s(battery)
-    w = battery.splitting_factor
     slope = k * (w * y - y1) + current_a * (1.0 - w)  # coefficient of e^{-k't} in dy1/dt
     if k == 0.0 or slope >= 0.0:
         return math.inf  # y1 never decreases
@@ -303,19 +315,15 @@ def time_to_empty_s(
 
 
 def _newton_discharge(
-    battery: BatteryParams, state: KibamState, current_a: float, target: float, hi: float
+    w: float, k: float, y1: float, y: float, current_a: float, target: float, hi: float
 ) -> float | None:
-    """Newton's method on the closed form with the analytic derivative. y1 is either
-    convex or concave for all t (y1'' = -k' e^{-k't} A with A = k'(omega y - y1) + I (1 - omega)
+    """Newton's method on the closed form with the analytic derivative (from omega, k', y1
+    and the total y). y1 is either convex or concave for all t (y1'' = -k' e^{-k't} A with A = k'(omega y - y1) + I (1 - omega)
     keeps its sign), so past its turning point the iterates approach the root from one
     side after at most one step. The start is the root of y1's second-order Taylor
     expansion at t = 0 (slope I + k'(omega y - y1), curvature -k' A), which is within
     (k't)^2 of the root where the no-flow guess (y1 - target)/|I| is within k't: one or
     two Newton steps fewer. None if it does not settle (Brent then)."""
-    w = battery.splitting_factor
-    k = flow_rate_per_s(battery)
-    y1, y2 = state.available_charge_as, state.bound_charge_as
-    y = y1 + y2
     excess = y1 - target
     t = excess / -current_a  # no flow
     s0 = current_a + k * (w * y - y1)

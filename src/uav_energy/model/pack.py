@@ -20,6 +20,7 @@ from uav_energy.model.kibam import (
     advance,
     flow_rate_per_s,
     profile_states,
+    time_to_empty_floats,
     time_to_empty_s,
     wells,
 )
@@ -231,6 +232,7 @@ def flight_time_s(
     ws = [b.splitting_factor for b in batteries]
     ks = [flow_rate_per_s(b) for b in batteries]
     n = len(packs)
+    target = float(reserve_as)
     total = 0.0
     for _ in range(n + 1):
         if PackRole.DISCHARGING not in roles:
@@ -248,7 +250,11 @@ def flight_time_s(
             )
             for i in range(n)
         ]
-        t = time_to_empty_s(batteries[d], KibamState(y1[d], y2[d]), signs[d], reserve_as=reserve_as)
+        if not (math.isfinite(signs[d]) and math.isfinite(reserve_as)):
+            raise InfeasibleError(
+                f"time to empty needs a finite current and reserve, got {signs[d]!r} A"
+            )
+        t = time_to_empty_floats(ws[d], ks[d], y1[d], y2[d], signs[d], target)
         if math.isinf(t):
             return math.inf
         total += t
@@ -318,20 +324,87 @@ def _step_unless_empty(
 ) -> PackBank | None:
     """:meth:`PackBank.step`, if the discharging pack's available well is still above 0 at
     the end (so no hand-over happened inside the step); else None. The common case of
-    :func:`advance_flight` (one sample interval of a long flight), without the separate
-    look at the end state that the general case takes first."""
-    if not (
-        charge_current_a >= 0.0
-        and duration_s >= 0.0
-        and math.isfinite(duration_s)
-        and math.isfinite(discharge_current_a)
-    ):
-        return None  # the general case handles (or reports) these
-    d = bank.index_of(PackRole.DISCHARGING)
-    if d is None or discharge_current_a == 0.0:
-        return None
-    stepped = bank.step(discharge_current_a, charge_current_a, duration_s)
-    return stepped if stepped.packs[d].state.available_charge_as > 0.0 else None
+    :func:`advance_flight` (one sample interval of a long flight)."""
+    cells = PackCells(bank)
+    if cells.step_unless_empty(discharge_current_a, charge_current_a, duration_s):
+        return cells.bank()
+    return None
+
+
+class PackCells:
+    """A bank's wells as mutable floats, for stepping at the sample rate (the monitor
+    steps its packs 50 times a second): :meth:`step_unless_empty` is
+    :meth:`PackBank.step` (the same :func:`_signed_floats` and closed form, in the same
+    order) without a new bank, pack and state per step. :meth:`bank` gives the
+    :class:`PackBank` value again."""
+
+    __slots__ = ("_bank", "_batteries", "_d", "_has_charging", "_ks", "_roles", "_ws", "y1", "y2")
+
+    def __init__(self, bank: PackBank) -> None:
+        packs = bank.packs
+        self._bank: PackBank | None = bank
+        self._batteries = [p.battery for p in packs]
+        self._roles = [p.role for p in packs]
+        self._ws = [b.splitting_factor for b in self._batteries]
+        self._ks = [flow_rate_per_s(b) for b in self._batteries]
+        self._d = bank.index_of(PackRole.DISCHARGING)
+        self._has_charging = PackRole.CHARGING in self._roles
+        self.y1 = [p.state.available_charge_as for p in packs]
+        self.y2 = [p.state.bound_charge_as for p in packs]
+
+    def bank(self) -> PackBank:
+        """The wells as a :class:`PackBank` (made once per change)."""
+        if self._bank is None:
+            self._bank = PackBank(
+                tuple(
+                    Pack(b, KibamState(a, c), r)
+                    for b, a, c, r in zip(self._batteries, self.y1, self.y2, self._roles, strict=True)
+                )
+            )
+        return self._bank
+
+    def step_unless_empty(
+        self, discharge_current_a: float, charge_current_a: float, duration_s: float
+    ) -> bool:
+        """Step every pack by ``duration_s`` as :meth:`PackBank.step` does and return True,
+        if the discharging pack's available well is still above 0 at the end; else change
+        nothing and return False (a hand-over or the end of the flight lies inside the
+        step, or an input is not finite: :func:`advance_flight` handles or reports those)."""
+        d = self._d
+        if not (
+            d is not None
+            and discharge_current_a != 0.0
+            and charge_current_a >= 0.0
+            and duration_s >= 0.0
+            and math.isfinite(duration_s)
+            and math.isfinite(discharge_current_a)
+        ):
+            return False
+        y1, y2, has_charging = self.y1, self.y2, self._has_charging
+        new = [
+            _wells_scalar(
+                self._ws[i],
+                self._ks[i],
+                y1[i],
+                y2[i],
+                _signed_floats(
+                    b,
+                    self._roles[i],
+                    y1[i] + y2[i],
+                    discharge_current_a,
+                    charge_current_a,
+                    has_charging,
+                ),
+                duration_s,
+            )
+            for i, b in enumerate(self._batteries)
+        ]
+        if not new[d][0] > 0.0:
+            return False
+        for i, (a, c) in enumerate(new):
+            y1[i], y2[i] = a, c
+        self._bank = None
+        return True
 
 
 def run_profile_flight(
