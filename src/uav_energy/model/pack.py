@@ -358,7 +358,9 @@ class PackCells:
             self._bank = PackBank(
                 tuple(
                     Pack(b, KibamState(a, c), r)
-                    for b, a, c, r in zip(self._batteries, self.y1, self.y2, self._roles, strict=True)
+                    for b, a, c, r in zip(
+                        self._batteries, self.y1, self.y2, self._roles, strict=True
+                    )
                 )
             )
         return self._bank
