@@ -113,3 +113,54 @@ def test_frames_it_does_not_take_are_left_to_pymavlink() -> None:
     flagged[2] = 0x01  # signed: the signature is pymavlink's to check
     assert fastpath.decode_frame(bytes(flagged)) is None
     assert FrameParser(signing_key=b"k" * 32).fast is False
+
+
+ESC_IDS = [
+    mavlink.MAVLINK_MSG_ID_ESC_TELEMETRY_1_TO_4,
+    mavlink.MAVLINK_MSG_ID_ESC_TELEMETRY_5_TO_8,
+]
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.sampled_from(ESC_IDS),
+    st.lists(st.sampled_from([0, 1, 9131, 30000, 47000, 65534, 65535]), min_size=12, max_size=12),
+    st.integers(1, 254),
+    st.integers(1, 14),
+)
+def test_rotor_frames_decoded_straight_from_the_wire_give_the_samples_and_counts_of_the_message(
+    msg_id: int, words: list[int], sysid: int, pole_pairs: int
+) -> None:
+    """decode_wire (no message object) against FrameParser + Decoder.decode: the same
+    samples (NaN sentinels, implausible rpm rejected) and the same decoded/rejected counts.
+    Voltage, current and rpm are the fields it reads; 47000 erpm at one pole pair is
+    implausible (4922 rad/s is the limit's neighbour), 65535 is unknown."""
+    from uav_energy.mavlink.decode import Decoder
+
+    volts, currents, rpm = words[:4], words[4:8], words[8:]
+    payload = struct.pack("<4H4H4H4H4H4B", *volts, *currents, *[3] * 4, *rpm, *[1] * 4, *[30] * 4)
+    frame = frame_of(msg_id, payload, sysid=sysid)
+    wire, ref = Decoder(pole_pairs=pole_pairs), Decoder(pole_pairs=pole_pairs)
+    got = wire.decode_wire(frame, 123)
+    (msg,) = FrameParser().parse(frame)
+    want = ref.decode(msg, 123)
+    assert got is not None
+    assert repr(got) == repr(want)  # repr: NaN equals NaN
+    assert wire.decoded == ref.decoded and wire.rejects == ref.rejects
+
+
+def test_decode_wire_leaves_other_and_damaged_frames_to_the_message_path() -> None:
+    from uav_energy.mavlink.decode import Decoder
+
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    esc = mavlink.MAVLink_esc_telemetry_1_to_4_message(
+        [0] * 4, [1200] * 4, [2400] * 4, [1] * 4, [9131] * 4, [1] * 4
+    ).pack(mav)
+    dec = Decoder()
+    assert dec.decode_wire(esc, 1) is not None
+    assert dec.decode_wire(mavlink.MAVLink_heartbeat_message(2, 3, 0, 3, 4, 3).pack(mav), 1) is None
+    bad = bytearray(esc)
+    bad[-1] ^= 0x01
+    assert dec.decode_wire(bytes(bad), 1) is None  # bad CRC: pymavlink counts the reject
+    assert dec.decode_wire(esc[:-1], 1) is None  # truncated
+    assert dict(dec.decoded) == {"ESC_TELEMETRY_1_TO_4": 1}

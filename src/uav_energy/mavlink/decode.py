@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
+from uav_energy.mavlink.dialect import mavlink
+from uav_energy.mavlink.fastpath import unpack_frame, wire_slices
 from uav_energy.mavlink.mission_protocol import message_to_item
 from uav_energy.samples import (
     BatterySample,
@@ -33,6 +35,21 @@ UINT16_MAX = 65535
 INT16_MAX = 32767
 RAD_S_PER_RPM = 2.0 * math.pi / 60.0
 MAV_TYPE_GCS = 6
+
+
+def _esc_wire() -> dict[int, tuple[str, int, slice, slice, slice]]:
+    """Message id -> (type, first rotor index, where rpm, current and voltage lie)."""
+    out = {}
+    for cls, first in (
+        (mavlink.MAVLink_esc_telemetry_1_to_4_message, 0),
+        (mavlink.MAVLink_esc_telemetry_5_to_8_message, 4),
+    ):
+        where = wire_slices(cls.id)
+        out[cls.id] = (cls.msgname, first, where["rpm"], where["current"], where["voltage"])
+    return out
+
+
+_ESC_WIRE = _esc_wire()
 
 
 def _nan_if(value: float, *sentinels: float) -> float:
@@ -100,13 +117,44 @@ class Decoder:
         return w
 
     def _esc_telemetry(self, m: Any, t: int, first: int) -> list[Sample]:
-        kind = m.get_type()
-        speeds = tuple(
-            [NAN if r == UINT16_MAX else self._speed(kind, float(r), True) for r in m.rpm]
+        return self._esc_group(
+            t, m.get_srcSystem(), first, m.get_type(), m.rpm, m.current, m.voltage
         )
-        currents = tuple([NAN if c == UINT16_MAX else c / 100.0 for c in m.current])
-        volts = tuple([NAN if v in (0, UINT16_MAX) else v / 100.0 for v in m.voltage])
-        return [RotorSample(t, m.get_srcSystem(), first, speeds, currents, volts, kind)]
+
+    def _esc_group(
+        self,
+        t: int,
+        system_id: int,
+        first: int,
+        kind: str,
+        rpm: Sequence[int],
+        current: Sequence[int],
+        voltage: Sequence[int],
+    ) -> list[Sample]:
+        """ESC_TELEMETRY_x_TO_y's fields (erpm, cA, cV; UINT16_MAX unknown) as a sample."""
+        speeds = tuple([NAN if r == UINT16_MAX else self._speed(kind, float(r), True) for r in rpm])
+        currents = tuple([NAN if c == UINT16_MAX else c / 100.0 for c in current])
+        volts = tuple([NAN if v in (0, UINT16_MAX) else v / 100.0 for v in voltage])
+        return [RotorSample(t, system_id, first, speeds, currents, volts, kind)]
+
+    def decode_wire(self, frame: bytes, time_ns: int) -> list[Sample] | None:
+        """Samples straight from a whole frame of the high-rate rotor messages
+        (ESC_TELEMETRY_1_TO_4 / 5_TO_8, 50 Hz and more): the same samples and counts as
+        :meth:`decode` of the message :func:`~uav_energy.mavlink.fastpath.decode_frame`
+        builds, without building it. None for any other frame (or one the fast decoder
+        does not take): parse and :meth:`decode` it then."""
+        got = unpack_frame(frame if type(frame) is bytes else bytes(frame))
+        if got is None:
+            return None
+        msg_id, system_id, values = got
+        esc = _ESC_WIRE.get(msg_id)
+        if esc is None:
+            return None
+        kind, first, rpm, current, voltage = esc
+        self.decoded[kind] += 1
+        return self._esc_group(
+            time_ns, system_id, first, kind, values[rpm], values[current], values[voltage]
+        )
 
     def _esc_status(self, m: Any, t: int) -> list[Sample]:
         speeds = tuple(self._speed("ESC_STATUS", float(r), True) for r in m.rpm)

@@ -71,8 +71,10 @@ def _layouts() -> dict[int, _Layout]:
 _LAYOUTS = _layouts()
 
 
-def decode_frame(frame: bytes) -> Any | None:
-    """The pymavlink message in ``frame``, or None if this decoder does not take it."""
+def _unpack(frame: bytes) -> tuple[_Layout, tuple[Any, ...], tuple[int, ...]] | None:
+    """The message's layout, its payload unpacked in wire order and the header fields
+    (message id, incompat, compat, length, seq, system, component, crc, payload end) of a
+    frame this decoder takes; else None."""
     n = len(frame)
     if n < _HEADER_LEN + 2 or frame[0] != _V2_MAGIC:
         return None
@@ -92,7 +94,36 @@ def decode_frame(frame: bytes) -> Any | None:
         payload += bytes(layout.size - mlen)  # MAVLink 2 drops trailing zero bytes
     elif mlen > layout.size:
         payload = payload[: layout.size]
-    values = layout.unpack(payload)
+    header = (msg_id, incompat, compat, mlen, seq, sysid, compid, crc, end)
+    return layout, layout.unpack(payload), header
+
+
+def unpack_frame(frame: bytes) -> tuple[int, int, tuple[Any, ...]] | None:
+    """(message id, system id, payload values in wire order) of a frame :func:`decode_frame`
+    takes, without building the message object; else None. :func:`wire_slices` says where
+    each field's values are."""
+    got = _unpack(frame)
+    if got is None:
+        return None
+    _layout, values, header = got
+    return header[0], header[5], values
+
+
+def wire_slices(msg_id: int) -> dict[str, slice]:
+    """Where each field of message ``msg_id`` lies in :func:`unpack_frame`'s values."""
+    layout = _LAYOUTS[msg_id]
+    names = layout.cls.fieldnames
+    return {
+        names[i]: slice(start, start + length) for i, (start, length) in enumerate(layout.fields)
+    }
+
+
+def decode_frame(frame: bytes) -> Any | None:
+    """The pymavlink message in ``frame``, or None if this decoder does not take it."""
+    got = _unpack(frame)
+    if got is None:
+        return None
+    layout, values, (msg_id, incompat, compat, mlen, seq, sysid, compid, crc, end) = got
     if layout.flat:
         args = [values[start] for start, _ in layout.fields]
     else:

@@ -11,25 +11,41 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 from uav_energy.logfile.reader import LogReader
 from uav_energy.mavlink.decode import Decoder
+from uav_energy.mavlink.fastpath import decode_frame
 from uav_energy.mavlink.frames import FrameParser
 from uav_energy.samples import Sample
 
 RAW_TOPIC = "/mavlink/raw"
 
 
-class ReplayItem(NamedTuple):
+class ReplayItem:
     """One received or recorded message: its time (source, Unix ns), the wire frame (None
-    when rebuilt from JSON), the pymavlink message and the samples decoded from it. A named
-    tuple: one is made per frame, at a third of a frozen dataclass's cost."""
+    when rebuilt from JSON), the pymavlink message and the samples decoded from it.
 
-    time_ns: int
-    frame: bytes | None
-    msg: Any
-    samples: list[Sample]
+    A replay of the high-rate rotor messages decodes their samples straight from the frame
+    (:meth:`Decoder.decode_wire`); their message object is built only if something asks for
+    :attr:`msg` (a copy of the input into an export)."""
+
+    __slots__ = ("_msg", "frame", "samples", "time_ns")
+
+    def __init__(self, time_ns: int, frame: bytes | None, msg: Any, samples: list[Sample]) -> None:
+        self.time_ns = time_ns
+        self.frame = frame
+        self._msg = msg
+        self.samples = samples
+
+    @property
+    def msg(self) -> Any:
+        if self._msg is None and self.frame is not None:
+            self._msg = decode_frame(self.frame)
+        return self._msg
+
+    def __repr__(self) -> str:
+        return f"ReplayItem(time_ns={self.time_ns}, msg={self.msg}, samples={self.samples})"
 
 
 class ReplaySource:
@@ -74,6 +90,11 @@ class ReplaySource:
                 if first is None:
                     first = t
                 self._pace(wall0, first, t)
+                direct = self.decoder.decode_wire(frame, t) if self.parser.fast else None
+                if direct is not None:
+                    self.parser.parsed += 1
+                    yield ReplayItem(t, frame, None, direct)
+                    continue
                 for msg in self.parser.parse(frame):
                     yield ReplayItem(t, frame, msg, self.decoder.decode(msg, t))
         else:
