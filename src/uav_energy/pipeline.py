@@ -117,7 +117,7 @@ def replay_log(
                 break
             summary.frames += 1
             if exporter is not None:
-                exporter.write_input(item.frame, item.msg, item.time_ns)
+                exporter.write_input(item)
             for s in item.samples:
                 summary.samples += 1
                 p = mon.update(s)
@@ -245,7 +245,7 @@ def run_live(
             if item.msg is not None:
                 summary.frames += 1
             if exporter is not None and item.msg is not None:
-                exporter.write_input(item.frame, item.msg, item.time_ns)
+                exporter.write_input(item)
             for s in item.samples:
                 summary.samples += 1
                 p = monitor.update(s)

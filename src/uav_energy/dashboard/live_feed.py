@@ -120,7 +120,7 @@ class LiveFeed:
             if item.msg is not None:
                 self.frames += 1
                 if self.exporter is not None:
-                    self.exporter.write_input(item.frame, item.msg, item.time_ns)
+                    self.exporter.write_input(item)
             for sample in item.samples:
                 self.samples += 1
                 p = mon.update(sample)

@@ -38,7 +38,6 @@ from uav_energy.model.pack import (
     PackCells,
     PackRole,
     advance_flight,
-    flight_time_s,
 )
 from uav_energy.samples import (
     BatterySample,
@@ -408,10 +407,9 @@ class EnergyMonitor:
             if self.empty:
                 remaining = remaining_res = 0.0
             else:
-                remaining = flight_time_s(self.bank, max(load, 0.0), self.charge_a)
-                remaining_res = flight_time_s(
-                    self.bank, max(load, 0.0), self.charge_a, c.reserve_as
-                )
+                cells = self._cells
+                remaining = cells.flight_time_s(max(load, 0.0), self.charge_a)
+                remaining_res = cells.flight_time_s(max(load, 0.0), self.charge_a, c.reserve_as)
             band, _ = forecast.band(self, remaining, evidence)
         status = "ok"
         if not have_rotors:
@@ -482,16 +480,16 @@ class EnergyMonitor:
 
     # --- views for sinks -------------------------------------------------------------------
     def motor_state(self) -> MotorState:
-        v = tuple(float(x) if math.isfinite(x) else 0.0 for x in self.speeds)
+        # the lists hold floats already: tuples of them, NaN speeds (never seen) as 0
         return MotorState(
             self.now_ns or 0,
-            v,
-            tuple(float(x) for x in self.accels),
-            tuple(float(x) for x in self.currents),
-            tuple(float(x) for x in self.voltages),
-            tuple(float(c * e) for c, e in zip(self.currents, self.voltages, strict=True)),
+            tuple([x if -math.inf < x < math.inf else 0.0 for x in self.speeds]),
+            tuple(self.accels),
+            tuple(self.currents),
+            tuple(self.voltages),
+            tuple([c * e for c, e in zip(self.currents, self.voltages, strict=True)]),
             self.hover_speed_rad_s(),
-            tuple(float(x) for x in self.measured_esc_currents),
+            tuple(self.measured_esc_currents),
         )
 
     def pack_wells(self) -> PackWells:

@@ -98,15 +98,15 @@ class Prediction:
         """Flat fields for the MCAP export (Foxglove plots flat numbers best); a number
         that is not finite (an unbounded distance) is written as null."""
         d: dict[str, object] = {}
-        for name in self.__dataclass_fields__:
-            v = getattr(self, name)
-            if isinstance(v, Band):
+        for name, v in self.__dict__.items():  # the fields, in their order
+            kind = type(v)
+            if kind is float:
+                d[name] = v if -INF < v < INF else None
+            elif kind is Band:
                 d[f"{name}_low"] = _json_number(v.low)
                 d[f"{name}_high"] = _json_number(v.high)
-            elif name == "stale":
+            elif kind is tuple:
                 d[name] = list(v)
-            elif type(v) is float:
-                d[name] = _json_number(v)
             else:
                 d[name] = v
         return d

@@ -33,6 +33,9 @@ class PackRole(Enum):
     IDLE = "idle"
 
 
+_DISCHARGING, _CHARGING, _IDLE = PackRole.DISCHARGING, PackRole.CHARGING, PackRole.IDLE
+
+
 @dataclass(frozen=True)
 class Pack:
     battery: BatteryParams
@@ -172,11 +175,11 @@ def _signed_floats(
     charge_current_a: float,
     has_charging: bool,
 ) -> float:
-    if role is PackRole.IDLE:
+    if role is _IDLE:
         return 0.0
     offered = min(charge_current_a, battery.max_charge_current_a)
     full = total_charge_as >= battery.capacity_as
-    if role is PackRole.DISCHARGING:
+    if role is _DISCHARGING:
         net = -discharge_current_a + (0.0 if has_charging else offered)
         return 0.0 if (full and net > 0) else net
     return 0.0 if full else offered
@@ -189,9 +192,9 @@ def _next_roles(
     min_available_fraction: float,
 ) -> list[PackRole] | None:
     """The roles of :meth:`PackBank.next_discharging` (None: no pack can take over)."""
-    if PackRole.DISCHARGING not in roles:
+    if _DISCHARGING not in roles:
         return None
-    d = roles.index(PackRole.DISCHARGING)
+    d = roles.index(_DISCHARGING)
     candidates = [
         i
         for i, b in enumerate(batteries)
@@ -201,8 +204,8 @@ def _next_roles(
         return None
     best = max(candidates, key=available_as.__getitem__)
     out = list(roles)
-    out[d] = PackRole.CHARGING if roles[best] is PackRole.CHARGING else PackRole.IDLE
-    out[best] = PackRole.DISCHARGING
+    out[d] = _CHARGING if roles[best] is _CHARGING else _IDLE
+    out[best] = _DISCHARGING
     return out
 
 
@@ -222,49 +225,7 @@ def flight_time_s(
     The same steps as stepping the bank (:meth:`PackBank.step`, ``next_discharging``), on
     plain floats: it runs with every prediction.
     """
-    if charge_current_a < 0:
-        raise InfeasibleError(f"charge current must be >= 0, got {charge_current_a!r} A")
-    packs = bank.packs
-    batteries = [p.battery for p in packs]
-    y1 = [p.state.available_charge_as for p in packs]
-    y2 = [p.state.bound_charge_as for p in packs]
-    roles = [p.role for p in packs]
-    ws = [b.splitting_factor for b in batteries]
-    ks = [flow_rate_per_s(b) for b in batteries]
-    n = len(packs)
-    target = float(reserve_as)
-    total = 0.0
-    for _ in range(n + 1):
-        if PackRole.DISCHARGING not in roles:
-            return total
-        d = roles.index(PackRole.DISCHARGING)
-        has_charging = PackRole.CHARGING in roles
-        signs = [
-            _signed_floats(
-                batteries[i],
-                roles[i],
-                y1[i] + y2[i],
-                discharge_current_a,
-                charge_current_a,
-                has_charging,
-            )
-            for i in range(n)
-        ]
-        if not (math.isfinite(signs[d]) and math.isfinite(reserve_as)):
-            raise InfeasibleError(
-                f"time to empty needs a finite current and reserve, got {signs[d]!r} A"
-            )
-        t = time_to_empty_floats(ws[d], ks[d], y1[d], y2[d], signs[d], target)
-        if math.isinf(t):
-            return math.inf
-        total += t
-        for i in range(n):
-            y1[i], y2[i] = _wells_scalar(ws[i], ks[i], y1[i], y2[i], signs[i], t)
-        nxt = _next_roles(roles, y1, batteries, 0.01)
-        if nxt is None:
-            return total
-        roles = nxt
-    return total
+    return PackCells(bank).flight_time_s(discharge_current_a, charge_current_a, reserve_as)
 
 
 @dataclass(frozen=True)
@@ -407,6 +368,42 @@ class PackCells:
             y1[i], y2[i] = a, c
         self._bank = None
         return True
+
+    def flight_time_s(
+        self, discharge_current_a: float, charge_current_a: float = 0.0, reserve_as: float = 0.0
+    ) -> float:
+        """:func:`flight_time_s` of these wells (they are not changed)."""
+        if charge_current_a < 0:
+            raise InfeasibleError(f"charge current must be >= 0, got {charge_current_a!r} A")
+        batteries, ws, ks = self._batteries, self._ws, self._ks
+        y1, y2, roles = list(self.y1), list(self.y2), self._roles
+        n = len(batteries)
+        target = float(reserve_as)
+        total = 0.0
+        for _ in range(n + 1):
+            if _DISCHARGING not in roles:
+                return total
+            d = roles.index(_DISCHARGING)
+            has_charging = _CHARGING in roles
+            signs = [
+                _signed_floats(b, r, a + c, discharge_current_a, charge_current_a, has_charging)
+                for b, r, a, c in zip(batteries, roles, y1, y2, strict=True)
+            ]
+            if not (math.isfinite(signs[d]) and math.isfinite(target)):
+                raise InfeasibleError(
+                    f"time to empty needs a finite current and reserve, got {signs[d]!r} A"
+                )
+            t = time_to_empty_floats(ws[d], ks[d], y1[d], y2[d], signs[d], target)
+            if t == math.inf:
+                return math.inf
+            total += t
+            for i in range(n):
+                y1[i], y2[i] = _wells_scalar(ws[i], ks[i], y1[i], y2[i], signs[i], t)
+            nxt = _next_roles(roles, y1, batteries, 0.01)
+            if nxt is None:
+                return total
+            roles = nxt
+        return total
 
 
 def run_profile_flight(

@@ -16,6 +16,7 @@ from typing import Any, Union, get_args, get_origin, get_type_hints
 from uav_energy.estimator.monitor import EnergyMonitor
 from uav_energy.estimator.prediction import Alert, Band, MotorState, PackWells, Prediction
 from uav_energy.logfile.writer import LogWriter
+from uav_energy.sources.replay import ReplayItem
 
 _SCHEMA = "https://json-schema.org/draft/2020-12/schema"
 
@@ -88,9 +89,12 @@ class PredictionExporter:
     def finish(self) -> None:
         self.writer.finish()
 
-    def write_input(self, frame: bytes | None, msg: Any, time_ns: int) -> None:
-        if self.copy_input and frame is not None:
-            self.writer.write_mavlink(frame, msg, time_ns, publish_time_ns=time_ns)
+    def write_input(self, item: ReplayItem) -> None:
+        """Copy one input message into the file, if ``copy_input`` (and it has a frame).
+        The item's message is only looked at then: a replay builds it on demand."""
+        if self.copy_input and item.frame is not None:
+            t = item.time_ns
+            self.writer.write_mavlink(item.frame, item.msg, t, publish_time_ns=t)
 
     def write(self, monitor: EnergyMonitor, p: Prediction) -> None:
         t = p.time_ns
