@@ -8,9 +8,11 @@ predicted against what happened (where the log knows), and model-vs-measured err
 from __future__ import annotations
 
 import atexit
+import gc
 import shutil
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -111,28 +113,29 @@ def replay_log(
     tracker = _CheckpointTracker(horizon, summary.truth_empty_time_s)
     next_progress = 0.0
     try:
-        for item in src:
-            if stop is not None and stop.is_set():
-                summary.problem = "interrupted: replayed up to the signal"
-                break
-            summary.frames += 1
-            if exporter is not None:
-                exporter.write_input(item)
-            for s in item.samples:
-                summary.samples += 1
-                p = mon.update(s)
-                if p is None:
-                    continue
-                summary.predictions += 1
-                tracker.add((p.time_ns - t0) / 1e9, p.predicted_flight_end_s)
+        with _fewer_collections():
+            for item in src:
+                if stop is not None and stop.is_set():
+                    summary.problem = "interrupted: replayed up to the signal"
+                    break
+                summary.frames += 1
                 if exporter is not None:
-                    exporter.write(mon, p)
-                if on_prediction is not None:
-                    on_prediction(mon, p)
-            frac = (item.time_ns - t0) / span
-            if progress is not None and frac >= next_progress:
-                progress(frac)
-                next_progress = frac + 0.01
+                    exporter.write_input(item)
+                for s in item.samples:
+                    summary.samples += 1
+                    p = mon.update(s)
+                    if p is None:
+                        continue
+                    summary.predictions += 1
+                    tracker.add((p.time_ns - t0) / 1e9, p.predicted_flight_end_s)
+                    if exporter is not None:
+                        exporter.write(mon, p)
+                    if on_prediction is not None:
+                        on_prediction(mon, p)
+                frac = (item.time_ns - t0) / span
+                if progress is not None and frac >= next_progress:
+                    progress(frac)
+                    next_progress = frac + 0.01
     except LogFormatError as err:
         summary.problem = str(err)
     finally:
@@ -141,6 +144,24 @@ def replay_log(
         progress(1.0)
     _finish_summary(summary, mon, tracker, decoder, src)
     return summary
+
+
+@contextmanager
+def _fewer_collections() -> Iterator[None]:
+    """A replay makes and drops a handful of objects per sample; almost all are freed by
+    reference counting, yet each 700 of them start a young-generation collection, and
+    every tenth of those a scan of the older objects (the dialect's classes, numpy...).
+    During the replay, what exists when it starts is frozen out of the scans (gc.freeze)
+    and collections start every 20,000 objects. Cyclic garbage is still collected; memory
+    stays flat (tools/bench_pipeline.py measures it). Restored on exit."""
+    thresholds = gc.get_threshold()
+    gc.freeze()
+    gc.set_threshold(20_000, thresholds[1], thresholds[2])
+    try:
+        yield
+    finally:
+        gc.set_threshold(*thresholds)
+        gc.unfreeze()
 
 
 class _CheckpointTracker:

@@ -120,14 +120,29 @@ def _wells_scalar(
     w: float, k: float, y1: float, y2: float, current: float, delta: float
 ) -> tuple[float, float]:
     """The same closed form as :func:`wells` in plain floats (the online hot path)."""
+    decay, p1, p2 = _wells_coefficients(k, delta)
+    return _wells_apply(w, y1, y2, current, decay, p1, p2)
+
+
+def _wells_coefficients(k: float, delta: float) -> tuple[float, float, float]:
+    """e^{-k' delta}, phi1 = (1 - e^{-k' delta})/k' and phi2 = (k' delta - 1 + e^{-k' delta})/k'
+    (series where they would cancel): the part of the closed form that depends on the
+    step alone, the same for every step of a fixed sample interval."""
     x = k * delta
     decay = math.exp(-x)
     p1 = -math.expm1(-x) / k if x > 1e-8 else delta * (1.0 - x / 2.0)
     p2 = (x + math.expm1(-x)) / k if x > 1e-4 else delta * x * (0.5 - x / 6.0 + x * x / 24.0)
+    return decay, p1, p2
+
+
+def _wells_apply(
+    w: float, y1: float, y2: float, current: float, decay: float, p1: float, p2: float
+) -> tuple[float, float]:
+    """The closed form (eqs. y1, y2) from :func:`_wells_coefficients` of the step."""
     y = y1 + y2
     new_y1 = y1 * decay + y * w * (1.0 - decay) + current * p1 + current * w * p2
     new_y2 = y2 * decay + y * (1.0 - w) * (1.0 - decay) + current * (1.0 - w) * p2
-    return new_y1, new_y2  # type: ignore[return-value]
+    return new_y1, new_y2
 
 
 def wells_after(

@@ -16,6 +16,8 @@ import numpy as np
 from uav_energy.errors import InfeasibleError
 from uav_energy.model.kibam import (
     KibamState,
+    _wells_apply,
+    _wells_coefficients,
     _wells_scalar,
     advance,
     flow_rate_per_s,
@@ -299,7 +301,19 @@ class PackCells:
     order) without a new bank, pack and state per step. :meth:`bank` gives the
     :class:`PackBank` value again."""
 
-    __slots__ = ("_bank", "_batteries", "_d", "_has_charging", "_ks", "_roles", "_ws", "y1", "y2")
+    __slots__ = (
+        "_bank",
+        "_batteries",
+        "_coefficients",
+        "_d",
+        "_has_charging",
+        "_ks",
+        "_last_step_s",
+        "_roles",
+        "_ws",
+        "y1",
+        "y2",
+    )
 
     def __init__(self, bank: PackBank) -> None:
         packs = bank.packs
@@ -312,6 +326,8 @@ class PackCells:
         self._has_charging = PackRole.CHARGING in self._roles
         self.y1 = [p.state.available_charge_as for p in packs]
         self.y2 = [p.state.bound_charge_as for p in packs]
+        self._last_step_s = math.nan
+        self._coefficients: list[tuple[float, float, float]] = []
 
     def bank(self) -> PackBank:
         """The wells as a :class:`PackBank` (made once per change)."""
@@ -344,23 +360,20 @@ class PackCells:
         ):
             return False
         y1, y2, has_charging = self.y1, self.y2, self._has_charging
+        if duration_s != self._last_step_s:  # a fixed sample interval: computed once
+            self._last_step_s = duration_s
+            self._coefficients = [_wells_coefficients(k, duration_s) for k in self._ks]
         new = [
-            _wells_scalar(
-                self._ws[i],
-                self._ks[i],
-                y1[i],
-                y2[i],
-                _signed_floats(
-                    b,
-                    self._roles[i],
-                    y1[i] + y2[i],
-                    discharge_current_a,
-                    charge_current_a,
-                    has_charging,
-                ),
-                duration_s,
+            _wells_apply(
+                w,
+                a,
+                c,
+                _signed_floats(b, r, a + c, discharge_current_a, charge_current_a, has_charging),
+                *coefficients,
             )
-            for i, b in enumerate(self._batteries)
+            for b, r, w, a, c, coefficients in zip(
+                self._batteries, self._roles, self._ws, y1, y2, self._coefficients, strict=True
+            )
         ]
         if not new[d][0] > 0.0:
             return False
