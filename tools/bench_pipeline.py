@@ -5,10 +5,11 @@
    telemetry at 50 Hz: the survey, then loitering, on packs six times Table I's so it lasts.
 2. In one process, times the bare read-and-decode of that file with the standard tools (the
    mcap library's reader + pymavlink parse + our decoder to samples), the pipeline's own
-   read-and-decode (our chunk reader + the fast frame decoder, no monitor), and the whole
-   pipeline (read + decode + monitor + MCAP export); reports the throughput ratio
-   pipeline / bare (goal >= 0.8), pipeline / our read-and-decode, and the cost of one
-   prediction update (the pipeline with predictions every 0.1 s minus the same without).
+   read-and-decode (the replay source: our chunk reader + the fast decoders, no monitor),
+   and the whole pipeline (read + decode + monitor + MCAP export); reports the throughput
+   ratio pipeline / bare (goal >= 0.8), pipeline / our read-and-decode, the cost of one
+   prediction update (the pipeline with predictions every 0.1 s minus the same without),
+   where the time goes, and how much time per prediction the goal leaves.
 3. Peak memory (ru_maxrss of a fresh subprocess) of the pipeline over the one-hour log, and
    over the first hour and the whole of a --long-hours log (the one-hour frames repeated
    with shifted times, raw channel only): it must stay flat.
@@ -112,20 +113,20 @@ def bare(path: Path) -> tuple[int, float]:
 
 
 def read_decode_ours(path: Path) -> tuple[int, float]:
-    """The pipeline's own read and decode (our chunk reader, the fast frame decoder), with
-    no monitor: what the estimate and the export add is the rest."""
-    from uav_energy.logfile.reader import LogReader
-    from uav_energy.mavlink.decode import Decoder
-    from uav_energy.mavlink.frames import FrameParser
+    """The pipeline's own read and decode (the replay source: our chunk reader, rotor
+    frames decoded straight to samples, the fast frame decoder for the rest), with no
+    monitor: what the estimate and the export add is the rest."""
+    from uav_energy.sources.replay import ReplaySource
 
-    parser, decoder = FrameParser(), Decoder()
     n = 0
     t0 = time.perf_counter()
-    with LogReader(path) as r:
-        for t, fr in r.frames():
-            for m in parser.parse(fr):
-                decoder.decode(m, t)
-                n += 1
+    src = ReplaySource(path)
+    try:
+        for item in src:
+            n += 1
+            _ = item.samples
+    finally:
+        src.close()
     return n, time.perf_counter() - t0
 
 
@@ -208,7 +209,7 @@ def main() -> int:
         f"bare read+decode (mcap reader + pymavlink): {t_bare:7.2f} s  ({n_bare / t_bare:9.0f} msg/s)"
     )
     print(
-        f"our read+decode (chunk reader + fast decoder): {t_ours:7.2f} s  ({n_ours / t_ours:9.0f} msg/s)"
+        f"our read+decode (replay source): {t_ours:7.2f} s  ({n_ours / t_ours:9.0f} msg/s)"
         f"  = {t_bare / t_ours:.2f} x bare"
     )
     print(f"pipeline (decode+estimate+export): {t_pipe:7.2f} s  ({frames / t_pipe:9.0f} msg/s)")
@@ -218,6 +219,16 @@ def main() -> int:
         f"per prediction update: {per_prediction_ms:.3f} ms ({preds} predictions, every 0.1 s of flight)"
     )
     print(f"pipeline without predictions or export / bare: {t_bare / t_few:.2f}")
+    # where the time goes, and what the goal leaves for each prediction
+    budget_us = (t_bare / 0.8 - t_few) / max(preds - preds_few, 1) * 1e6
+    print(
+        f"split: read+decode {t_ours:.2f} s, estimate {t_few - t_ours:.2f} s, "
+        f"predictions {t_all - t_few:.2f} s, export {t_pipe - t_all:.2f} s"
+    )
+    print(
+        f"prediction + export: {(t_pipe - t_few) / max(preds - preds_few, 1) * 1e6:.0f} us each; "
+        f"the 0.8 goal leaves {budget_us:.0f} us each"
+    )
     if not args.skip_memory:
         long = args.work / f"flight_{args.long_hours}h_esc50hz.mcap"
         if not long.exists():

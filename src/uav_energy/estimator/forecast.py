@@ -216,7 +216,7 @@ def dlc_needs(mon: EnergyMonitor, priced: Priced) -> dict[str, Any]:
         return out
     c = mon.config
     b = mon.vehicle.battery
-    usable = sum(max(p.state.available_charge_as - c.reserve_as, 0.0) for p in mon.bank.packs)
+    usable = sum(max(y1 - c.reserve_as, 0.0) for y1 in mon.cells.y1)
     deficit = max(cost.charge_as - usable, 0.0)
     if deficit == 0.0:
         out.update(

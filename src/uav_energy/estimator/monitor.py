@@ -101,6 +101,7 @@ class EnergyMonitor:
         self.empty = False
         self._has_local = False
         self._hover_cache: tuple[object, tuple[float, ...], float] | None = None
+        self._rotor_stale_ns = int(c.stale_after_s.get("rotors", 1.0) * NS)
 
     @property
     def bank(self) -> PackBank:
@@ -110,6 +111,11 @@ class EnergyMonitor:
     @bank.setter
     def bank(self, bank: PackBank) -> None:
         self._cells = PackCells(bank)
+
+    @property
+    def cells(self) -> PackCells:
+        """The packs' wells as the floats the monitor steps (read them; set :attr:`bank`)."""
+        return self._cells
 
     # --- forces ---------------------------------------------------------------------------
     def external_force_n(self) -> np.ndarray:
@@ -202,9 +208,7 @@ class EnergyMonitor:
             return
         last_rotor = self._last_rotor_ns
         stale_from = (
-            None
-            if last_rotor is None or not self.load.count
-            else last_rotor + int(self.config.stale_after_s.get("rotors", 1.0) * NS)
+            None if last_rotor is None or not self.load.count else last_rotor + self._rotor_stale_ns
         )
         if stale_from is None or t_ns <= stale_from:
             self._advance_packs(self.discharge_a, (t_ns - start) / NS)
@@ -426,11 +430,9 @@ class EnergyMonitor:
         priced = forecast.priced_mission(self, now_ns)
         ret_time, ret_charge, ret_margin = forecast.return_check(self, remaining, priced)
 
-        d = self.bank.index_of(PackRole.DISCHARGING)
-        wells = self.bank.packs
-        available = sum(p.state.available_charge_as for p in wells)
-        bound = sum(p.state.bound_charge_as for p in wells)
-        cap = sum(p.battery.capacity_as for p in wells)
+        cells = self._cells
+        d = cells.discharging_index
+        available, bound, cap = sum(cells.y1), sum(cells.y2), cells.capacity_as
         measured_i = None
         consumed_measured = consumed_err = None
         if self.measured is not None:
@@ -496,9 +498,9 @@ class EnergyMonitor:
         b = self.vehicle.battery
         return PackWells(
             self.now_ns or 0,
-            tuple(p.state.available_charge_as for p in self.bank.packs),
-            tuple(p.state.bound_charge_as for p in self.bank.packs),
-            tuple(p.role.value for p in self.bank.packs),
+            tuple(self._cells.y1),
+            tuple(self._cells.y2),
+            tuple(r.value for r in self._cells.roles),
             b.capacity_as,
             b.splitting_factor,
         )

@@ -17,7 +17,7 @@ import os
 import time
 from collections.abc import Callable, Mapping
 from types import MappingProxyType, TracebackType
-from typing import IO, Any
+from typing import IO, Any, NamedTuple
 
 import orjson
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType
@@ -92,6 +92,13 @@ def _close_chunk(writer: McapWriter) -> None:
         flush()
     else:  # pragma: no cover - mcap < 1.6
         writer._Writer__finalize_chunk()  # type: ignore[attr-defined]
+
+
+class JsonTopic(NamedTuple):
+    """A JSON topic of one :class:`LogWriter`, from :meth:`LogWriter.json_topic`."""
+
+    name: str
+    channel_id: int
 
 
 class LogWriter:
@@ -282,20 +289,48 @@ class LogWriter:
         self._check_open()
         log_time_ns = _timestamp("log_time_ns", log_time_ns)
         publish = self._publish_time(publish_time_ns)
+        if not isinstance(payload, Mapping):
+            raise InputError(f"topic {topic!r}: schema and payload must be JSON objects (mappings)")
+        topic_id = self.json_topic(topic, schema_name, schema)
+        self.write_json_to(topic_id, payload, log_time_ns, publish_time_ns=publish)
+
+    def json_topic(self, topic: str, schema_name: str, schema: Mapping[str, Any]) -> JsonTopic:
+        """The JSON topic (registered on first use) for :meth:`write_json_to`: a writer of
+        many messages on a few topics checks and looks up each topic once."""
         if not isinstance(topic, str) or not topic:
             raise InputError(f"topic must be a non-empty string, got {topic!r}")
         if topic.startswith(fmt.MAVLINK_TOPIC_PREFIX):
             raise InputError(
                 f"topic {topic!r}: {fmt.MAVLINK_TOPIC_PREFIX}* topics are written by write_mavlink only"
             )
-        if not isinstance(schema, Mapping) or not isinstance(payload, Mapping):
+        if not isinstance(schema, Mapping):
             raise InputError(f"topic {topic!r}: schema and payload must be JSON objects (mappings)")
         try:
-            channel = self._json_channel(topic, schema_name, schema)
-            data = _json_bytes(payload)
+            return JsonTopic(topic, self._json_channel(topic, schema_name, schema))
         except (TypeError, ValueError) as exc:
             raise InputError(f"topic {topic!r}: not representable as JSON: {exc}") from None
-        self._add(topic, channel, log_time_ns, publish, data)
+
+    def write_json_to(
+        self,
+        topic: JsonTopic,
+        payload: Mapping[str, Any],
+        log_time_ns: int,
+        *,
+        publish_time_ns: int | None = None,
+    ) -> None:
+        """:meth:`write_json` on a topic from :meth:`json_topic`."""
+        self._check_open()
+        log_time_ns = _timestamp("log_time_ns", log_time_ns)
+        publish = self._publish_time(publish_time_ns)
+        if type(payload) is not dict and not isinstance(payload, Mapping):
+            raise InputError(
+                f"topic {topic.name!r}: schema and payload must be JSON objects (mappings)"
+            )
+        try:
+            data = _json_bytes(payload)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"topic {topic.name!r}: not representable as JSON: {exc}") from None
+        self._add(topic.name, topic.channel_id, log_time_ns, publish, data)
         self._maybe_flush()
 
     # --- internals ---------------------------------------------------------------------

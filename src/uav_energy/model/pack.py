@@ -329,6 +329,19 @@ class PackCells:
         self._last_step_s = math.nan
         self._coefficients: list[tuple[float, float, float]] = []
 
+    @property
+    def discharging_index(self) -> int | None:
+        return self._d
+
+    @property
+    def roles(self) -> tuple[PackRole, ...]:
+        return tuple(self._roles)
+
+    @property
+    def capacity_as(self) -> float:
+        """The packs' capacities B, summed."""
+        return sum(b.capacity_as for b in self._batteries)
+
     def bank(self) -> PackBank:
         """The wells as a :class:`PackBank` (made once per change)."""
         if self._bank is None:

@@ -15,7 +15,7 @@ from typing import Any, Union, get_args, get_origin, get_type_hints
 
 from uav_energy.estimator.monitor import EnergyMonitor
 from uav_energy.estimator.prediction import Alert, Band, MotorState, PackWells, Prediction
-from uav_energy.logfile.writer import LogWriter
+from uav_energy.logfile.writer import JsonTopic, LogWriter
 from uav_energy.sources.replay import ReplayItem
 
 _SCHEMA = "https://json-schema.org/draft/2020-12/schema"
@@ -78,6 +78,7 @@ class PredictionExporter:
         self.writer = LogWriter(path, source=source, metadata=metadata)
         self.copy_input = copy_input
         self._alerts_written = 0
+        self._topics: tuple[JsonTopic, JsonTopic, JsonTopic] | None = None
         self.predictions = 0
 
     def __enter__(self) -> PredictionExporter:
@@ -99,30 +100,17 @@ class PredictionExporter:
     def write(self, monitor: EnergyMonitor, p: Prediction) -> None:
         t = p.time_ns
         w = self.writer
-        w.write_json(
-            "/energy/prediction",
-            "uav_energy.Prediction",
-            PREDICTION_SCHEMA,
-            p.export_dict(),
-            t,
-            publish_time_ns=t,
-        )
-        w.write_json(
-            "/energy/motors",
-            "uav_energy.MotorState",
-            MOTORS_SCHEMA,
-            monitor.motor_state().export_dict(),
-            t,
-            publish_time_ns=t,
-        )
-        w.write_json(
-            "/energy/battery",
-            "uav_energy.PackWells",
-            BATTERY_SCHEMA,
-            monitor.pack_wells().export_dict(),
-            t,
-            publish_time_ns=t,
-        )
+        topics = self._topics
+        if topics is None:
+            topics = self._topics = (
+                w.json_topic("/energy/prediction", "uav_energy.Prediction", PREDICTION_SCHEMA),
+                w.json_topic("/energy/motors", "uav_energy.MotorState", MOTORS_SCHEMA),
+                w.json_topic("/energy/battery", "uav_energy.PackWells", BATTERY_SCHEMA),
+            )
+        prediction, motors, battery = topics
+        w.write_json_to(prediction, p.export_dict(), t, publish_time_ns=t)
+        w.write_json_to(motors, monitor.motor_state().export_dict(), t, publish_time_ns=t)
+        w.write_json_to(battery, monitor.pack_wells().export_dict(), t, publish_time_ns=t)
         for alert in monitor.alerts[self._alerts_written :]:
             w.write_json(
                 "/energy/alerts",
