@@ -11,6 +11,7 @@ import atexit
 import gc
 import shutil
 import tempfile
+import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -146,6 +147,11 @@ def replay_log(
     return summary
 
 
+_GC_LOCK = threading.Lock()
+_gc_users = 0
+_gc_saved: tuple[tuple[int, int, int], bool] | None = None
+
+
 @contextmanager
 def _fewer_collections() -> Iterator[None]:
     """A replay makes and drops a handful of objects per sample; almost all are freed by
@@ -153,15 +159,33 @@ def _fewer_collections() -> Iterator[None]:
     every tenth of those a scan of the older objects (the dialect's classes, numpy...).
     During the replay, what exists when it starts is frozen out of the scans (gc.freeze)
     and collections start every 20,000 objects. Cyclic garbage is still collected; memory
-    stays flat (tools/bench_pipeline.py measures it). Restored on exit."""
-    thresholds = gc.get_threshold()
-    gc.freeze()
-    gc.set_threshold(20_000, thresholds[1], thresholds[2])
+    stays flat (tools/bench_pipeline.py measures it). The outermost of overlapping replays
+    (threads) restores the settings; nothing changes where the caller disabled collection
+    or froze objects itself (it would be unfrozen with ours)."""
+    global _gc_users, _gc_saved
+    with _GC_LOCK:
+        if _gc_users == 0:
+            thresholds = gc.get_threshold()
+            if gc.isenabled() and thresholds[0] > 0:
+                froze = gc.get_freeze_count() == 0
+                if froze:
+                    gc.freeze()
+                gc.set_threshold(max(thresholds[0], 20_000), thresholds[1], thresholds[2])
+                _gc_saved = (thresholds, froze)
+            else:
+                _gc_saved = None
+        _gc_users += 1
     try:
         yield
     finally:
-        gc.set_threshold(*thresholds)
-        gc.unfreeze()
+        with _GC_LOCK:
+            _gc_users -= 1
+            if _gc_users == 0 and _gc_saved is not None:
+                thresholds, froze = _gc_saved
+                gc.set_threshold(*thresholds)
+                if froze:
+                    gc.unfreeze()
+                _gc_saved = None
 
 
 class _CheckpointTracker:

@@ -130,3 +130,26 @@ def test_export_then_replay_gives_the_same_predictions(tmp_path_factory, start, 
     assert len(again) == len(first)
     for a, b in zip(first, again, strict=True):
         assert dataclasses.asdict(a) == dataclasses.asdict(b)
+
+
+def test_replay_gc_settings_are_restored_and_a_callers_own_freeze_is_left_alone() -> None:
+    import gc
+
+    from uav_energy.pipeline import _fewer_collections
+
+    before = gc.get_threshold()
+    with _fewer_collections():
+        assert gc.get_threshold()[0] >= 20_000
+        assert gc.get_freeze_count() > 0
+        with _fewer_collections():  # overlapping replays: the outer one restores
+            pass
+        assert gc.get_threshold()[0] >= 20_000
+    assert gc.get_threshold() == before and gc.get_freeze_count() == 0
+    gc.freeze()  # the caller froze its own objects: they stay frozen
+    try:
+        frozen = gc.get_freeze_count()
+        with _fewer_collections():
+            pass
+        assert gc.get_freeze_count() == frozen and gc.get_threshold() == before
+    finally:
+        gc.unfreeze()

@@ -155,3 +155,24 @@ def test_the_file_is_a_valid_mcap_from_the_moment_it_is_opened(tmp_path):
         assert head.startswith(b"\x89MCAP0\r\n") and b"uav-energy-log" in head
     finally:
         w.finish()
+
+
+def test_a_json_topic_handle_writes_like_write_json_and_only_on_its_own_log(tmp_path):
+    schema = {"type": "object"}
+    with (
+        LogWriter(tmp_path / "a.mcap", source="test") as a,
+        LogWriter(tmp_path / "b.mcap", source="test") as b,
+    ):
+        topic = a.json_topic("/x", "X", schema)
+        a.write_json_to(topic, {"v": 1.0}, T0_NS, publish_time_ns=T0_NS)
+        a.write_json("/x", "X", schema, {"v": 2.0}, T0_NS + 1, publish_time_ns=T0_NS + 1)
+        b.json_topic("/other", "O", schema)
+        with pytest.raises(InputError, match="not a JSON topic of this log"):
+            b.write_json_to(topic, {"v": 3.0}, T0_NS)  # a's handle on b
+        with pytest.raises(InputError, match="write_mavlink only"):
+            a.json_topic("/mavlink/x", "X", schema)
+        assert a.counts["/x"] == 2
+    with LogReader(tmp_path / "a.mcap") as r:
+        assert [p["v"] for _, _, p in r.json_messages("/x")] == [1.0, 2.0]
+    with pytest.raises(UavEnergyError, match="already finished"):
+        a.json_topic("/y", "Y", schema)

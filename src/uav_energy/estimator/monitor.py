@@ -36,7 +36,6 @@ from uav_energy.model.motor import coefficients, operating_points
 from uav_energy.model.pack import (
     PackBank,
     PackCells,
-    PackRole,
     advance_flight,
 )
 from uav_energy.samples import (
@@ -101,7 +100,6 @@ class EnergyMonitor:
         self.empty = False
         self._has_local = False
         self._hover_cache: tuple[object, tuple[float, ...], float] | None = None
-        self._rotor_stale_ns = int(c.stale_after_s.get("rotors", 1.0) * NS)
 
     @property
     def bank(self) -> PackBank:
@@ -208,7 +206,9 @@ class EnergyMonitor:
             return
         last_rotor = self._last_rotor_ns
         stale_from = (
-            None if last_rotor is None or not self.load.count else last_rotor + self._rotor_stale_ns
+            None
+            if last_rotor is None or not self.load.count
+            else last_rotor + int(self.config.stale_after_s.get("rotors", 1.0) * NS)
         )
         if stale_from is None or t_ns <= stale_from:
             self._advance_packs(self.discharge_a, (t_ns - start) / NS)
@@ -320,8 +320,8 @@ class EnergyMonitor:
         return None if m is None else m.dlc_source_power_w
 
     def _on_battery(self, s: BatterySample) -> None:
-        if len(self.bank.packs) > 1:
-            if s.battery_id != (self.bank.index_of(PackRole.DISCHARGING) or 0):
+        if len(self._cells.y1) > 1:
+            if s.battery_id != (self._cells.discharging_index or 0):
                 return  # another pack's report (resting or charging)
         elif s.battery_id not in (-1, 0):
             return

@@ -94,6 +94,15 @@ def _close_chunk(writer: McapWriter) -> None:
         writer._Writer__finalize_chunk()  # type: ignore[attr-defined]
 
 
+def _check_json_topic(topic: object) -> None:
+    if not isinstance(topic, str) or not topic:
+        raise InputError(f"topic must be a non-empty string, got {topic!r}")
+    if topic.startswith(fmt.MAVLINK_TOPIC_PREFIX):
+        raise InputError(
+            f"topic {topic!r}: {fmt.MAVLINK_TOPIC_PREFIX}* topics are written by write_mavlink only"
+        )
+
+
 class JsonTopic(NamedTuple):
     """A JSON topic of one :class:`LogWriter`, from :meth:`LogWriter.json_topic`."""
 
@@ -289,7 +298,8 @@ class LogWriter:
         self._check_open()
         log_time_ns = _timestamp("log_time_ns", log_time_ns)
         publish = self._publish_time(publish_time_ns)
-        if not isinstance(payload, Mapping):
+        _check_json_topic(topic)
+        if not isinstance(schema, Mapping) or not isinstance(payload, Mapping):
             raise InputError(f"topic {topic!r}: schema and payload must be JSON objects (mappings)")
         topic_id = self.json_topic(topic, schema_name, schema)
         self.write_json_to(topic_id, payload, log_time_ns, publish_time_ns=publish)
@@ -297,12 +307,8 @@ class LogWriter:
     def json_topic(self, topic: str, schema_name: str, schema: Mapping[str, Any]) -> JsonTopic:
         """The JSON topic (registered on first use) for :meth:`write_json_to`: a writer of
         many messages on a few topics checks and looks up each topic once."""
-        if not isinstance(topic, str) or not topic:
-            raise InputError(f"topic must be a non-empty string, got {topic!r}")
-        if topic.startswith(fmt.MAVLINK_TOPIC_PREFIX):
-            raise InputError(
-                f"topic {topic!r}: {fmt.MAVLINK_TOPIC_PREFIX}* topics are written by write_mavlink only"
-            )
+        self._check_open()
+        _check_json_topic(topic)
         if not isinstance(schema, Mapping):
             raise InputError(f"topic {topic!r}: schema and payload must be JSON objects (mappings)")
         try:
@@ -322,6 +328,9 @@ class LogWriter:
         self._check_open()
         log_time_ns = _timestamp("log_time_ns", log_time_ns)
         publish = self._publish_time(publish_time_ns)
+        known = self._channels.get(topic.name)
+        if known is None or known[0] != topic.channel_id:
+            raise InputError(f"topic {topic.name!r}: not a JSON topic of this log's json_topic()")
         if type(payload) is not dict and not isinstance(payload, Mapping):
             raise InputError(
                 f"topic {topic.name!r}: schema and payload must be JSON objects (mappings)"

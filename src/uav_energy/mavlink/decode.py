@@ -131,7 +131,8 @@ class Decoder:
         current: Sequence[int],
         voltage: Sequence[int],
     ) -> list[Sample]:
-        """ESC_TELEMETRY_x_TO_y's fields (erpm, cA, cV; UINT16_MAX unknown) as a sample."""
+        """ESC_TELEMETRY_x_TO_y's fields (erpm, cA, cV; UINT16_MAX unknown, and a voltage
+        of 0) as a sample."""
         speeds = tuple([NAN if r == UINT16_MAX else self._speed(kind, float(r), True) for r in rpm])
         currents = tuple([NAN if c == UINT16_MAX else c / 100.0 for c in current])
         volts = tuple([NAN if v in (0, UINT16_MAX) else v / 100.0 for v in voltage])
@@ -143,6 +144,8 @@ class Decoder:
         :meth:`decode` of the message :func:`~uav_energy.mavlink.fastpath.decode_frame`
         builds, without building it. None for any other frame (or one the fast decoder
         does not take): parse and :meth:`decode` it then."""
+        if len(frame) < 12 or (frame[7] | frame[8] << 8 | frame[9] << 16) not in _ESC_WIRE:
+            return None  # not a rotor message (or not MAVLink 2: unpack_frame would say so)
         got = unpack_frame(frame if type(frame) is bytes else bytes(frame))
         if got is None:
             return None

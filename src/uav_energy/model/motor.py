@@ -131,37 +131,25 @@ def rotor_inertial_current_a(motor: MotorParams, accel_rad_s2: ArrayLike) -> Flo
     )
 
 
-def operating_point(
-    motor: MotorParams, speed_rad_s: float, accel_rad_s2: float, spinning: bool
-) -> tuple[float, float]:
-    """(phase current, terminal voltage) of one motor in plain floats: the steady eq.
-    current at the speed plus the inertial part, which also applies to a rotor that is
-    ``spinning`` down to a stop (``speed_rad_s`` <= 0); eq. DCmotor for the voltage; (0, 0)
-    for a rotor at rest. One motor of :func:`operating_points`."""
-    currents, volts = operating_points(motor, [speed_rad_s], [accel_rad_s2], [spinning])
-    return currents[0], volts[0]
-
-
 def operating_points(
     motor: MotorParams,
     speeds_rad_s: Sequence[float],
     accels_rad_s2: Sequence[float],
     spinning: Sequence[bool],
 ) -> tuple[list[float], list[float]]:
-    """:func:`operating_point` of each motor, as lists of floats (the online per-sample path:
-    eq. current as in :func:`rotor_current_a`, split into its steady and inertial parts, and
-    eq. DCmotor)."""
-    friction, drag = motor.friction_torque_n_m, motor.drag_coefficient_n_m_s2_rad2
-    viscous, inertia = motor.viscous_damping_n_m_s_rad, motor.rotor_inertia_kg_m2
-    k_t, r, k_e = motor.torque_constant_n_m_a, motor.resistance_ohm, motor.back_emf_constant_v_s_rad
+    """(phase current, terminal voltage) of each motor, as lists of floats (the online
+    per-sample path): the steady eq. current at the speed plus the inertial part, which also
+    applies to a rotor still ``spinning`` down to a stop (speed <= 0); eq. DCmotor for the
+    voltage; (0, 0) for a rotor at rest."""
+    inertia, k_t = motor.rotor_inertia_kg_m2, motor.torque_constant_n_m_a
+    r, k_e = motor.resistance_ohm, motor.back_emf_constant_v_s_rad
     currents, volts = [], []
     for v, a, on in zip(speeds_rad_s, accels_rad_s2, spinning, strict=True):
         if not on:
             currents.append(0.0)
             volts.append(0.0)
             continue
-        steady = (friction + drag * v * v + viscous * v) / k_t if v > 0.0 else 0.0
-        current = steady + inertia * a / k_t
+        current = _rotor_current_scalar(motor, v, 0.0) + inertia * a / k_t
         currents.append(current)
         volts.append(r * current + k_e * v)
     return currents, volts

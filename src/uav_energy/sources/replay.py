@@ -45,7 +45,7 @@ class ReplayItem:
         return self._msg
 
     def __repr__(self) -> str:
-        return f"ReplayItem(time_ns={self.time_ns}, msg={self.msg}, samples={self.samples})"
+        return f"ReplayItem(time_ns={self.time_ns}, msg={self._msg}, samples={self.samples})"
 
 
 class ReplaySource:
