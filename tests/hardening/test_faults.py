@@ -91,7 +91,7 @@ def test_predictions_after_recovery_stay_within_2pct_of_a_loss_free_run(runs):
     # by up to 0.74% from the live timing at 20x alone).
     clean, lossy, _ = runs
     times = [p.elapsed_s for p in clean]
-    worst, compared = 0.0, 0
+    worst, compared, where = 0.0, 0, ""
     for b in lossy:  # every prediction of the lossy run in the window
         if not 80.0 <= b.elapsed_s <= 185.0:
             continue
@@ -101,6 +101,11 @@ def test_predictions_after_recovery_stay_within_2pct_of_a_loss_free_run(runs):
             continue  # no loss-free prediction at this instant to compare with
         compared += 1
         diff = abs(b.predicted_flight_end_s - a.predicted_flight_end_s) / a.predicted_flight_end_s
-        worst = max(worst, diff)
+        if diff > worst:
+            worst = diff
+            where = (
+                f"at {b.elapsed_s:.1f} s: {b.predicted_flight_end_s:.1f} s lossy against "
+                f"{a.predicted_flight_end_s:.1f} s loss-free (statuses {b.status!r}, {a.status!r})"
+            )
     assert compared > 500  # of ~1,050 instants (0.1 s apart)
-    assert worst < 0.02, f"{100 * worst:.2f}% at worst"
+    assert worst < 0.02, f"{100 * worst:.2f}% at worst, {where}"
