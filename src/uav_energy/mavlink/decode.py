@@ -150,10 +150,7 @@ class Decoder:
         if got is None:
             return None
         msg_id, system_id, values = got
-        esc = _ESC_WIRE.get(msg_id)
-        if esc is None:
-            return None
-        kind, first, rpm, current, voltage = esc
+        kind, first, rpm, current, voltage = _ESC_WIRE[msg_id]
         self.decoded[kind] += 1
         return self._esc_group(
             time_ns, system_id, first, kind, values[rpm], values[current], values[voltage]

@@ -152,15 +152,20 @@ def wells_after(
     return wells(battery, state.available_charge_as, state.bound_charge_as, current_a, duration_s)
 
 
-def advance(
-    battery: BatteryParams, state: KibamState, current_a: float, duration_s: float
-) -> KibamState:
-    """The state after ``duration_s`` at constant signed ``current_a`` (closed form)."""
+def check_step(current_a: float, duration_s: float) -> None:
+    """Raise InfeasibleError unless a step of ``duration_s`` at ``current_a`` can be taken."""
     if duration_s < 0 or not math.isfinite(duration_s) or not math.isfinite(current_a):
         raise InfeasibleError(
             f"KiBaM step needs a finite duration >= 0 and a finite current, "
             f"got {duration_s!r} s at {current_a!r} A"
         )
+
+
+def advance(
+    battery: BatteryParams, state: KibamState, current_a: float, duration_s: float
+) -> KibamState:
+    """The state after ``duration_s`` at constant signed ``current_a`` (closed form)."""
+    check_step(current_a, duration_s)
     y1, y2 = _wells_scalar(
         battery.splitting_factor,
         flow_rate_per_s(battery),
@@ -333,9 +338,9 @@ def _newton_discharge(
     w: float, k: float, y1: float, y: float, current_a: float, target: float, hi: float
 ) -> float | None:
     """Newton's method on the closed form with the analytic derivative (from omega, k', y1
-    and the total y). y1 is either convex or concave for all t (y1'' = -k' e^{-k't} A with A = k'(omega y - y1) + I (1 - omega)
-    keeps its sign), so past its turning point the iterates approach the root from one
-    side after at most one step. The start is the root of y1's second-order Taylor
+    and the total y). y1 is either convex or concave for all t (y1'' = -k' e^{-k't} A, and
+    A = k'(omega y - y1) + I (1 - omega) keeps its sign), so past its turning point the
+    iterates approach the root from one side after at most one step. The start is the root of y1's second-order Taylor
     expansion at t = 0 (slope I + k'(omega y - y1), curvature -k' A), which is within
     (k't)^2 of the root where the no-flow guess (y1 - target)/|I| is within k't: one or
     two Newton steps fewer. None if it does not settle (Brent then)."""

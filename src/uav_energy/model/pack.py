@@ -20,6 +20,7 @@ from uav_energy.model.kibam import (
     _wells_coefficients,
     _wells_scalar,
     advance,
+    check_step,
     flow_rate_per_s,
     profile_states,
     time_to_empty_floats,
@@ -94,24 +95,9 @@ class PackBank:
         rest. With no charging pack, the harvested charge goes into the discharging pack
         (net current charge - discharge), as with a single pack under DLC. A negative
         discharge current (a decelerating rotor's J dv/dt term) charges the pack."""
-        if charge_current_a < 0:
-            raise InfeasibleError(f"charge current must be >= 0, got {charge_current_a!r} A")
-        has_charging = self.index_of(PackRole.CHARGING) is not None
-        return PackBank(
-            tuple(
-                Pack(
-                    p.battery,
-                    advance(
-                        p.battery,
-                        p.state,
-                        _signed(p, discharge_current_a, charge_current_a, has_charging),
-                        duration_s,
-                    ),
-                    p.role,
-                )
-                for p in self.packs
-            )
-        )
+        cells = PackCells(self)
+        cells.step(discharge_current_a, charge_current_a, duration_s)
+        return cells.bank()
 
     def signed_current_a(
         self, index: int, discharge_current_a: float, charge_current_a: float
@@ -122,7 +108,15 @@ class PackBank:
         the harvest offsets the discharging pack's load.
         """
         has_charging = self.index_of(PackRole.CHARGING) is not None
-        return _signed(self.packs[index], discharge_current_a, charge_current_a, has_charging)
+        p = self.packs[index]
+        return _signed_floats(
+            p.battery,
+            p.role,
+            p.state.total_charge_as,
+            discharge_current_a,
+            charge_current_a,
+            has_charging,
+        )
 
     def next_discharging(self, min_available_fraction: float = 0.01) -> PackBank | None:
         """After the discharging pack empties: the bank with the fullest other pack
@@ -151,22 +145,6 @@ class PackBank:
             return math.inf
         p = self.packs[d]
         return time_to_empty_s(p.battery, p.state, -discharge_current_a, reserve_as=reserve_as)
-
-
-def _signed(
-    p: Pack, discharge_current_a: float, charge_current_a: float, has_charging: bool
-) -> float:
-    """:meth:`PackBank.signed_current_a` for one pack, given whether the bank has a
-    charging pack."""
-    s = p.state
-    return _signed_floats(
-        p.battery,
-        p.role,
-        s.available_charge_as + s.bound_charge_as,
-        discharge_current_a,
-        charge_current_a,
-        has_charging,
-    )
 
 
 def _signed_floats(
@@ -244,9 +222,9 @@ def advance_flight(
     where the discharging one empties (exactly, by root finding) and stopping the load when
     none is left. Returns the new bank and what happened, with offsets into the interval."""
     events: list[BankEvent] = []
-    stepped = _step_unless_empty(bank, discharge_current_a, charge_current_a, duration_s)
-    if stepped is not None:
-        return stepped, events
+    cells = PackCells(bank)  # the common case first: no pack empties inside the step
+    if cells.step_unless_empty(discharge_current_a, charge_current_a, duration_s):
+        return cells.bank(), events
     done = 0.0
     load = discharge_current_a
     swaps_left = len(bank.packs)  # as in flight_time_s: no endless back-and-forth
@@ -280,18 +258,6 @@ def advance_flight(
             bank = nxt
             events.append(BankEvent(done, "swap", nxt.index_of(PackRole.DISCHARGING) or 0))
     return bank, events
-
-
-def _step_unless_empty(
-    bank: PackBank, discharge_current_a: float, charge_current_a: float, duration_s: float
-) -> PackBank | None:
-    """:meth:`PackBank.step`, if the discharging pack's available well is still above 0 at
-    the end (so no hand-over happened inside the step); else None. The common case of
-    :func:`advance_flight` (one sample interval of a long flight)."""
-    cells = PackCells(bank)
-    if cells.step_unless_empty(discharge_current_a, charge_current_a, duration_s):
-        return cells.bank()
-    return None
 
 
 class PackCells:
@@ -355,13 +321,20 @@ class PackCells:
             )
         return self._bank
 
+    def step(self, discharge_current_a: float, charge_current_a: float, duration_s: float) -> None:
+        """:meth:`PackBank.step` on these wells (InfeasibleError for a charge current
+        below 0, a duration below 0 or a current or duration that is not finite)."""
+        if charge_current_a < 0:
+            raise InfeasibleError(f"charge current must be >= 0, got {charge_current_a!r} A")
+        self._commit(self._stepped(discharge_current_a, charge_current_a, duration_s, True))
+
     def step_unless_empty(
         self, discharge_current_a: float, charge_current_a: float, duration_s: float
     ) -> bool:
-        """Step every pack by ``duration_s`` as :meth:`PackBank.step` does and return True,
-        if the discharging pack's available well is still above 0 at the end; else change
-        nothing and return False (a hand-over or the end of the flight lies inside the
-        step, or an input is not finite: :func:`advance_flight` handles or reports those)."""
+        """:meth:`step` and True, if the discharging pack's available well is still above
+        0 at the end; else change nothing and return False (a hand-over or the end of the
+        flight lies inside the step, or an input is not finite: :func:`advance_flight`
+        handles or reports those)."""
         d = self._d
         if not (
             d is not None
@@ -372,11 +345,30 @@ class PackCells:
             and math.isfinite(discharge_current_a)
         ):
             return False
-        y1, y2, has_charging = self.y1, self.y2, self._has_charging
-        if duration_s != self._last_step_s:  # a fixed sample interval: computed once
+        new = self._stepped(discharge_current_a, charge_current_a, duration_s, False)
+        if not new[d][0] > 0.0:
+            return False
+        self._commit(new)
+        return True
+
+    def _stepped(
+        self, discharge_current_a: float, charge_current_a: float, duration_s: float, check: bool
+    ) -> list[tuple[float, float]]:
+        """The wells after the step (not stored): each pack at its signed current
+        (:func:`_signed_floats`) in the closed form, whose exponentials are computed once for
+        a run of equal steps (a fixed sample interval). ``check``: raise for an input the
+        closed form cannot take (callers that checked already skip it)."""
+        has_charging = self._has_charging
+        if check:
+            for b, r, a, c in zip(self._batteries, self._roles, self.y1, self.y2, strict=True):
+                signed = _signed_floats(
+                    b, r, a + c, discharge_current_a, charge_current_a, has_charging
+                )
+                check_step(signed, duration_s)
+        if duration_s != self._last_step_s:
             self._last_step_s = duration_s
             self._coefficients = [_wells_coefficients(k, duration_s) for k in self._ks]
-        new = [
+        return [
             _wells_apply(
                 w,
                 a,
@@ -385,15 +377,20 @@ class PackCells:
                 *coefficients,
             )
             for b, r, w, a, c, coefficients in zip(
-                self._batteries, self._roles, self._ws, y1, y2, self._coefficients, strict=True
+                self._batteries,
+                self._roles,
+                self._ws,
+                self.y1,
+                self.y2,
+                self._coefficients,
+                strict=True,
             )
         ]
-        if not new[d][0] > 0.0:
-            return False
-        for i, (a, c) in enumerate(new):
-            y1[i], y2[i] = a, c
+
+    def _commit(self, wells: list[tuple[float, float]]) -> None:
+        for i, (a, c) in enumerate(wells):
+            self.y1[i], self.y2[i] = a, c
         self._bank = None
-        return True
 
     def flight_time_s(
         self, discharge_current_a: float, charge_current_a: float = 0.0, reserve_as: float = 0.0
