@@ -1,6 +1,7 @@
 """Six-stage legs, Lemma 2 attitude and hover: the corrected geometry, feasibility errors."""
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,12 @@ from hypothesis import strategies as st
 from uav_energy.errors import InfeasibleError
 from uav_energy.model.attitude import attitude_from_thrust, thrust_direction
 from uav_energy.model.hover import hover_rotor_speed_rad_s
-from uav_energy.model.motion import plan_leg, printed_force_n, travel_forces_n
+from uav_energy.model.motion import (
+    leg_stage_durations_floats,
+    plan_leg,
+    printed_force_n,
+    travel_forces_n,
+)
 from uav_energy.model.motor import coefficients
 from uav_energy.model.paper import PAPER_EXPERIMENT, PAPER_HOVER_SPEED_RAD_S, run_experiment
 from uav_energy.model.params import PHANTOM2_E300
@@ -92,6 +98,41 @@ def test_vectorised_legs_equal_one_leg_at_a_time():
         assert float(many.travel_energy_j[i]) == pytest.approx(
             float(one.travel_energy_j), rel=1e-13
         )
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    vectors,
+    vectors,
+    st.tuples(*[st.floats(-6, 6)] * 3),
+    st.floats(0.6, 1.0),
+    st.booleans(),
+    st.sampled_from([AF, replace(AF, inertia_x_kg_m2=AF.inertia_x_kg_m2 / 2)]),
+)
+def test_float_leg_planner_equals_plan_leg_stage_by_stage(start, end, wind, speed, same, af):
+    """The online re-price plans legs in plain floats: the same five stage durations as
+    plan_leg, the same errors (too little thrust for the wind, non-finite points)."""
+    end = start if same else end
+    fe = np.array([wind[0], wind[1], wind[2] - af.mass_kg * 9.81])
+    v = speed * af.max_rotor_speed_rad_s
+    try:
+        expected = np.asarray(
+            plan_leg(af, C, start, end, fe, rotor_speed_rad_s=v).stage_durations_s
+        )
+    except InfeasibleError as err:
+        with pytest.raises(InfeasibleError) as got:
+            leg_stage_durations_floats(af, tuple(start), tuple(end), tuple(fe), v)
+        assert str(got.value) == str(err)
+        return
+    got = leg_stage_durations_floats(af, tuple(start), tuple(end), tuple(fe), v)
+    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-15)
+    if same:
+        assert got == (0.0, 0.0, 0.0, 0.0, 0.0)  # a zero-length leg takes no time
+
+
+def test_float_leg_planner_rejects_a_nan_waypoint():
+    with pytest.raises(InfeasibleError, match="finite"):
+        leg_stage_durations_floats(AF, (0.0, 0.0, 0.0), (np.nan, 0.0, 0.0), tuple(FE), 1000.0)
 
 
 def test_zero_length_leg_costs_nothing():

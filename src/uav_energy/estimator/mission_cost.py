@@ -1,8 +1,9 @@
 """Pricing what is left to fly: the rest of the mission, or the way home, with the model.
 
-Every leg is planned with ``motion.plan_leg`` (all remaining legs at once, vectorised) from
-rest at its start; the current leg is re-planned from where the vehicle is, also from rest
-(the six-stage model has no in-flight entry; the error is the unspent braking of one leg).
+Every leg is planned from rest at its start: the legs between the route's own points with
+``motion.plan_leg`` (all at once, vectorised, once per route), the current leg from where the
+vehicle is (and the one after it) in plain floats each time the route is re-priced. The
+six-stage model has no in-flight entry; the error is the unspent braking of one leg.
 Battery currents per stage and while hovering come from ``model.load``.
 """
 
@@ -19,7 +20,7 @@ from uav_energy.model.load import (
     hover_battery_current_a,
     stage_battery_currents_a,
 )
-from uav_energy.model.motor import MotorCoefficients, rotor_power_w
+from uav_energy.model.motor import MotorCoefficients, rotor_power_w, steady_power_w
 from uav_energy.model.params import VehicleParams
 
 Vec3 = tuple[float, float, float]
@@ -43,8 +44,13 @@ class _Fixed:
     point that is the vehicle's position while it hovers there)."""
 
     p_hover_motors: float
-    stage_i: np.ndarray
-    hover_i: np.ndarray
+    stage_i_list: tuple[float, ...]
+    """Battery current in each of the five stages of a leg."""
+    stage_power: tuple[float, ...]
+    """The four motors' power in each of the five stages (plan_leg's stage_power_w)."""
+    hover_i_list: tuple[float, ...]
+    """Battery current while holding at each point."""
+    comm_list: tuple[float, ...]
     tail_segments: tuple[tuple[float, float], ...]
     """Legs 2.. with their holds, in flight order."""
     tail_leg_time_s: float
@@ -101,10 +107,14 @@ def _fixed_part(
         tail_leg_time = float(durations.sum())
         tail_energy = float(np.sum(plan.stage_energies_j)) + travel_comm_w * tail_leg_time
         tail_charge = float(np.sum(durations @ stage_i))
+    p_att = float(motion.attitude_stage_power_w(coeffs, v))
+    p_full = 4.0 * float(steady_power_w(coeffs, v))
     fixed = _Fixed(
         p_hover_motors,
-        stage_i,
-        hover_i,
+        tuple(stage_i.tolist()),
+        (p_att, p_full, p_att, p_full, p_att),
+        tuple(hover_i.tolist()),
+        tuple(comm.tolist()),
         tail_segments,
         tail_leg_time,
         tail_energy,
@@ -176,71 +186,62 @@ def price_routes(
     routes: list[RouteSpec],
 ) -> list[Cost]:
     """:func:`price_route` for several routes from the same start (the rest of the mission
-    and the way home), their legs from the vehicle planned in one ``plan_leg`` call."""
+    and the way home). Their legs from the vehicle (one or two per route, re-planned every
+    time the vehicle has moved) are planned in plain floats
+    (:func:`motion.leg_stage_durations_floats`); the rest of each route comes from its
+    cached fixed part."""
     af = vehicle.airframe
     force = np.asarray(external_force_n, dtype=float)
-    start = np.asarray(start_m, dtype=float)[None, :]
-    parts: list[tuple[_Fixed, np.ndarray, np.ndarray, int, float] | None] = []
-    starts: list[np.ndarray] = []
-    ends: list[np.ndarray] = []
-    speeds: list[np.ndarray] = []
+    force_f = (float(force[0]), float(force[1]), float(force[2]))
+    start = (float(start_m[0]), float(start_m[1]), float(start_m[2]))
+    out = []
     for r in routes:
         v = float(af.max_rotor_speed_rad_s if r.rotor_speed_rad_s is None else r.rotor_speed_rad_s)
         points = np.asarray(r.points_m, dtype=float)
         holds = np.asarray(r.holds_s, dtype=float)
         comm = np.asarray(r.hold_comm_w, dtype=float)
         if len(points) == 0:
-            parts.append(None)
-            continue
-        fixed = _fixed_part(vehicle, coeffs, mode, points, holds, comm, r.travel_comm_w, force, v)
-        if r.first_hold_s is not None:
-            holds = holds.copy()
-            holds[0] = r.first_hold_s
-        head = min(len(points), 2)  # legs 0 and 1: from the vehicle, and from the first point
-        starts.append(np.vstack([start, points[: head - 1]]))
-        ends.append(points[:head])
-        speeds.append(np.full(head, v))
-        parts.append((fixed, holds, comm, head, r.travel_comm_w))
-    plan = (
-        motion.plan_leg(
-            af,
-            coeffs,
-            np.vstack(starts),
-            np.vstack(ends),
-            force,
-            rotor_speed_rad_s=np.concatenate(speeds),
-        )
-        if starts
-        else None
-    )
-    out = []
-    at = 0
-    for part in parts:
-        if part is None:
             v_h = float(hover.hover_rotor_speed_rad_s(af, force))
             out.append(Cost(0.0, 0.0, 0.0, (), hover_battery_current_a(vehicle, v_h, mode, 0.0)))
             continue
-        assert plan is not None
-        fixed, holds, comm, head, travel_comm_w = part
-        durations = np.asarray(plan.stage_durations_s[at : at + head]).reshape(head, 5)
-        energies = plan.stage_energies_j[at : at + head]
-        at += head
-        segments = (
-            _segments(durations, holds[:head], fixed.hover_i[:head], fixed.stage_i)
-            + fixed.tail_segments
-        )
-        head_time = float(durations.sum())
+        fixed = _fixed_part(vehicle, coeffs, mode, points, holds, comm, r.travel_comm_w, force, v)
+        hold_list = holds.tolist()
+        if r.first_hold_s is not None:
+            hold_list[0] = float(r.first_hold_s)
+        # legs 0 and 1: from the vehicle, and from the first point
+        head_points = [tuple(x) for x in points[:2].tolist()]
+        legs = [
+            motion.leg_stage_durations_floats(af, a, b, force_f, v)
+            for a, b in zip([start, *head_points[:-1]], head_points, strict=True)
+        ]
+        segments: list[tuple[float, float]] = []
+        head_time = head_energy = head_charge = 0.0
+        for leg, hold, i_hold in zip(legs, hold_list, fixed.hover_i_list, strict=False):
+            for i_stage, p_stage, d in zip(fixed.stage_i_list, fixed.stage_power, leg, strict=True):
+                head_time += d
+                head_energy += d * p_stage
+                head_charge += d * i_stage
+                if d > 0:
+                    segments.append((i_stage, d))
+            if hold > 0:
+                segments.append((i_hold, hold))
+        holds_total = sum(hold_list)
         energy = (
-            float(np.sum(energies))
-            + travel_comm_w * head_time
+            head_energy
+            + r.travel_comm_w * head_time
             + fixed.tail_energy_j
-            + float(np.dot(holds, fixed.p_hover_motors + comm))
+            + sum(
+                h * (fixed.p_hover_motors + c)
+                for h, c in zip(hold_list, fixed.comm_list, strict=True)
+            )
         )
         charge = (
-            float(np.sum(durations @ fixed.stage_i))
+            head_charge
             + fixed.tail_charge_as
-            + float(np.dot(holds, fixed.hover_i))
+            + sum(h * i for h, i in zip(hold_list, fixed.hover_i_list, strict=True))
         )
-        time_s = head_time + fixed.tail_leg_time_s + float(holds.sum())
-        out.append(Cost(time_s, energy, charge, segments, float(fixed.hover_i[-1])))
+        time_s = head_time + fixed.tail_leg_time_s + holds_total
+        out.append(
+            Cost(time_s, energy, charge, (*segments, *fixed.tail_segments), fixed.hover_i_list[-1])
+        )
     return out

@@ -31,6 +31,7 @@ All functions broadcast over leading axes: points of shape (..., 3), speeds of s
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -112,11 +113,15 @@ def check_can_travel(
         v = float(np.atleast_1d(np.broadcast_to(rotor_speed_rad_s, np.shape(bad)))[tuple(idx)])
         f = float(np.atleast_1d(fe)[tuple(idx)])
         thrust = float(np.atleast_1d(np.broadcast_to(max_thrust_n, np.shape(bad)))[tuple(idx)])
-        raise InfeasibleError(
-            f"leg infeasible: rotor speed {v:.6g} rad/s gives a maximum thrust of {thrust:.6g} N, "
-            f"not more than the external force |F_e| = {f:.6g} N (the rotor speed must exceed "
-            "the hover speed sqrt(|F_e|/(4 rho))); raise the rotor speed or reduce the wind"
-        )
+        raise _cannot_travel(v, thrust, f)
+
+
+def _cannot_travel(v: float, thrust: float, fe_norm: float) -> InfeasibleError:
+    return InfeasibleError(
+        f"leg infeasible: rotor speed {v:.6g} rad/s gives a maximum thrust of {thrust:.6g} N, "
+        f"not more than the external force |F_e| = {fe_norm:.6g} N (the rotor speed must exceed "
+        "the hover speed sqrt(|F_e|/(4 rho))); raise the rotor speed or reduce the wind"
+    )
 
 
 def travel_forces_n(
@@ -290,3 +295,69 @@ def plan_leg(
         stage_energies_j=stage_durations * stage_power,
         variant=variant,
     )
+
+
+def leg_stage_durations_floats(
+    airframe: AirframeParams,
+    start_m: tuple[float, float, float],
+    end_m: tuple[float, float, float],
+    external_force: tuple[float, float, float],
+    rotor_speed_rad_s: float,
+) -> tuple[float, float, float, float, float]:
+    """The five stage durations of :func:`plan_leg` (corrected forms) for one leg, in plain
+    floats: the online re-price plans one or two legs from the vehicle each second, where
+    plan_leg's array calls cost ~0.1 ms a leg. The same steps and formulas as plan_leg, in
+    the same order (tests hold the two together); the same errors."""
+    m = airframe.mass_kg
+    v = rotor_speed_rad_s
+    F = 4.0 * airframe.lift_coefficient_n_s2_rad2 * v**2
+    fx, fy, fz = external_force
+    fe_sq = fx * fx + fy * fy + fz * fz
+    fe_norm = math.sqrt(fe_sq)
+    if not (math.isfinite(F) and math.isfinite(fe_norm) and fe_norm < F):
+        raise _cannot_travel(v, F, fe_norm)
+    dx, dy, dz = end_m[0] - start_m[0], end_m[1] - start_m[1], end_m[2] - start_m[2]
+    if not all(math.isfinite(x) for x in (*start_m, *end_m)):
+        raise InfeasibleError("leg points must be finite (got NaN or infinity in a waypoint)")
+    distance = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if not distance > 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    wx, wy, wz = dx / distance, dy / distance, dz / distance
+    # erratum 3 (travel_forces_n)
+    along = fx * wx + fy * wy + fz * wz
+    r = math.sqrt(F**2 - max(fe_sq - along**2, 0.0))
+    a2, a4 = r + along, r - along
+    d2 = distance * a4 / (a2 + a4)
+    d4 = distance * a2 / (a2 + a4)
+    t2 = math.sqrt(2.0 * d2 * m / a2)
+    t4 = math.sqrt(2.0 * d4 * m / a4)
+    # errata 4/5: the exact inverse of the thrust vectors (attitude_from_thrust)
+    hover = _attitude_floats(-fx, -fy, -fz)
+    accelerating = _attitude_floats(a2 * wx - fx, a2 * wy - fy, a2 * wz - fz)
+    braking = _attitude_floats(-a4 * wx - fx, -a4 * wy - fy, -a4 * wz - fz)
+    k = airframe.arm_length_m * airframe.lift_coefficient_n_s2_rad2
+    iy, ix = airframe.inertia_y_kg_m2 / k, airframe.inertia_x_kg_m2 / k
+
+    def attitude_stage(a: tuple[float, float], b: tuple[float, float]) -> float:
+        # attitude_stage_intervals_s: two half pitch intervals, then two half roll ones
+        half_pitch = math.sqrt(abs(_wrap_float(b[0] - a[0])) * iy) / v
+        half_roll = math.sqrt(abs(_wrap_float(b[1] - a[1])) * ix) / v
+        return half_pitch + half_pitch + half_roll + half_roll
+
+    return (
+        attitude_stage(hover, accelerating),
+        t2,
+        attitude_stage(accelerating, braking),
+        t4,
+        attitude_stage(braking, hover),
+    )
+
+
+def _attitude_floats(ux: float, uy: float, uz: float) -> tuple[float, float]:
+    """:func:`attitude_from_thrust` of one vector: (pitch, roll)."""
+    return math.atan2(ux, uz), math.atan2(uy, math.hypot(ux, uz))
+
+
+def _wrap_float(angle: float) -> float:
+    """:func:`wrap_angle_rad` of one angle (Python's % is numpy's mod: floored)."""
+    return math.pi - (math.pi - angle) % (2.0 * math.pi)

@@ -1,0 +1,79 @@
+"""Pricing the rest of a route: the same time, energy, charge and load profile as flying
+each leg's plan_leg stages and each hold, summed by hand."""
+
+import numpy as np
+import pytest
+
+from uav_energy.errors import InfeasibleError
+from uav_energy.estimator.mission_cost import RouteSpec, price_route, price_routes
+from uav_energy.model import hover, motion
+from uav_energy.model.load import hover_battery_current_a, stage_battery_currents_a
+from uav_energy.model.motor import coefficients, rotor_power_w
+from uav_energy.model.params import PHANTOM2_E300
+
+V = PHANTOM2_E300
+C = coefficients(V.motor)
+
+
+def by_hand(start, points, holds, comm, travel_comm, fe, mode, v, first_hold=None):
+    """Each leg planned on its own with plan_leg, then stages and holds summed."""
+    holds = list(holds)
+    if first_hold is not None:
+        holds[0] = first_hold
+    v_h = float(hover.hover_rotor_speed_rad_s(V.airframe, fe))
+    stage_i = stage_battery_currents_a(V, v, mode, travel_comm)
+    time_s = energy = charge = 0.0
+    profile = []
+    for a, b, hold, c in zip([start, *points[:-1]], points, holds, comm, strict=True):
+        plan = motion.plan_leg(V.airframe, C, a, b, fe, rotor_speed_rad_s=v)
+        durations = np.asarray(plan.stage_durations_s)
+        time_s += float(durations.sum()) + hold
+        energy += float(plan.travel_energy_j) + travel_comm * float(durations.sum())
+        energy += hold * (4 * float(rotor_power_w(V.motor, v_h)) + c)
+        i_hold = hover_battery_current_a(V, v_h, mode, c)
+        charge += float(durations @ stage_i) + hold * i_hold
+        profile += [(float(i), float(d)) for i, d in zip(stage_i, durations, strict=True) if d > 0]
+        profile += [(i_hold, hold)] if hold > 0 else []
+    return time_s, energy, charge, profile, i_hold
+
+
+@pytest.mark.parametrize("n_points", [1, 2, 5])
+@pytest.mark.parametrize("mode", ["paper", "power_balance"])
+def test_route_price_is_the_sum_of_its_legs_and_holds(n_points, mode):
+    rng = np.random.default_rng(n_points)
+    start = (3.0, -4.0, 20.0)
+    points = rng.uniform(-60, 60, size=(n_points, 3)) + np.array([0.0, 0.0, 30.0])
+    holds = rng.uniform(0, 10, size=n_points) * (rng.random(n_points) > 0.3)
+    comm = rng.uniform(0, 4, size=n_points)
+    fe = hover.external_force_n(V.airframe, hover.wind_force_from_speed_n(V.airframe, [2, -1, 0]))
+    v = 0.95 * V.airframe.max_rotor_speed_rad_s
+    for first_hold in (None, 1.5):
+        cost = price_route(V, C, mode, start, points, holds, comm, 1.2, fe, v, first_hold)
+        t, e, q, profile, i_end = by_hand(
+            start, [tuple(p) for p in points], holds, comm, 1.2, fe, mode, v, first_hold
+        )
+        assert cost.time_s == pytest.approx(t, rel=1e-12)
+        assert cost.energy_j == pytest.approx(e, rel=1e-12)
+        assert cost.charge_as == pytest.approx(q, rel=1e-12)
+        assert cost.end_hover_current_a == pytest.approx(i_end, rel=1e-12)
+        assert len(cost.segments) == len(profile)
+        np.testing.assert_allclose(cost.segments, profile, rtol=1e-12)
+
+
+def test_two_routes_priced_together_equal_each_priced_alone():
+    fe = hover.external_force_n(V.airframe, np.zeros(3))
+    home = RouteSpec(np.zeros((1, 3)), np.zeros(1), np.zeros(1), 0.5)
+    mission = RouteSpec(
+        np.array([[40.0, 0, 30], [40, 40, 30]]), np.array([5.0, 0]), np.ones(2), 0.5
+    )
+    start = (10.0, 5.0, 30.0)
+    both = price_routes(V, C, "paper", start, fe, [mission, home])
+    alone = [price_routes(V, C, "paper", start, fe, [r])[0] for r in (mission, home)]
+    assert both == alone
+
+
+def test_a_route_flown_slower_than_hover_is_infeasible():
+    fe = hover.external_force_n(V.airframe, np.zeros(3))
+    v_h = float(hover.hover_rotor_speed_rad_s(V.airframe, fe))
+    with pytest.raises(InfeasibleError, match="hover speed"):
+        price_route(V, C, "paper", (0, 0, 0), np.array([[10.0, 0, 0]]), [0], [0], 0, fe, v_h)
