@@ -7,7 +7,8 @@
    mcap library's reader + pymavlink parse + our decoder to samples), the pipeline's own
    read-and-decode (the replay source: our chunk reader + the fast decoders, no monitor),
    and the whole pipeline (read + decode + monitor + MCAP export); reports the throughput
-   ratio pipeline / bare (goal >= 0.8), pipeline / our read-and-decode, the cost of one
+   ratio pipeline / bare (goal >= 0.8; the bare decode and the pipeline run alternately,
+   best of --repeats each), pipeline / our read-and-decode, the cost of one
    prediction update (the pipeline with predictions every 0.1 s minus the same without),
    where the time goes, and how much time per prediction the goal leaves.
 3. Peak memory (ru_maxrss of a fresh subprocess) of the pipeline over the one-hour log, and
@@ -16,6 +17,7 @@
 
 Machines are noisy: read the ratios. Usage:
   python tools/bench_pipeline.py [--work out/bench] [--long-hours 10] [--skip-memory]
+                                 [--repeats 3]
 """
 
 from __future__ import annotations
@@ -188,6 +190,9 @@ def main() -> int:
     ap.add_argument("--work", type=Path, default=ROOT / "out" / "bench")
     ap.add_argument("--long-hours", type=int, default=10)
     ap.add_argument("--skip-memory", action="store_true")
+    ap.add_argument(
+        "--repeats", type=int, default=3, help="rounds of bare decode and pipeline (best of)"
+    )
     ap.add_argument("--memory-child", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--memory-end-s", type=float, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -198,9 +203,19 @@ def main() -> int:
     hour = args.work / "flight_1h_esc50hz.mcap"
     if not hour.exists():
         make_hour_log(hour)
-    n_bare, t_bare = bare(hour)
+    # the bare decode and the whole pipeline alternately, --repeats times each: the best of
+    # each is compared (the least disturbed by the rest of the machine), and each pair's
+    # ratio shows the spread
+    bares, pipes = [], []
+    for i in range(args.repeats):
+        print(f"  round {i + 1}/{args.repeats}: bare decode, then the pipeline", file=sys.stderr)
+        n_bare, t = bare(hour)
+        bares.append(t)
+        frames, preds, t = pipeline(hour, args.work / "export_1h.mcap")
+        pipes.append(t)
+    t_bare, t_pipe = min(bares), min(pipes)
+    pairs = sorted(b / p for b, p in zip(bares, pipes, strict=True))
     n_ours, t_ours = read_decode_ours(hour)
-    frames, preds, t_pipe = pipeline(hour, args.work / "export_1h.mcap")
     _, preds_few, t_few = pipeline(hour, None, prediction_period_s=3600.0)
     _, _, t_all = pipeline(hour, None)
     per_prediction_ms = (t_all - t_few) / max(preds - preds_few, 1) * 1e3
@@ -213,7 +228,12 @@ def main() -> int:
         f"  = {t_bare / t_ours:.2f} x bare"
     )
     print(f"pipeline (decode+estimate+export): {t_pipe:7.2f} s  ({frames / t_pipe:9.0f} msg/s)")
-    print(f"ratio pipeline / bare throughput: {t_bare / t_pipe:.2f}  (goal >= 0.8)")
+    print(
+        f"ratio pipeline / bare throughput: {t_bare / t_pipe:.2f}  (goal >= 0.8; best of "
+        f"{args.repeats} each; the rounds' own ratios: "
+        + ", ".join(f"{r:.2f}" for r in pairs)
+        + ")"
+    )
     print(f"ratio pipeline / our read+decode: {t_ours / t_pipe:.2f}")
     print(
         f"per prediction update: {per_prediction_ms:.3f} ms ({preds} predictions, every 0.1 s of flight)"

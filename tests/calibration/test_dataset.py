@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from uav_energy.calibration.dataset import load_flight, smoothed_derivative
 
@@ -20,6 +21,7 @@ def test_smoothed_derivative_is_exact_for_a_parabola_on_an_irregular_grid():
     assert np.all(np.isnan(a[t <= 5, 1]))
 
 
+@pytest.mark.skipif(not PX4_LOG.exists(), reason="the shared real logs are not here")
 def test_the_px4_log_gives_esc_and_battery_series_in_si():
     f = load_flight(PX4_LOG)
     r = f.rotors

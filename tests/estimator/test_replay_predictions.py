@@ -153,3 +153,21 @@ def test_replay_gc_settings_are_restored_and_a_callers_own_freeze_is_left_alone(
         assert gc.get_freeze_count() == frozen and gc.get_threshold() == before
     finally:
         gc.unfreeze()
+
+
+def test_read_ahead_batches_hand_on_every_item_then_the_readers_error():
+    """A replay as fast as possible reads and decodes frames a batch at a time: the items
+    read before a damaged part are all handed on, in order, before its error."""
+    from uav_energy.errors import LogFormatError
+    from uav_energy.pipeline import _batches
+
+    def damaged(n):
+        yield from range(n)
+        raise LogFormatError("log.mcap", 1234, "the chunk is cut short")
+
+    got = []
+    with pytest.raises(LogFormatError, match="byte 1234"):
+        for batch in _batches(damaged(10), 4):
+            got.append(batch)
+    assert got == [[0, 1, 2, 3], [4, 5, 6, 7], [8, 9]]
+    assert list(_batches(iter(range(5)), 1)) == [[0], [1], [2], [3], [4]]  # paced: no read-ahead
