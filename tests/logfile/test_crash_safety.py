@@ -97,6 +97,10 @@ CHILD = textwrap.dedent(
     path, mode = sys.argv[1], sys.argv[2]
     if mode == "sigterm":
         signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
+    if mode == "sigint":
+        # Python leaves SIGINT ignored when it starts with it ignored (a background job of
+        # a non-interactive shell): Ctrl-C must raise here whatever the test was started from
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
     parser = mavlink.MAVLink(None)
     with LogWriter(path, source="test:child", flush_interval_s=0.2) as w:
@@ -159,7 +163,10 @@ def test_a_signal_turned_into_an_exception_lets_the_with_block_finish_the_file(t
     path = tmp_path / f"{mode}.mcap"
     proc = _child(path, mode)
     os.kill(proc.pid, sig)
-    _, stderr = proc.communicate(timeout=10)
+    try:
+        _, stderr = proc.communicate(timeout=10)
+    finally:
+        proc.kill()  # a child that did not stop must not go on writing after the test
     expected = "KeyboardInterrupt" if sig == signal.SIGINT else None
     if expected:
         assert expected in stderr
