@@ -206,12 +206,16 @@ def main() -> int:
     # the bare decode and the whole pipeline alternately, --repeats times each: the best of
     # each is compared (the least disturbed by the rest of the machine), and each pair's
     # ratio shows the spread
-    bares, pipes = [], []
+    bares, pipes, cpu_bares, cpu_pipes = [], [], [], []
     for i in range(args.repeats):
         print(f"  round {i + 1}/{args.repeats}: bare decode, then the pipeline", file=sys.stderr)
+        c0 = time.process_time()
         n_bare, t = bare(hour)
+        cpu_bares.append(time.process_time() - c0)
         bares.append(t)
+        c0 = time.process_time()
         frames, preds, t = pipeline(hour, args.work / "export_1h.mcap")
+        cpu_pipes.append(time.process_time() - c0)
         pipes.append(t)
     t_bare, t_pipe = min(bares), min(pipes)
     pairs = sorted(b / p for b, p in zip(bares, pipes, strict=True))
@@ -233,6 +237,13 @@ def main() -> int:
         f"{args.repeats} each; the rounds' own ratios: "
         + ", ".join(f"{r:.2f}" for r in pairs)
         + ")"
+    )
+    print(
+        f"the same in CPU time (what the process itself used): "
+        f"{min(cpu_bares) / min(cpu_pipes):.2f}; rounds "
+        + ", ".join(
+            f"{r:.2f}" for r in sorted(b / p for b, p in zip(cpu_bares, cpu_pipes, strict=True))
+        )
     )
     print(f"ratio pipeline / our read+decode: {t_ours / t_pipe:.2f}")
     print(

@@ -403,7 +403,7 @@ class PackCells:
         n = len(batteries)
         target = float(reserve_as)
         total = 0.0
-        for _ in range(n + 1):
+        for stage in range(n + 1):
             if _DISCHARGING not in roles:
                 return total
             d = roles.index(_DISCHARGING)
@@ -420,6 +420,8 @@ class PackCells:
             if t == math.inf:
                 return math.inf
             total += t
+            if stage == n:
+                return total  # the last hand-over allowed: the wells after it are not needed
             for i in range(n):
                 y1[i], y2[i] = _wells_scalar(ws[i], ks[i], y1[i], y2[i], signs[i], t)
             nxt = _next_roles(roles, y1, batteries, 0.01)
