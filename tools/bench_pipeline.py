@@ -17,7 +17,7 @@
 
 Machines are noisy: read the ratios. Usage:
   python tools/bench_pipeline.py [--work out/bench] [--long-hours 10] [--skip-memory]
-                                 [--repeats 3]
+                                 [--repeats 5]
 """
 
 from __future__ import annotations
@@ -191,7 +191,7 @@ def main() -> int:
     ap.add_argument("--long-hours", type=int, default=10)
     ap.add_argument("--skip-memory", action="store_true")
     ap.add_argument(
-        "--repeats", type=int, default=3, help="rounds of bare decode and pipeline (best of)"
+        "--repeats", type=int, default=5, help="rounds of bare decode and pipeline (best of)"
     )
     ap.add_argument("--memory-child", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--memory-end-s", type=float, default=None, help=argparse.SUPPRESS)
