@@ -44,13 +44,13 @@ class _Fixed:
     point that is the vehicle's position while it hovers there)."""
 
     p_hover_motors: float
-    stage_i_list: tuple[float, ...]
+    stage_current_a: tuple[float, ...]
     """Battery current in each of the five stages of a leg."""
-    stage_power: tuple[float, ...]
+    stage_power_w: tuple[float, ...]
     """The four motors' power in each of the five stages (plan_leg's stage_power_w)."""
-    hover_i_list: tuple[float, ...]
+    hold_current_a: tuple[float, ...]
     """Battery current while holding at each point."""
-    comm_list: tuple[float, ...]
+    hold_comm_w: tuple[float, ...]
     tail_segments: tuple[tuple[float, float], ...]
     """Legs 2.. with their holds, in flight order."""
     tail_leg_time_s: float
@@ -216,8 +216,10 @@ def price_routes(
         ]
         segments: list[tuple[float, float]] = []
         head_time = head_energy = head_charge = 0.0
-        for leg, hold, i_hold in zip(legs, hold_list, fixed.hover_i_list, strict=False):
-            for i_stage, p_stage, d in zip(fixed.stage_i_list, fixed.stage_power, leg, strict=True):
+        for leg, hold, i_hold in zip(legs, hold_list, fixed.hold_current_a, strict=False):
+            for i_stage, p_stage, d in zip(
+                fixed.stage_current_a, fixed.stage_power_w, leg, strict=True
+            ):
                 head_time += d
                 head_energy += d * p_stage
                 head_charge += d * i_stage
@@ -232,16 +234,18 @@ def price_routes(
             + fixed.tail_energy_j
             + sum(
                 h * (fixed.p_hover_motors + c)
-                for h, c in zip(hold_list, fixed.comm_list, strict=True)
+                for h, c in zip(hold_list, fixed.hold_comm_w, strict=True)
             )
         )
         charge = (
             head_charge
             + fixed.tail_charge_as
-            + sum(h * i for h, i in zip(hold_list, fixed.hover_i_list, strict=True))
+            + sum(h * i for h, i in zip(hold_list, fixed.hold_current_a, strict=True))
         )
         time_s = head_time + fixed.tail_leg_time_s + holds_total
         out.append(
-            Cost(time_s, energy, charge, (*segments, *fixed.tail_segments), fixed.hover_i_list[-1])
+            Cost(
+                time_s, energy, charge, (*segments, *fixed.tail_segments), fixed.hold_current_a[-1]
+            )
         )
     return out

@@ -336,12 +336,12 @@ def leg_stage_durations_floats(
     accelerating = _attitude_floats(a2 * wx - fx, a2 * wy - fy, a2 * wz - fz)
     braking = _attitude_floats(-a4 * wx - fx, -a4 * wy - fy, -a4 * wz - fz)
     k = airframe.arm_length_m * airframe.lift_coefficient_n_s2_rad2
-    iy, ix = airframe.inertia_y_kg_m2 / k, airframe.inertia_x_kg_m2 / k
+    iy, ix = airframe.inertia_y_kg_m2, airframe.inertia_x_kg_m2
 
     def attitude_stage(a: tuple[float, float], b: tuple[float, float]) -> float:
         # attitude_stage_intervals_s: two half pitch intervals, then two half roll ones
-        half_pitch = math.sqrt(abs(_wrap_float(b[0] - a[0])) * iy) / v
-        half_roll = math.sqrt(abs(_wrap_float(b[1] - a[1])) * ix) / v
+        half_pitch = math.sqrt(abs(_wrap_float(b[0] - a[0])) * iy / k) / v
+        half_roll = math.sqrt(abs(_wrap_float(b[1] - a[1])) * ix / k) / v
         return half_pitch + half_pitch + half_roll + half_roll
 
     return (
