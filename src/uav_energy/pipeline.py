@@ -116,14 +116,13 @@ def replay_log(
     next_progress = 0.0
     # as fast as possible, frames are read and decoded a batch at a time, then estimated
     # (keeping each stage's code and data in the CPU caches makes the replay ~15% faster);
-    # a paced replay hands on every frame as it is due
-    batches = _batches(src, READ_BATCH if speed <= 0 else 1)
+    # a paced replay hands on every frame as it is due. ``stop`` is looked at between
+    # batches: every frame read (and counted by the decoder) is replayed
+    read_ahead = _ReadAhead(src, READ_BATCH if speed <= 0 else 1, stop)
+    batches = iter(read_ahead)
     try:
         with _fewer_collections():
             for item in itertools.chain.from_iterable(batches):
-                if stop is not None and stop.is_set():
-                    summary.problem = "interrupted: replayed up to the signal"
-                    break
                 summary.frames += 1
                 if exporter is not None:
                     exporter.write_input(item)
@@ -142,6 +141,8 @@ def replay_log(
                 if progress is not None and frac >= next_progress:
                     progress(frac)
                     next_progress = frac + 0.01
+        if read_ahead.interrupted:
+            summary.problem = "interrupted: replayed up to the signal"
     except LogFormatError as err:
         summary.problem = str(err)
     finally:
@@ -157,22 +158,34 @@ READ_BATCH = 64
 """Frames read and decoded before they are estimated, in a replay as fast as possible."""
 
 
-def _batches(items: Iterable[ReplayItem], size: int) -> Generator[list[ReplayItem], None, None]:
-    """``items`` in lists of ``size``. A reader's LogFormatError comes after the items read
-    before it (everything readable is replayed, then the damage is reported)."""
-    batch: list[ReplayItem] = []
-    try:
-        for item in items:
-            batch.append(item)
-            if len(batch) >= size:
+class _ReadAhead:
+    """``items`` in lists of ``size``, read ahead of their use. A reader's LogFormatError
+    comes after the items read before it (everything readable is replayed, then the damage
+    is reported). Once ``stop`` is set, reading ends after the batch in use
+    (:attr:`interrupted`)."""
+
+    def __init__(self, items: Iterable[ReplayItem], size: int, stop: Any = None) -> None:
+        self._items, self._size, self._stop = items, size, stop
+        self.interrupted = False
+
+    def __iter__(self) -> Generator[list[ReplayItem], None, None]:
+        batch: list[ReplayItem] = []
+        stop = self._stop
+        try:
+            for item in self._items:
+                batch.append(item)
+                if len(batch) >= self._size:
+                    yield batch
+                    batch = []
+                    if stop is not None and stop.is_set():
+                        self.interrupted = True
+                        return
+        except LogFormatError:
+            if batch:
                 yield batch
-                batch = []
-    except LogFormatError:
+            raise
         if batch:
             yield batch
-        raise
-    if batch:
-        yield batch
 
 
 _GC_LOCK = threading.Lock()

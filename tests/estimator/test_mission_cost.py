@@ -76,4 +76,25 @@ def test_a_route_flown_slower_than_hover_is_infeasible():
     fe = hover.external_force_n(V.airframe, np.zeros(3))
     v_h = float(hover.hover_rotor_speed_rad_s(V.airframe, fe))
     with pytest.raises(InfeasibleError, match="hover speed"):
-        price_route(V, C, "paper", (0, 0, 0), np.array([[10.0, 0, 0]]), [0], [0], 0, fe, v_h)
+        price_route(
+            V, C, "paper", (0, 0, 0), np.array([[10.0, 0, 0]]), [0], [0], 0, fe, 0.999 * v_h
+        )
+
+
+@pytest.mark.parametrize(
+    ("start", "end", "fe", "v"),
+    [
+        # a net force along the leg that rounds to 0 (found by review): an error, not a crash
+        (
+            (0, 0, 10),
+            (0, 0, 5),
+            (0.01904462299953913, 0.6313664932711518, -13.697488964403849),
+            946.0049153537564,
+        ),
+        ((0, 0, 0), (10, 0, 0), (0, 0, -13.0), 1e200),  # v^2 beyond a float: no thrust figure
+        ((0, 0, 0), (10, 0, 0), (0, 0, -13.0), float("nan")),
+    ],
+)
+def test_legs_at_the_edge_of_the_floats_are_infeasible_not_a_crash(start, end, fe, v):
+    with pytest.raises(InfeasibleError, match="leg infeasible"):
+        price_route(V, C, "paper", start, np.array([end], float), [0], [0], 0, np.array(fe), v)

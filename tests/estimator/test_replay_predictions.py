@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import threading
 from pathlib import Path
 
 import pytest
@@ -159,7 +160,7 @@ def test_read_ahead_batches_hand_on_every_item_then_the_readers_error():
     """A replay as fast as possible reads and decodes frames a batch at a time: the items
     read before a damaged part are all handed on, in order, before its error."""
     from uav_energy.errors import LogFormatError
-    from uav_energy.pipeline import _batches
+    from uav_energy.pipeline import _ReadAhead
 
     def damaged(n):
         yield from range(n)
@@ -167,7 +168,39 @@ def test_read_ahead_batches_hand_on_every_item_then_the_readers_error():
 
     got = []
     with pytest.raises(LogFormatError, match="byte 1234"):
-        for batch in _batches(damaged(10), 4):
+        for batch in _ReadAhead(damaged(10), 4):
             got.append(batch)
     assert got == [[0, 1, 2, 3], [4, 5, 6, 7], [8, 9]]
-    assert list(_batches(iter(range(5)), 1)) == [[0], [1], [2], [3], [4]]  # paced: no read-ahead
+    assert list(_ReadAhead(iter(range(5)), 1)) == [[0], [1], [2], [3], [4]]
+
+
+def test_a_stopped_replay_replays_every_frame_it_read_and_counts_nothing_more(tmp_path):
+    """Ctrl-C (the stop event) ends the read-ahead after the batch in use: the decoder's
+    reject counts cover exactly the frames replayed (every other frame here has an
+    implausible rpm), and a paced replay reads nothing ahead."""
+    from uav_energy.logfile.writer import LogWriter
+    from uav_energy.mavlink.dialect import mavlink
+
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    path = tmp_path / "rotors.mcap"
+    with LogWriter(path, source="test") as w:
+        for i in range(1000):
+            rpm = [60000] * 4 if i % 2 else [5000] * 4  # 60,000 rpm: 6283 rad/s, implausible
+            m = mavlink.MAVLink_esc_telemetry_1_to_4_message(
+                [25] * 4, [1000] * 4, [1500] * 4, [5] * 4, rpm, [i] * 4
+            )
+            w.write_mavlink(m.pack(mav), m, 1_800_000_000_000_000_000 + i * 20_000_000)
+    for speed in (0.0, 1000.0):
+        stop = threading.Event()
+        calls = itertools.count()
+        summary = replay_log(
+            path,
+            MonitorConfig(),
+            speed=speed,
+            progress=lambda _f, calls=calls, stop=stop: next(calls) == 3 and stop.set(),
+            stop=stop,
+        )
+        assert summary.problem == "interrupted: replayed up to the signal"
+        assert 0 < summary.frames < 1000
+        implausible = summary.frames // 2  # frames 1, 3, 5, ... of those replayed
+        assert sum(summary.rejects.values()) == 4 * implausible, (speed, summary.frames)

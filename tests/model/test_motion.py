@@ -125,7 +125,9 @@ def test_float_leg_planner_equals_plan_leg_stage_by_stage(start, end, wind, spee
         assert str(got.value) == str(err)
         return
     got = leg_stage_durations_floats(af, tuple(start), tuple(end), tuple(fe), v)
-    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-15)
+    # atol: an attitude change of ~0 goes through a square root, so a last-bit difference
+    # between math's and numpy's atan2 shows as up to ~1e-8 s there
+    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-7)
     if same:
         assert got == (0.0, 0.0, 0.0, 0.0, 0.0)  # a zero-length leg takes no time
 

@@ -307,10 +307,13 @@ def leg_stage_durations_floats(
     """The five stage durations of :func:`plan_leg` (corrected forms) for one leg, in plain
     floats: the online re-price plans one or two legs from the vehicle each second, where
     plan_leg's array calls cost ~0.1 ms a leg. The same steps and formulas as plan_leg, in
-    the same order (tests hold the two together); the same errors."""
+    the same order (tests hold the two together to 1e-12; math's atan2 and hypot differ from
+    numpy's in the last bit now and then); the same errors, and one more where plan_leg
+    gives an infinite stage: a net accelerating or braking force that rounds to 0 (a rotor
+    speed within rounding of the hover speed, along the external force)."""
     m = airframe.mass_kg
     v = rotor_speed_rad_s
-    F = 4.0 * airframe.lift_coefficient_n_s2_rad2 * v**2
+    F = 4.0 * airframe.lift_coefficient_n_s2_rad2 * (v * v)  # numpy's v**2 is v * v
     fx, fy, fz = external_force
     fe_sq = fx * fx + fy * fy + fz * fz
     fe_norm = math.sqrt(fe_sq)
@@ -325,8 +328,15 @@ def leg_stage_durations_floats(
     wx, wy, wz = dx / distance, dy / distance, dz / distance
     # erratum 3 (travel_forces_n)
     along = fx * wx + fy * wy + fz * wz
-    r = math.sqrt(F**2 - max(fe_sq - along**2, 0.0))
+    r = math.sqrt(F * F - max(fe_sq - along * along, 0.0))
     a2, a4 = r + along, r - along
+    if not (a2 > 0.0 and a4 > 0.0):
+        # F within rounding of |F_e| along the leg: plan_leg's stage time is infinite
+        raise InfeasibleError(
+            f"leg infeasible: at rotor speed {v:.6g} rad/s the net force along the leg rounds "
+            "to 0 N (the rotor speed is within rounding of the hover speed); raise the rotor "
+            "speed or reduce the wind"
+        )
     d2 = distance * a4 / (a2 + a4)
     d4 = distance * a2 / (a2 + a4)
     t2 = math.sqrt(2.0 * d2 * m / a2)
