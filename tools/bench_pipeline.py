@@ -7,10 +7,10 @@
    mcap library's reader + pymavlink parse + our decoder to samples), the pipeline's own
    read-and-decode (the replay source: our chunk reader + the fast decoders, no monitor),
    and the whole pipeline (read + decode + monitor + MCAP export); reports the throughput
-   ratio pipeline / bare (goal >= 0.8; the bare decode and the pipeline run alternately,
-   best of --repeats each), pipeline / our read-and-decode, the cost of one
+   ratio pipeline / bare (goal >= 0.8), pipeline / our read-and-decode, the cost of one
    prediction update (the pipeline with predictions every 0.1 s minus the same without),
-   where the time goes, and how much time per prediction the goal leaves.
+   where the time goes, and how much time per prediction the goal leaves. Every run takes
+   part in each of --repeats rounds, in turn; the best of each run is used.
 3. Peak memory (ru_maxrss of a fresh subprocess) of the pipeline over the one-hour log, and
    over the first hour and the whole of a --long-hours log (the one-hour frames repeated
    with shifted times, raw channel only): it must stay flat.
@@ -206,9 +206,13 @@ def main() -> int:
     # the bare decode and the whole pipeline alternately, --repeats times each: the best of
     # each is compared (the least disturbed by the rest of the machine), and each pair's
     # ratio shows the spread
-    bares, pipes, cpu_bares, cpu_pipes = [], [], [], []
+    # the split's three runs (our read + decode; the pipeline without predictions and
+    # export; with predictions, without export) take part in every round too
+    bares, pipes, cpu_bares, cpu_pipes, ours, fews, alls = [], [], [], [], [], [], []
     for i in range(args.repeats):
-        print(f"  round {i + 1}/{args.repeats}: bare decode, then the pipeline", file=sys.stderr)
+        print(
+            f"  round {i + 1}/{args.repeats}: bare decode, the pipeline, the split", file=sys.stderr
+        )
         c0 = time.process_time()
         n_bare, t = bare(hour)
         cpu_bares.append(time.process_time() - c0)
@@ -217,11 +221,14 @@ def main() -> int:
         frames, preds, t = pipeline(hour, args.work / "export_1h.mcap")
         cpu_pipes.append(time.process_time() - c0)
         pipes.append(t)
+        n_ours, t = read_decode_ours(hour)
+        ours.append(t)
+        _, preds_few, t = pipeline(hour, None, prediction_period_s=3600.0)
+        fews.append(t)
+        alls.append(pipeline(hour, None)[2])
     t_bare, t_pipe = min(bares), min(pipes)
+    t_ours, t_few, t_all = min(ours), min(fews), min(alls)
     pairs = sorted(b / p for b, p in zip(bares, pipes, strict=True))
-    n_ours, t_ours = read_decode_ours(hour)
-    _, preds_few, t_few = pipeline(hour, None, prediction_period_s=3600.0)
-    _, _, t_all = pipeline(hour, None)
     per_prediction_ms = (t_all - t_few) / max(preds - preds_few, 1) * 1e3
     print(f"one-hour log: {frames} frames, {hour.stat().st_size / 1e6:.1f} MB")
     print(
