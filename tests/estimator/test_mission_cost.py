@@ -95,6 +95,9 @@ def test_a_route_flown_slower_than_hover_is_infeasible():
         ((0, 0, 0), (10, 0, 0), (0, 0, -13.0), float("nan")),
     ],
 )
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
 def test_legs_at_the_edge_of_the_floats_are_infeasible_not_a_crash(start, end, fe, v):
+    # (the stage currents of a 1e200 rad/s rotor overflow in numpy before the leg is refused)
     with pytest.raises(InfeasibleError, match="leg infeasible"):
         price_route(V, C, "paper", start, np.array([end], float), [0], [0], 0, np.array(fe), v)
