@@ -8,13 +8,10 @@ predicted against what happened (where the log knows), and model-vs-measured err
 from __future__ import annotations
 
 import atexit
-import gc
 import itertools
 import shutil
 import tempfile
-import threading
-from collections.abc import Callable, Generator, Iterable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable, Generator, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -23,6 +20,7 @@ from uav_energy.errors import InputError, LogFormatError
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.monitor import EnergyMonitor
 from uav_energy.estimator.prediction import Prediction
+from uav_energy.gc_policy import fewer_collections
 from uav_energy.mavlink.decode import Decoder
 from uav_energy.sinks.export import PredictionExporter
 from uav_energy.sources.replay import ReplayItem, ReplaySource
@@ -121,7 +119,7 @@ def replay_log(
     read_ahead = _ReadAhead(src, READ_BATCH if speed <= 0 else 1, stop)
     batches = iter(read_ahead)
     try:
-        with _fewer_collections():
+        with fewer_collections():
             for item in itertools.chain.from_iterable(batches):
                 summary.frames += 1
                 if exporter is not None:
@@ -186,47 +184,6 @@ class _ReadAhead:
             raise
         if batch:
             yield batch
-
-
-_GC_LOCK = threading.Lock()
-_gc_users = 0
-_gc_saved: tuple[tuple[int, int, int], bool] | None = None
-
-
-@contextmanager
-def _fewer_collections() -> Iterator[None]:
-    """A replay makes and drops a handful of objects per sample; almost all are freed by
-    reference counting, yet each 700 of them start a young-generation collection, and
-    every tenth of those a scan of the older objects (the dialect's classes, numpy...).
-    During the replay, what exists when it starts is frozen out of the scans (gc.freeze)
-    and collections start every 20,000 objects. Cyclic garbage is still collected; memory
-    stays flat (tools/bench_pipeline.py measures it). The outermost of overlapping replays
-    (threads) restores the settings; nothing changes where the caller disabled collection
-    or froze objects itself (it would be unfrozen with ours)."""
-    global _gc_users, _gc_saved
-    with _GC_LOCK:
-        if _gc_users == 0:
-            thresholds = gc.get_threshold()
-            if gc.isenabled() and thresholds[0] > 0:
-                froze = gc.get_freeze_count() == 0
-                if froze:
-                    gc.freeze()
-                gc.set_threshold(max(thresholds[0], 20_000), thresholds[1], thresholds[2])
-                _gc_saved = (thresholds, froze)
-            else:
-                _gc_saved = None
-        _gc_users += 1
-    try:
-        yield
-    finally:
-        with _GC_LOCK:
-            _gc_users -= 1
-            if _gc_users == 0 and _gc_saved is not None:
-                thresholds, froze = _gc_saved
-                gc.set_threshold(*thresholds)
-                if froze:
-                    gc.unfreeze()
-                _gc_saved = None
 
 
 class _CheckpointTracker:
@@ -323,33 +280,34 @@ def run_live(
 
     summary = LiveSummary()
     wall0 = time.monotonic()
-    while not (stop is not None and stop.is_set()):
-        if duration_s is not None and time.monotonic() - wall0 >= duration_s:
-            break
-        items = source.poll()
-        for item in items:
-            if item.msg is not None:
-                summary.frames += 1
-            if exporter is not None and item.msg is not None:
-                exporter.write_input(item)
-            for s in item.samples:
-                summary.samples += 1
-                p = monitor.update(s)
-                if p is not None:
-                    _emit(summary, monitor, p, exporter, publisher, on_prediction)
-        if not items and idle_predictions:
-            # nothing arrived: keep predicting on wall time so staleness shows
-            now = source.clock.time_ns(time.time_ns())
-            last_seen = max(monitor.last_seen_ns.values(), default=None)
-            if last_seen is not None and (now - last_seen) / 1e9 > min(
-                monitor.config.stale_after_s.values()
-            ):
-                p = monitor.tick(now)
-                if p is not None:
-                    summary.stale_predictions += 1
-                    _emit(summary, monitor, p, exporter, publisher, on_prediction)
-        if not items:
-            time.sleep(idle_sleep_s)
+    with fewer_collections():  # the receiver thread must not wait on long scans
+        while not (stop is not None and stop.is_set()):
+            if duration_s is not None and time.monotonic() - wall0 >= duration_s:
+                break
+            items = source.poll()
+            for item in items:
+                if item.msg is not None:
+                    summary.frames += 1
+                if exporter is not None and item.msg is not None:
+                    exporter.write_input(item)
+                for s in item.samples:
+                    summary.samples += 1
+                    p = monitor.update(s)
+                    if p is not None:
+                        _emit(summary, monitor, p, exporter, publisher, on_prediction)
+            if not items and idle_predictions:
+                # nothing arrived: keep predicting on wall time so staleness shows
+                now = source.clock.time_ns(time.time_ns())
+                last_seen = max(monitor.last_seen_ns.values(), default=None)
+                if last_seen is not None and (now - last_seen) / 1e9 > min(
+                    monitor.config.stale_after_s.values()
+                ):
+                    p = monitor.tick(now)
+                    if p is not None:
+                        summary.stale_predictions += 1
+                        _emit(summary, monitor, p, exporter, publisher, on_prediction)
+            if not items:
+                time.sleep(idle_sleep_s)
     summary.wall_time_s = time.monotonic() - wall0
     summary.mission_downloaded = bool(source.stats.mission_downloads)
     summary.mission_error = source.stats.mission_error

@@ -136,7 +136,7 @@ def test_export_then_replay_gives_the_same_predictions(tmp_path_factory, start, 
 def test_replay_gc_settings_are_restored_and_a_callers_own_freeze_is_left_alone() -> None:
     import gc
 
-    from uav_energy.pipeline import _fewer_collections
+    from uav_energy.gc_policy import fewer_collections as _fewer_collections
 
     before = gc.get_threshold()
     with _fewer_collections():

@@ -20,6 +20,7 @@ from typing import Any, Protocol
 from uav_energy.dashboard.state import LinkInfo, StateBuffer
 from uav_energy.estimator.monitor import EnergyMonitor
 from uav_energy.estimator.prediction import Prediction
+from uav_energy.gc_policy import fewer_collections
 from uav_energy.sinks.export import PredictionExporter
 
 LINK_PERIOD_S = 0.1
@@ -106,9 +107,10 @@ class LiveFeed:
     # --- the loop (the worker thread) --------------------------------------------------------
     def run(self) -> None:
         try:
-            while not self._stop.is_set():
-                self._apply_export()
-                self._step()
+            with fewer_collections():  # the receiver thread must not wait on long scans
+                while not self._stop.is_set():
+                    self._apply_export()
+                    self._step()
         finally:
             self._close_export()
             self._publish_link(force=True)
