@@ -8,10 +8,13 @@ from hypothesis import strategies as st
 from uav_energy.errors import ParameterError
 from uav_energy.model.motor import (
     coefficients,
+    operating_points,
     rotor_current_a,
+    rotor_inertial_current_a,
     rotor_power_poly_w,
     rotor_power_w,
     rotor_voltage_v,
+    terminal_voltage_v,
 )
 from uav_energy.model.params import PHANTOM2_E300, MotorParams
 
@@ -82,3 +85,35 @@ def test_hover_rotor_voltage_exceeds_the_pack_as_the_notes_state():
 def test_unknown_variant_is_the_projects_error():
     with pytest.raises(ParameterError, match="variant"):
         coefficients(MOTOR, "fixed")  # type: ignore[arg-type]
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    motors,
+    st.lists(
+        st.tuples(st.floats(0.0, 3000.0), st.floats(-2e5, 2e5), st.booleans()),
+        min_size=4,
+        max_size=4,
+    ),
+)
+def test_operating_points_are_the_array_model_motor_by_motor(motor, rotors):
+    """The monitor's per-sample operating points (written out in floats) equal eq. current
+    and eq. DCmotor of the array functions; a rotor spinning down to a stop draws its
+    inertial current only, one at rest nothing."""
+    speeds = [v for v, _, _ in rotors]
+    accels = [a for _, a, _ in rotors]
+    spinning = [on or v > 0.0 for v, _, on in rotors]
+    currents, volts = operating_points(motor, speeds, accels, spinning)
+    for v, a, on, i, e in zip(speeds, accels, spinning, currents, volts, strict=True):
+        if not on:
+            assert (i, e) == (0.0, 0.0)
+            continue
+        expected = (
+            float(rotor_current_a(motor, np.float64(v), np.float64(a)))
+            if v > 0.0
+            else float(rotor_inertial_current_a(motor, np.float64(a)))
+        )
+        assert i == pytest.approx(expected, rel=1e-12, abs=1e-12)
+        assert e == pytest.approx(
+            float(terminal_voltage_v(motor, np.float64(v), np.float64(i))), rel=1e-12, abs=1e-12
+        )

@@ -9,6 +9,7 @@ Battery currents per stage and while hovering come from ``model.load``.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -103,7 +104,9 @@ def _fixed_part(
             af, coeffs, points_m[1:-1], points_m[2:], external_force_n, rotor_speed_rad_s=v
         )
         durations = np.asarray(plan.stage_durations_s).reshape(len(points_m) - 2, 5)
-        tail_segments = _segments(durations, holds_s[2:], hover_i[2:], stage_i)
+        tail_segments = _segments(
+            durations.tolist(), holds_s[2:].tolist(), hover_i[2:].tolist(), stage_i.tolist()
+        )
         tail_leg_time = float(durations.sum())
         tail_energy = float(np.sum(plan.stage_energies_j)) + travel_comm_w * tail_leg_time
         tail_charge = float(np.sum(durations @ stage_i))
@@ -127,13 +130,16 @@ def _fixed_part(
 
 
 def _segments(
-    durations: np.ndarray, holds: np.ndarray, hover_i: np.ndarray, stage_i: np.ndarray
+    durations: Sequence[Sequence[float]],
+    holds: Sequence[float],
+    hover_i: Sequence[float],
+    stage_i: Sequence[float],
 ) -> tuple[tuple[float, float], ...]:
-    """(current, duration) of each leg's stages then its hold, skipping empty ones."""
+    """(current, duration) of each leg's stages then its hold, skipping empty ones (plain
+    floats in, one leg's five stage durations per row)."""
     segments: list[tuple[float, float]] = []
-    stage_list = [float(x) for x in stage_i]
-    for leg, hold, i_hold in zip(durations.tolist(), holds.tolist(), hover_i.tolist(), strict=True):
-        for i_stage, d in zip(stage_list, leg, strict=True):
+    for leg, hold, i_hold in zip(durations, holds, hover_i, strict=False):
+        for i_stage, d in zip(stage_i, leg, strict=True):
             if d > 0:
                 segments.append((i_stage, d))
         if hold > 0:
@@ -214,19 +220,15 @@ def price_routes(
             motion.leg_stage_durations_floats(af, a, b, force_f, v)
             for a, b in zip([start, *head_points[:-1]], head_points, strict=True)
         ]
-        segments: list[tuple[float, float]] = []
+        segments = _segments(legs, hold_list, fixed.hold_current_a, fixed.stage_current_a)
         head_time = head_energy = head_charge = 0.0
-        for leg, hold, i_hold in zip(legs, hold_list, fixed.hold_current_a, strict=False):
+        for leg in legs:
             for i_stage, p_stage, d in zip(
                 fixed.stage_current_a, fixed.stage_power_w, leg, strict=True
             ):
                 head_time += d
                 head_energy += d * p_stage
                 head_charge += d * i_stage
-                if d > 0:
-                    segments.append((i_stage, d))
-            if hold > 0:
-                segments.append((i_hold, hold))
         holds_total = sum(hold_list)
         energy = (
             head_energy
@@ -244,8 +246,6 @@ def price_routes(
         )
         time_s = head_time + fixed.tail_leg_time_s + holds_total
         out.append(
-            Cost(
-                time_s, energy, charge, (*segments, *fixed.tail_segments), fixed.hold_current_a[-1]
-            )
+            Cost(time_s, energy, charge, segments + fixed.tail_segments, fixed.hold_current_a[-1])
         )
     return out

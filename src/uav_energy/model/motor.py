@@ -149,6 +149,8 @@ def operating_points(
             currents.append(0.0)
             volts.append(0.0)
             continue
+        # rotor_inertial_current_a and terminal_voltage_v written out: calling them costs
+        # ~10% of the monitor's per-sample time (tests hold this to them)
         current = _rotor_current_scalar(motor, v, 0.0) + inertia * a / k_t
         currents.append(current)
         volts.append(r * current + k_e * v)
