@@ -137,3 +137,16 @@ def test_nan_fields_names_a_nan_in_a_field_or_a_band_end():
     )
     assert bad.nan_fields() == ["remaining_flight_time_band_s_high", "battery_current_a"]
     assert bad.export_dict()["battery_current_a"] is None  # what the old checks looked at
+
+
+def test_a_mission_item_that_is_no_item_is_counted_not_raised():
+    """A MISSION_ITEM at latitude 512 deg (found by the wire-decoder property test) made
+    the decoder raise MissionError, which ended a replay or a live run; it is a counted
+    reject now, and the next good message still decodes."""
+    dec = Decoder()
+    bad = mavlink.MAVLink_mission_item_message(1, 1, 0, 0, 16, 0, 1, 0, 0, 0, 0, 512.0, 0.0, 50.0)
+    assert dec.decode(bad, T0) == []
+    assert dec.rejects == {"MISSION_ITEM: malformed (MissionError)": 1}
+    good = mavlink.MAVLink_mission_item_message(1, 1, 0, 0, 16, 0, 1, 0, 0, 0, 0, 45.0, 7.0, 50.0)
+    (s,) = dec.decode(good, T0)
+    assert s.item.seq == 0

@@ -164,3 +164,69 @@ def test_decode_wire_leaves_other_and_damaged_frames_to_the_message_path() -> No
     assert dec.decode_wire(bytes(bad), 1) is None  # bad CRC: pymavlink counts the reject
     assert dec.decode_wire(esc[:-1], 1) is None  # truncated
     assert dict(dec.decoded) == {"ESC_TELEMETRY_1_TO_4": 1}
+
+
+def _samples_of(decoder: object, parser: FrameParser, frame: bytes) -> tuple[list[object], bool]:
+    """What a replay makes of one recorded frame (ReplaySource's order): the wire decoder's
+    samples, else the message path's; and whether the wire decoder took the frame."""
+    direct = decoder.decode_wire(frame, 123)  # type: ignore[attr-defined]
+    if direct is not None:
+        parser.parsed += 1
+        return list(direct), True
+    return [s for m in parser.parse(frame) for s in decoder.decode(m, 123)], False  # type: ignore[attr-defined]
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.sampled_from(FAST_IDS), st.randoms(use_true_random=False), st.integers(1, 254))
+def test_any_fast_type_straight_from_the_wire_gives_the_samples_and_counts_of_its_message(
+    msg_id: int, rnd: random.Random, sysid: int
+) -> None:
+    """decode_wire takes the positions and every fixed-layout type the monitor does not use
+    (no samples); for a random payload of any type, a replay's samples, decoded and
+    rejected counts are those of FrameParser + Decoder.decode, whichever path it took.
+    Random payloads hold NaN and infinite floats, zero fixes and sentinels."""
+    from uav_energy.mavlink.decode import Decoder
+
+    size = mavlink.mavlink_map[msg_id].unpacker.size
+    frame = frame_of(msg_id, bytes(rnd.randrange(256) for _ in range(size)), sysid=sysid)
+    wire, ref = Decoder(), Decoder()
+    fast, slow = FrameParser(), FrameParser(fast=False)
+    got, _ = _samples_of(wire, fast, frame)
+    want = [s for m in slow.parse(frame) for s in ref.decode(m, 123)]
+    assert repr(got) == repr(want)  # repr: NaN equals NaN
+    assert wire.decoded == ref.decoded and wire.rejects == ref.rejects
+    assert fast.parsed == slow.parsed and fast.rejects == slow.rejects
+
+
+def test_the_high_rate_types_skip_the_message_object_and_the_rest_do_not() -> None:
+    from uav_energy.mavlink.decode import Decoder
+
+    dec = Decoder()
+    for name in ("GLOBAL_POSITION_INT", "LOCAL_POSITION_NED", "ATTITUDE", "ESC_TELEMETRY_5_TO_8"):
+        size = getattr(mavlink, f"MAVLink_{name.lower()}_message").unpacker.size
+        frame = frame_of(getattr(mavlink, f"MAVLINK_MSG_ID_{name}"), bytes(range(1, size + 1)))
+        assert dec.decode_wire(frame, 1) is not None, name
+    assert dec.decode_wire(frame_of(0, bytes(range(1, 10))), 1) is None  # HEARTBEAT: a handler
+    assert dec.decode_wire(frame_of(147, bytes(range(1, 37))), 1) is None  # BATTERY_STATUS
+
+
+def test_mutated_frames_replayed_give_the_samples_and_counts_of_the_message_path() -> None:
+    """Damaged, truncated, MAVLink 1 and foreign-id frames of the wire types (and of
+    ATTITUDE, which gives no samples) fall back to the message path: over 20,000 of them a
+    replay's samples and every count equal those of the message path alone."""
+    from uav_energy.mavlink.decode import Decoder
+
+    rng = random.Random(20261213)
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    attitude = mavlink.MAVLink_attitude_message(1000, 0.1, -0.2, 3.0, 0.01, 0.02, 0.03)
+    frames = [*base_frames(), attitude.pack(mav)]
+    wire, ref = Decoder(), Decoder()
+    fast, slow = FrameParser(), FrameParser(fast=False)
+    direct = 0
+    for _ in range(20_000):
+        f = mutate(rng, rng.choice(frames)) if rng.random() < 0.8 else rng.choice(frames)
+        got, took = _samples_of(wire, fast, f)
+        direct += took
+        assert repr(got) == repr([s for m in slow.parse(f) for s in ref.decode(m, 123)])
+    assert direct > 1500  # the wire path did part of the work (2,290 with this seed)
+    assert fast.parsed == slow.parsed and fast.rejects == slow.rejects

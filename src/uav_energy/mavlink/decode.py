@@ -12,10 +12,12 @@ from __future__ import annotations
 import math
 from collections import Counter
 from collections.abc import Callable, Sequence
+from operator import itemgetter
 from typing import Any
 
+from uav_energy.errors import InputError
 from uav_energy.mavlink.dialect import mavlink
-from uav_energy.mavlink.fastpath import unpack_frame, wire_slices
+from uav_energy.mavlink.fastpath import TAKES, unpack_frame, wire_slices
 from uav_energy.mavlink.mission_protocol import message_to_item
 from uav_energy.samples import (
     BatterySample,
@@ -50,6 +52,23 @@ def _esc_wire() -> dict[int, tuple[str, int, slice, slice, slice]]:
 
 
 _ESC_WIRE = _esc_wire()
+
+
+def _wire_starts(cls: Any, names: Sequence[str]) -> tuple[int, ...]:
+    """Where the scalar fields ``names`` of message ``cls`` lie in unpack_frame's values."""
+    where = wire_slices(cls.id)
+    return tuple(where[n].start for n in names)
+
+
+_GLOBAL_POSITION = mavlink.MAVLink_global_position_int_message
+_GLOBAL_POSITION_FIELDS = ("lat", "lon", "relative_alt", "vx", "vy", "vz")
+_GLOBAL_POSITION_AT = _wire_starts(_GLOBAL_POSITION, _GLOBAL_POSITION_FIELDS)
+_LOCAL_POSITION = mavlink.MAVLink_local_position_ned_message
+_LOCAL_POSITION_FIELDS = ("x", "y", "z", "vx", "vy", "vz")
+_LOCAL_POSITION_AT = _wire_starts(_LOCAL_POSITION, _LOCAL_POSITION_FIELDS)
+_global_position_values = itemgetter(*_GLOBAL_POSITION_AT)
+_local_position_values = itemgetter(*_LOCAL_POSITION_AT)
+_NOT_ON_THE_WIRE: Any = object()
 
 
 def _nan_if(value: float, *sentinels: float) -> float:
@@ -91,6 +110,17 @@ class Decoder:
             "HEARTBEAT": self._heartbeat,
             "SYSTEM_TIME": self._system_time,
         }
+        # message id -> samples from a frame's unpacked values (decode_wire); None: a type
+        # the monitor does not use (ATTITUDE...), whose frames give no samples
+        self._wire: dict[int, Callable[[tuple[Any, ...], int, int], list[Sample]] | None] = {
+            msg_id: None
+            for msg_id in TAKES
+            if mavlink.mavlink_map[msg_id].msgname not in self._handlers
+        }
+        for msg_id, spec in _ESC_WIRE.items():
+            self._wire[msg_id] = self._esc_wire(*spec)
+        self._wire[_GLOBAL_POSITION.id] = self._global_position_wire
+        self._wire[_LOCAL_POSITION.id] = self._local_position_wire
 
     def decode(self, msg: Any, time_ns: int) -> list[Sample]:
         """Samples from one pymavlink message (empty for types the monitor does not use)."""
@@ -100,7 +130,8 @@ class Decoder:
             return []
         try:
             out = handler(msg, time_ns)
-        except (AttributeError, TypeError, ValueError, IndexError) as err:
+        except (AttributeError, TypeError, ValueError, IndexError, InputError) as err:
+            # InputError: a mission item that is no mission item (a latitude of 512 deg)
             self.rejects[f"{kind}: malformed ({type(err).__name__})"] += 1
             return []
         self.decoded[kind] += 1
@@ -139,22 +170,35 @@ class Decoder:
         return [RotorSample(t, system_id, first, speeds, currents, volts, kind)]
 
     def decode_wire(self, frame: bytes, time_ns: int) -> list[Sample] | None:
-        """Samples straight from a whole frame of the high-rate rotor messages
-        (ESC_TELEMETRY_1_TO_4 / 5_TO_8, 50 Hz and more): the same samples and counts as
-        :meth:`decode` of the message :func:`~uav_energy.mavlink.fastpath.decode_frame`
-        builds, without building it. None for any other frame (or one the fast decoder
-        does not take): parse and :meth:`decode` it then."""
-        if len(frame) < 12 or (frame[7] | frame[8] << 8 | frame[9] << 16) not in _ESC_WIRE:
-            return None  # not a rotor message (or not MAVLink 2: unpack_frame would say so)
+        """Samples straight from a whole frame, without building its message object, for
+        the high-rate messages of a replay: the rotors' ESC_TELEMETRY_1_TO_4 / 5_TO_8 (50 Hz
+        and more), the positions (GLOBAL_POSITION_INT, LOCAL_POSITION_NED), and the
+        fixed-layout types the monitor does not use (ATTITUDE...), which give no samples but
+        whose frames are checked all the same. The same samples and counts as :meth:`decode`
+        of the message :func:`~uav_energy.mavlink.fastpath.decode_frame` builds. None for
+        any other frame, and for one the fast decoder does not take (damaged, signed,
+        MAVLink 1): parse and :meth:`decode` it then, which counts its reject."""
+        if len(frame) < 12:
+            return None
+        handler = self._wire.get(frame[7] | frame[8] << 8 | frame[9] << 16, _NOT_ON_THE_WIRE)
+        if handler is _NOT_ON_THE_WIRE:
+            return None  # a type decoded from its message (or not MAVLink 2)
         got = unpack_frame(frame if type(frame) is bytes else bytes(frame))
         if got is None:
             return None
-        msg_id, system_id, values = got
-        kind, first, rpm, current, voltage = _ESC_WIRE[msg_id]
-        self.decoded[kind] += 1
-        return self._esc_group(
-            time_ns, system_id, first, kind, values[rpm], values[current], values[voltage]
-        )
+        _msg_id, system_id, values = got
+        return [] if handler is None else handler(values, system_id, time_ns)
+
+    def _esc_wire(
+        self, kind: str, first: int, rpm: slice, current: slice, voltage: slice
+    ) -> Callable[[tuple[Any, ...], int, int], list[Sample]]:
+        def samples(values: tuple[Any, ...], system_id: int, t: int) -> list[Sample]:
+            self.decoded[kind] += 1
+            return self._esc_group(
+                t, system_id, first, kind, values[rpm], values[current], values[voltage]
+            )
+
+        return samples
 
     def _esc_status(self, m: Any, t: int) -> list[Sample]:
         speeds = tuple(self._speed("ESC_STATUS", float(r), True) for r in m.rpm)
@@ -214,29 +258,63 @@ class Decoder:
 
     # --- position, home, wind -----------------------------------------------------------
     def _global_position(self, m: Any, t: int) -> list[Sample]:
-        if m.lat == 0 and m.lon == 0:
+        return self._global_position_of(
+            t, m.get_srcSystem(), m.lat, m.lon, m.relative_alt, m.vx, m.vy, m.vz
+        )
+
+    def _global_position_wire(
+        self, values: tuple[Any, ...], system_id: int, t: int
+    ) -> list[Sample]:
+        self.decoded["GLOBAL_POSITION_INT"] += 1
+        return self._global_position_of(t, system_id, *_global_position_values(values))
+
+    def _global_position_of(
+        self,
+        t: int,
+        system_id: int,
+        lat: int,
+        lon: int,
+        relative_alt: int,
+        vx: int,
+        vy: int,
+        vz: int,
+    ) -> list[Sample]:
+        """GLOBAL_POSITION_INT's fields (degE7, mm, cm/s NED) as a sample; lat = lon = 0 is
+        no fix."""
+        if lat == 0 and lon == 0:
             return []  # no fix
-        vel = (m.vy / 100.0, m.vx / 100.0, -m.vz / 100.0)
+        vel = (vy / 100.0, vx / 100.0, -vz / 100.0)
         return [
             PositionSample(
                 t,
-                m.get_srcSystem(),
+                system_id,
                 None,
                 vel,
-                m.lat / 1e7,
-                m.lon / 1e7,
-                m.relative_alt / 1000.0,
+                lat / 1e7,
+                lon / 1e7,
+                relative_alt / 1000.0,
                 "GLOBAL_POSITION_INT",
             )
         ]
 
     def _local_position(self, m: Any, t: int) -> list[Sample]:
-        pos = (float(m.y), float(m.x), -float(m.z))
-        vel = (float(m.vy), float(m.vx), -float(m.vz))
+        return self._local_position_of(t, m.get_srcSystem(), m.x, m.y, m.z, m.vx, m.vy, m.vz)
+
+    def _local_position_wire(self, values: tuple[Any, ...], system_id: int, t: int) -> list[Sample]:
+        self.decoded["LOCAL_POSITION_NED"] += 1
+        return self._local_position_of(t, system_id, *_local_position_values(values))
+
+    def _local_position_of(
+        self, t: int, system_id: int, x: float, y: float, z: float, vx: float, vy: float, vz: float
+    ) -> list[Sample]:
+        """LOCAL_POSITION_NED's fields (m, m/s NED) as an ENU sample; a position that is not
+        finite is rejected."""
+        pos = (float(y), float(x), -float(z))
+        vel = (float(vy), float(vx), -float(vz))
         if not all(math.isfinite(v) for v in pos):
             self.rejects["LOCAL_POSITION_NED: non-finite position"] += 1
             return []
-        return [PositionSample(t, m.get_srcSystem(), pos, vel, source="LOCAL_POSITION_NED")]
+        return [PositionSample(t, system_id, pos, vel, source="LOCAL_POSITION_NED")]
 
     def _home(self, m: Any, t: int) -> list[Sample]:
         return [

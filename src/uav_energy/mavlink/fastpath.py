@@ -69,6 +69,8 @@ def _layouts() -> dict[int, _Layout]:
 
 
 _LAYOUTS = _layouts()
+TAKES = frozenset(_LAYOUTS)
+"""The message ids this decoder takes (fixed layout, no ``char`` fields)."""
 
 
 def _unpack(frame: bytes) -> tuple[_Layout, tuple[Any, ...], tuple[int, ...]] | None:
