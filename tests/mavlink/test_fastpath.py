@@ -198,16 +198,23 @@ def test_any_fast_type_straight_from_the_wire_gives_the_samples_and_counts_of_it
     assert fast.parsed == slow.parsed and fast.rejects == slow.rejects
 
 
-def test_the_high_rate_types_skip_the_message_object_and_the_rest_do_not() -> None:
+def test_the_frequent_types_skip_the_message_object_and_the_rest_do_not() -> None:
     from uav_energy.mavlink.decode import Decoder
 
     dec = Decoder()
-    for name in ("GLOBAL_POSITION_INT", "LOCAL_POSITION_NED", "ATTITUDE", "ESC_TELEMETRY_5_TO_8"):
+    for name in (
+        "ESC_TELEMETRY_5_TO_8",
+        "GLOBAL_POSITION_INT",
+        "LOCAL_POSITION_NED",
+        "BATTERY_STATUS",
+        "SYS_STATUS",
+        "ATTITUDE",
+    ):
         size = getattr(mavlink, f"MAVLink_{name.lower()}_message").unpacker.size
         frame = frame_of(getattr(mavlink, f"MAVLINK_MSG_ID_{name}"), bytes(range(1, size + 1)))
         assert dec.decode_wire(frame, 1) is not None, name
-    assert dec.decode_wire(frame_of(0, bytes(range(1, 10))), 1) is None  # HEARTBEAT: a handler
-    assert dec.decode_wire(frame_of(147, bytes(range(1, 37))), 1) is None  # BATTERY_STATUS
+    assert dec.decode_wire(frame_of(0, bytes(range(1, 10))), 1) is None  # HEARTBEAT
+    assert dec.decode_wire(frame_of(42, bytes(range(1, 7))), 1) is None  # MISSION_CURRENT
 
 
 def test_mutated_frames_replayed_give_the_samples_and_counts_of_the_message_path() -> None:

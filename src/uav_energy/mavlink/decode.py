@@ -66,6 +66,19 @@ _GLOBAL_POSITION_AT = _wire_starts(_GLOBAL_POSITION, _GLOBAL_POSITION_FIELDS)
 _LOCAL_POSITION = mavlink.MAVLink_local_position_ned_message
 _LOCAL_POSITION_FIELDS = ("x", "y", "z", "vx", "vy", "vz")
 _LOCAL_POSITION_AT = _wire_starts(_LOCAL_POSITION, _LOCAL_POSITION_FIELDS)
+_BATTERY = mavlink.MAVLink_battery_status_message
+_battery_where = wire_slices(_BATTERY.id)
+_BATTERY_ID = _battery_where["id"].start
+_BATTERY_CELLS, _BATTERY_CELLS_EXT = _battery_where["voltages"], _battery_where["voltages_ext"]
+_battery_values = itemgetter(
+    *_wire_starts(
+        _BATTERY, ("current_battery", "current_consumed", "energy_consumed", "battery_remaining")
+    )
+)
+_SYS_STATUS = mavlink.MAVLink_sys_status_message
+_sys_status_values = itemgetter(
+    *_wire_starts(_SYS_STATUS, ("voltage_battery", "current_battery", "battery_remaining"))
+)
 _global_position_values = itemgetter(*_GLOBAL_POSITION_AT)
 _local_position_values = itemgetter(*_LOCAL_POSITION_AT)
 _NOT_ON_THE_WIRE: Any = object()
@@ -121,6 +134,8 @@ class Decoder:
             self._wire[msg_id] = self._esc_wire(*spec)
         self._wire[_GLOBAL_POSITION.id] = self._global_position_wire
         self._wire[_LOCAL_POSITION.id] = self._local_position_wire
+        self._wire[_BATTERY.id] = self._battery_status_wire
+        self._wire[_SYS_STATUS.id] = self._sys_status_wire
 
     def decode(self, msg: Any, time_ns: int) -> list[Sample]:
         """Samples from one pymavlink message (empty for types the monitor does not use)."""
@@ -222,21 +237,57 @@ class Decoder:
 
     # --- battery ------------------------------------------------------------------------
     def _battery_status(self, m: Any, t: int) -> list[Sample]:
-        cells = [c for c in m.voltages if c not in (UINT16_MAX,)]
-        ext = [c for c in getattr(m, "voltages_ext", []) or [] if c not in (0, UINT16_MAX)]
+        return self._battery_status_of(
+            t,
+            m.get_srcSystem(),
+            m.id,
+            m.voltages,
+            getattr(m, "voltages_ext", []) or [],
+            m.current_battery,
+            m.current_consumed,
+            m.energy_consumed,
+            m.battery_remaining,
+        )
+
+    def _battery_status_wire(self, values: tuple[Any, ...], system_id: int, t: int) -> list[Sample]:
+        self.decoded["BATTERY_STATUS"] += 1
+        return self._battery_status_of(
+            t,
+            system_id,
+            values[_BATTERY_ID],
+            values[_BATTERY_CELLS],
+            values[_BATTERY_CELLS_EXT],
+            *_battery_values(values),
+        )
+
+    def _battery_status_of(
+        self,
+        t: int,
+        system_id: int,
+        battery_id: int,
+        voltages: Sequence[int],
+        voltages_ext: Sequence[int],
+        current_battery: int,
+        current_consumed: int,
+        energy_consumed: int,
+        battery_remaining: int,
+    ) -> list[Sample]:
+        """BATTERY_STATUS's fields (mV cells, cA, mAh, hJ, %; -1 and UINT16_MAX unknown)."""
+        cells = [c for c in voltages if c not in (UINT16_MAX,)]
+        ext = [c for c in voltages_ext if c not in (0, UINT16_MAX)]
         # cells: per-cell mV, or the pack voltage in cell 0 (spec), UINT16_MAX = unused
         volts = (sum(cells) + sum(ext)) / 1000.0 if cells else NAN
         if not volts > 0:
             volts = NAN
-        current = NAN if m.current_battery == -1 else m.current_battery / 100.0
-        consumed = NAN if m.current_consumed == -1 else m.current_consumed * 3.6
-        energy = NAN if m.energy_consumed == -1 else m.energy_consumed * 100.0
-        remaining = NAN if m.battery_remaining == -1 else m.battery_remaining / 100.0
+        current = NAN if current_battery == -1 else current_battery / 100.0
+        consumed = NAN if current_consumed == -1 else current_consumed * 3.6
+        energy = NAN if energy_consumed == -1 else energy_consumed * 100.0
+        remaining = NAN if battery_remaining == -1 else battery_remaining / 100.0
         return [
             BatterySample(
                 t,
-                m.get_srcSystem(),
-                int(m.id),
+                system_id,
+                int(battery_id),
                 volts,
                 current,
                 consumed,
@@ -247,14 +298,27 @@ class Decoder:
         ]
 
     def _sys_status(self, m: Any, t: int) -> list[Sample]:
-        volts = NAN if m.voltage_battery in (UINT16_MAX, 0) else m.voltage_battery / 1000.0
-        current = NAN if m.current_battery == -1 else m.current_battery / 100.0
-        remaining = NAN if m.battery_remaining == -1 else m.battery_remaining / 100.0
-        return [
-            BatterySample(
-                t, m.get_srcSystem(), -1, volts, current, NAN, NAN, remaining, "SYS_STATUS"
-            )
-        ]
+        return self._sys_status_of(
+            t, m.get_srcSystem(), m.voltage_battery, m.current_battery, m.battery_remaining
+        )
+
+    def _sys_status_wire(self, values: tuple[Any, ...], system_id: int, t: int) -> list[Sample]:
+        self.decoded["SYS_STATUS"] += 1
+        return self._sys_status_of(t, system_id, *_sys_status_values(values))
+
+    def _sys_status_of(
+        self,
+        t: int,
+        system_id: int,
+        voltage_battery: int,
+        current_battery: int,
+        battery_remaining: int,
+    ) -> list[Sample]:
+        """SYS_STATUS's battery fields (mV, cA, %; UINT16_MAX, 0 and -1 unknown)."""
+        volts = NAN if voltage_battery in (UINT16_MAX, 0) else voltage_battery / 1000.0
+        current = NAN if current_battery == -1 else current_battery / 100.0
+        remaining = NAN if battery_remaining == -1 else battery_remaining / 100.0
+        return [BatterySample(t, system_id, -1, volts, current, NAN, NAN, remaining, "SYS_STATUS")]
 
     # --- position, home, wind -----------------------------------------------------------
     def _global_position(self, m: Any, t: int) -> list[Sample]:
