@@ -223,3 +223,28 @@ def test_profile_states_at_once_equal_the_segment_by_segment_steps(data, battery
     scale = battery.capacity_as + sum(abs(i) * d for i, d in profile)
     np.testing.assert_allclose(got[0], [s.available_charge_as for s in steps], atol=1e-9 * scale)
     np.testing.assert_allclose(got[1], [s.bound_charge_as for s in steps], atol=1e-9 * scale)
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.data(), batteries, st.floats(1.0, 300.0), st.floats(0.0, 0.5))
+def test_time_to_empty_is_the_closed_forms_root_to_a_nanosecond(
+    data, battery, current, reserve_fraction
+):
+    """The discharge root (Newton, which stops once its own error estimate is within the
+    tolerance) against brentq on the closed form at 1e-13 s: within 2e-9 s + 1e-15 t."""
+    from scipy.optimize import brentq
+
+    from uav_energy.model.kibam import _wells_scalar, flow_rate_per_s
+
+    state = data.draw(states(battery))
+    y1, y2 = state.available_charge_as, state.bound_charge_as
+    reserve = reserve_fraction * y1
+    t = time_to_empty_s(battery, state, -current, reserve_as=reserve)
+    w, k = battery.splitting_factor, flow_rate_per_s(battery)
+
+    def excess(x: float) -> float:
+        return _wells_scalar(w, k, y1, y2, -current, x)[0] - reserve
+
+    hi = (y1 + y2 - reserve) / current
+    want = brentq(excess, 0.0, hi, xtol=1e-13, rtol=4 * np.finfo(float).eps, maxiter=500)
+    assert abs(t - want) <= 2e-9 + 1e-15 * want

@@ -371,7 +371,13 @@ def _newton_discharge(
         t_new = t - step
         if not (0.0 <= t_new <= hi * (1.0 + 1e-12)):
             return None
-        if abs(step) <= 1e-9 + 4e-16 * t_new:
+        tol = 1e-9 + 4e-16 * t_new
+        if abs(step) <= tol:
+            return t_new
+        # Newton's error after this step is f''/(2 f') step^2 (f'' = -k' e pull), to within
+        # a factor e^(k'|step|): once twice that is within the tolerance, t_new is the root
+        # and the step that would only confirm it is not taken
+        if k * abs(step) < 0.1 and k * e * abs(pull) * step * step <= tol * -slope:
             return t_new
         t = t_new
     return None
