@@ -337,8 +337,11 @@ class EnergyMonitor:
 
     def _on_position(self, s: PositionSample) -> None:
         pos = s.position_m
-        if pos is None and math.isfinite(s.lat_deg):
-            pos = self.route.to_local(s.lat_deg, s.lon_deg, s.rel_alt_m)
+        if pos is None:
+            if self._has_local and s.source != "LOCAL_POSITION_NED":
+                return  # the local frame is preferred (below): lat/lon need no projection
+            if math.isfinite(s.lat_deg):
+                pos = self.route.to_local(s.lat_deg, s.lon_deg, s.rel_alt_m)
         if pos is None:
             return
         if s.source == "LOCAL_POSITION_NED":
