@@ -11,10 +11,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from uav_energy.missions.items import MissionItem
+from uav_energy.records import fast_init
 
 Vec3 = tuple[float, float, float]
 
 
+@fast_init
 @dataclass(frozen=True)
 class RotorSample:
     """Rotor speeds of one ESC group (mechanical rad/s; NaN where unknown), from
@@ -29,6 +31,7 @@ class RotorSample:
     source: str = ""
 
 
+@fast_init
 @dataclass(frozen=True)
 class BatterySample:
     """What the vehicle measures of a pack: BATTERY_STATUS or SYS_STATUS (NaN = not sent).
@@ -45,6 +48,7 @@ class BatterySample:
     source: str = ""
 
 
+@fast_init
 @dataclass(frozen=True)
 class PositionSample:
     """Local ENU position (m) relative to home and velocity (m/s), from LOCAL_POSITION_NED,
@@ -60,6 +64,7 @@ class PositionSample:
     source: str = ""
 
 
+@fast_init
 @dataclass(frozen=True)
 class HomeSample:
     time_ns: int
@@ -69,6 +74,7 @@ class HomeSample:
     alt_amsl_m: float
 
 
+@fast_init
 @dataclass(frozen=True)
 class WindSample:
     """Wind velocity the air moves with (ENU, m/s)."""
@@ -78,6 +84,7 @@ class WindSample:
     velocity_m_s: Vec3
 
 
+@fast_init
 @dataclass(frozen=True)
 class MissionItemSample:
     time_ns: int
@@ -86,6 +93,7 @@ class MissionItemSample:
     count: int | None = None
 
 
+@fast_init
 @dataclass(frozen=True)
 class MissionListSample:
     """A whole mission (downloaded with the mission protocol, or from a .plan)."""
@@ -95,6 +103,7 @@ class MissionListSample:
     items: tuple[MissionItem, ...]
 
 
+@fast_init
 @dataclass(frozen=True)
 class MissionProgressSample:
     """MISSION_CURRENT (current seq) or MISSION_ITEM_REACHED (reached seq)."""
@@ -106,6 +115,7 @@ class MissionProgressSample:
     total: int | None = None
 
 
+@fast_init
 @dataclass(frozen=True)
 class HeartbeatSample:
     time_ns: int
@@ -116,6 +126,7 @@ class HeartbeatSample:
     system_status: int
 
 
+@fast_init
 @dataclass(frozen=True)
 class TimeSample:
     """SYSTEM_TIME: the vehicle's Unix clock against its boot clock."""

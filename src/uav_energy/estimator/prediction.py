@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from uav_energy.records import fast_init
+
 INF = float("inf")
 
 
@@ -19,12 +21,14 @@ def _json_numbers(xs: tuple[float, ...]) -> list[float | None]:
     return [x if -INF < x < INF else None for x in xs]
 
 
+@fast_init
 @dataclass(frozen=True)
 class Band:
     low: float
     high: float
 
 
+@fast_init
 @dataclass(frozen=True)
 class Prediction:
     time_ns: int
@@ -112,6 +116,7 @@ class Prediction:
         return d
 
 
+@fast_init
 @dataclass(frozen=True)
 class MotorState:
     time_ns: int
@@ -137,6 +142,7 @@ class MotorState:
         }
 
 
+@fast_init
 @dataclass(frozen=True)
 class PackWells:
     time_ns: int
@@ -158,6 +164,7 @@ class PackWells:
         }
 
 
+@fast_init
 @dataclass(frozen=True)
 class Alert:
     time_ns: int
