@@ -237,3 +237,19 @@ def test_mutated_frames_replayed_give_the_samples_and_counts_of_the_message_path
         assert repr(got) == repr([s for m in slow.parse(f) for s in ref.decode(m, 123)])
     assert direct > 1500  # the wire path did part of the work (2,290 with this seed)
     assert fast.parsed == slow.parsed and fast.rejects == slow.rejects
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.integers(0, 65535), min_size=4, max_size=4), st.integers(1, 14))
+def test_the_written_out_erpm_conversion_is_the_decoders_speed(rpm: list[int], pole_pairs: int):
+    """ESC telemetry speeds skip Decoder._speed for plausible erpm: bit for bit what _speed
+    gives (and counts) for any uint16 erpm and pole pair count."""
+    from uav_energy.mavlink.decode import NAN, UINT16_MAX, Decoder
+
+    fast, ref = Decoder(pole_pairs=pole_pairs), Decoder(pole_pairs=pole_pairs)
+    (s,) = fast._esc_group(1, 1, 0, "ESC_TELEMETRY_1_TO_4", rpm, [0] * 4, [0] * 4)
+    want = [
+        NAN if r == UINT16_MAX else ref._speed("ESC_TELEMETRY_1_TO_4", float(r), True) for r in rpm
+    ]
+    assert repr(list(s.speeds_rad_s)) == repr(want)
+    assert fast.rejects == ref.rejects

@@ -31,13 +31,15 @@ class Ema:
             return
         dt = dt or 1e-9
         decay = self._decay(dt)
+        s, s2, w, count = self._s, self._s2, self._w, self.count
         for x in xs:
             if not math.isfinite(x):
                 continue
-            self._s = self._s * decay + x * dt
-            self._s2 = self._s2 * decay + x * x * dt
-            self._w = self._w * decay + dt
-            self.count += 1
+            s = s * decay + x * dt
+            s2 = s2 * decay + x * x * dt
+            w = w * decay + dt
+            count += 1
+        self._s, self._s2, self._w, self.count = s, s2, w, count
 
     def _decay(self, dt: float) -> float:
         """exp(-dt / tau), computed once for a run of equal intervals (a sample's rotors)."""

@@ -179,7 +179,21 @@ class Decoder:
     ) -> list[Sample]:
         """ESC_TELEMETRY_x_TO_y's fields (erpm, cA, cV; UINT16_MAX unknown, and a voltage
         of 0) as a sample."""
-        speeds = tuple([NAN if r == UINT16_MAX else self._speed(kind, float(r), True) for r in rpm])
+        # _speed of each (uint16) erpm, written out for the plausible ones (4 of 4, almost
+        # always): for r > 0, r * RAD_S_PER_RPM / pole pairs is what _speed computes
+        pole_pairs, limit = self.pole_pairs, self.max_plausible_rad_s
+        speeds = tuple(
+            [
+                NAN
+                if r == UINT16_MAX
+                else (
+                    w
+                    if 0.0 < (w := r * RAD_S_PER_RPM / pole_pairs) <= limit
+                    else self._speed(kind, float(r), True)
+                )
+                for r in rpm
+            ]
+        )
         currents = tuple([NAN if c == UINT16_MAX else c / 100.0 for c in current])
         volts = tuple([NAN if v in (0, UINT16_MAX) else v / 100.0 for v in voltage])
         return [RotorSample(t, system_id, first, speeds, currents, volts, kind)]
