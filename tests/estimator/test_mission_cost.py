@@ -101,3 +101,31 @@ def test_legs_at_the_edge_of_the_floats_are_infeasible_not_a_crash(start, end, f
     # (the stage currents of a 1e200 rad/s rotor overflow in numpy before the leg is refused)
     with pytest.raises(InfeasibleError, match="leg infeasible"):
         price_route(V, C, "paper", start, np.array([end], float), [0], [0], 0, np.array(fe), v)
+
+
+def test_the_monitors_external_force_follows_the_wind_and_the_mission():
+    """external_force_n is kept between calls (the mission re-price asks once a second)
+    and made again when a wind sample or another mission arrives; it is read-only."""
+    from dataclasses import replace
+
+    from uav_energy.estimator.config import MonitorConfig
+    from uav_energy.estimator.monitor import EnergyMonitor
+    from uav_energy.missions import load_mission
+    from uav_energy.samples import WindSample
+
+    af = PHANTOM2_E300.airframe
+    mission = load_mission("survey")
+    mon = EnergyMonitor(MonitorConfig(mission=mission))
+    still = mon.external_force_n()
+    assert still is mon.external_force_n()
+    np.testing.assert_allclose(still, hover.external_force_n(af, mission.wind_force_n))
+    with pytest.raises(ValueError):
+        still[0] = 1.0
+    mon.update(WindSample(1_800_000_000 * 10**9, 1, (6.0, 0.0, 0.0)))
+    windy = mon.external_force_n()
+    want = hover.external_force_n(af, hover.wind_force_from_speed_n(af, (6.0, 0.0, 0.0)))
+    np.testing.assert_allclose(windy, want)
+    assert windy[0] > 0
+    other = replace(mission, external_force_n=(1.0, 2.0, 3.0), wind_force_n=(0.0, 0.0, 0.0))
+    mon.route.mission = other
+    np.testing.assert_allclose(mon.external_force_n(), (1.0, 2.0, 3.0))

@@ -100,6 +100,7 @@ class EnergyMonitor:
         self.empty = False
         self._has_local = False
         self._hover_cache: tuple[object, tuple[float, ...], float] | None = None
+        self._force_cache: tuple[object, tuple[float, ...], np.ndarray] | None = None
 
     @property
     def bank(self) -> PackBank:
@@ -117,16 +118,26 @@ class EnergyMonitor:
 
     # --- forces ---------------------------------------------------------------------------
     def external_force_n(self) -> np.ndarray:
+        """The external force on the vehicle (N, read-only): the configured one, else the
+        mission's, else from the wind seen (or the mission's wind force while none is).
+        Computed again only when the mission or the wind changes."""
+        mission, wind_now = self.route.mission, tuple(self.wind_velocity)
+        cached = self._force_cache
+        if cached is not None and cached[0] is mission and cached[1] == wind_now:
+            return cached[2]
         c = self.config
         if c.external_force_n is not None:
-            return np.asarray(c.external_force_n, dtype=float)
-        m = self.route.mission
-        if m is not None and m.external_force_n is not None:
-            return np.asarray(m.external_force_n, dtype=float)
-        wind = hover.wind_force_from_speed_n(self.vehicle.airframe, self.wind_velocity)
-        if m is not None and not np.any(self.wind_velocity):
-            wind = np.asarray(m.wind_force_n, dtype=float)
-        return hover.external_force_n(self.vehicle.airframe, wind)
+            force = np.array(c.external_force_n, dtype=float)
+        elif mission is not None and mission.external_force_n is not None:
+            force = np.array(mission.external_force_n, dtype=float)
+        else:
+            wind = hover.wind_force_from_speed_n(self.vehicle.airframe, self.wind_velocity)
+            if mission is not None and not np.any(self.wind_velocity):
+                wind = np.asarray(mission.wind_force_n, dtype=float)
+            force = hover.external_force_n(self.vehicle.airframe, wind)
+        force.flags.writeable = False
+        self._force_cache = (mission, wind_now, force)
+        return force
 
     def hover_speed_rad_s(self) -> float:
         """v_h under the current external force (recomputed when the wind or the mission
