@@ -176,3 +176,39 @@ def test_a_json_topic_handle_writes_like_write_json_and_only_on_its_own_log(tmp_
         assert [p["v"] for _, _, p in r.json_messages("/x")] == [1.0, 2.0]
     with pytest.raises(UavEnergyError, match="already finished"):
         a.json_topic("/y", "Y", schema)
+
+
+def test_a_dataclass_payload_is_written_as_the_object_of_its_fields(tmp_path):
+    """A record (the exporter's motors and wells) is written like the dict of its fields:
+    tuples as arrays, non-finite numbers as null, nested records as objects, also where
+    orjson declines it (an int beyond 64 bits goes through the standard encoder). A
+    dataclass itself, not an instance, is refused like any other non-object."""
+    from dataclasses import dataclass
+
+    @dataclass(frozen=True)
+    class Inner:
+        x: float
+
+    @dataclass(frozen=True)
+    class Rec:
+        n: int
+        xs: tuple[float, ...]
+        inner: Inner
+
+    schema = {"type": "object"}
+    rec = Rec(1, (1.5, float("nan"), float("inf")), Inner(2.0))
+    with LogWriter(tmp_path / "t.mcap", source="test") as w:
+        topic = w.json_topic("/rec", "Rec", schema)
+        w.write_json_to(topic, rec, T0_NS)
+        w.write_json(
+            "/rec", "Rec", schema, {"n": 1, "xs": [1.5, None, None], "inner": {"x": 2.0}}, T0_NS + 1
+        )
+        w.write_json_to(topic, Rec(2**70, (), Inner(0.5)), T0_NS + 2)
+        with pytest.raises(InputError, match="must be JSON objects"):
+            w.write_json_to(topic, Rec, T0_NS)
+        with pytest.raises(InputError, match="must be JSON objects"):
+            w.write_json("/rec", "Rec", schema, (1, 2), T0_NS)
+    with LogReader(tmp_path / "t.mcap") as r:
+        got = [p for _, _, p in r.json_messages("/rec")]
+    assert got[0] == got[1] == {"n": 1, "xs": [1.5, None, None], "inner": {"x": 2.0}}
+    assert got[2] == {"n": 2**70, "xs": [], "inner": {"x": 0.5}}

@@ -17,10 +17,6 @@ def _json_number(x: float) -> float | None:
     return x if -INF < x < INF else None
 
 
-def _json_numbers(xs: tuple[float, ...]) -> list[float | None]:
-    return [x if -INF < x < INF else None for x in xs]
-
-
 @fast_init
 @dataclass(frozen=True)
 class Band:
@@ -119,6 +115,9 @@ class Prediction:
 @fast_init
 @dataclass(frozen=True)
 class MotorState:
+    """Each motor now: the record of /energy/motors, exported by its fields (non-finite
+    numbers as null)."""
+
     time_ns: int
     speeds_rad_s: tuple[float, ...]
     accels_rad_s2: tuple[float, ...]
@@ -128,40 +127,18 @@ class MotorState:
     hover_speed_rad_s: float
     measured_currents_a: tuple[float, ...] = ()
 
-    def export_dict(self) -> dict[str, object]:
-        """The fields as JSON values (non-finite numbers as null), without a deep copy."""
-        return {
-            "time_ns": self.time_ns,
-            "speeds_rad_s": _json_numbers(self.speeds_rad_s),
-            "accels_rad_s2": _json_numbers(self.accels_rad_s2),
-            "currents_a": _json_numbers(self.currents_a),
-            "voltages_v": _json_numbers(self.voltages_v),
-            "powers_w": _json_numbers(self.powers_w),
-            "hover_speed_rad_s": _json_number(self.hover_speed_rad_s),
-            "measured_currents_a": _json_numbers(self.measured_currents_a),
-        }
-
 
 @fast_init
 @dataclass(frozen=True)
 class PackWells:
+    """The packs' wells now: the record of /energy/battery, exported by its fields."""
+
     time_ns: int
     available_charge_as: tuple[float, ...]
     bound_charge_as: tuple[float, ...]
     roles: tuple[str, ...]
     capacity_as: float
     splitting_factor: float
-
-    def export_dict(self) -> dict[str, object]:
-        """The fields as JSON values (non-finite numbers as null), without a deep copy."""
-        return {
-            "time_ns": self.time_ns,
-            "available_charge_as": _json_numbers(self.available_charge_as),
-            "bound_charge_as": _json_numbers(self.bound_charge_as),
-            "roles": list(self.roles),
-            "capacity_as": _json_number(self.capacity_as),
-            "splitting_factor": _json_number(self.splitting_factor),
-        }
 
 
 @fast_init

@@ -11,6 +11,7 @@ tick as well. The writer is not thread-safe: one writer, one thread.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -54,21 +55,35 @@ _ORJSON_OPTIONS = orjson.OPT_SERIALIZE_NUMPY
 
 
 def _json_bytes(payload: Any) -> bytes:
-    """Compact JSON (UTF-8); NaN and +-inf (not JSON) are written as null.
+    """Compact JSON (UTF-8); NaN and +-inf (not JSON) are written as null; a dataclass
+    instance as the object of its fields.
 
     orjson writes the common payloads (dicts of numbers, strings, lists, tuples, numpy
-    scalars) about 20x faster than the standard library, with NaN/inf as null already;
-    anything it declines (ints beyond 64 bits, str subclasses with surrogates...) goes
-    through the standard encoder, which raises the TypeError/ValueError callers report."""
+    scalars, dataclass instances) about 20x faster than the standard library, with NaN/inf
+    as null already; anything it declines (ints beyond 64 bits, str subclasses with
+    surrogates...) goes through the standard encoder, which raises the TypeError/ValueError
+    callers report."""
     try:
         return orjson.dumps(payload, option=_ORJSON_OPTIONS)
     except TypeError:
         pass
+    if _is_record(payload):
+        payload = dataclasses.asdict(payload)
     try:
         text = _ENCODER.encode(payload)
     except ValueError:
         text = _ENCODER.encode(_finite(payload))
     return text.encode("ascii")
+
+
+def _is_record(payload: object) -> bool:
+    """A dataclass instance (not a dataclass itself)."""
+    return dataclasses.is_dataclass(payload) and not isinstance(payload, type)
+
+
+def _is_json_object(payload: object) -> bool:
+    """What write_json takes as a message: a mapping, or a dataclass instance (its fields)."""
+    return type(payload) is dict or isinstance(payload, Mapping) or _is_record(payload)
 
 
 def _finite(value: Any) -> Any:
@@ -285,7 +300,7 @@ class LogWriter:
         topic: str,
         schema_name: str,
         schema: Mapping[str, Any],
-        payload: Mapping[str, Any],
+        payload: Mapping[str, Any] | Any,
         log_time_ns: int,
         *,
         publish_time_ns: int | None = None,
@@ -293,14 +308,19 @@ class LogWriter:
         """Log one JSON object on a project topic (predictions, truth, alerts, ...).
 
         ``schema`` is the topic's JSON Schema, stored once, on the topic's first message;
-        one topic has one schema name. NaN and +-inf in ``payload`` are written as null.
+        one topic has one schema name. ``payload`` is a mapping or a dataclass instance
+        (written as the object of its fields, tuples as arrays). NaN and +-inf in it are
+        written as null.
         """
         self._check_open()
         log_time_ns = _timestamp("log_time_ns", log_time_ns)
         publish = self._publish_time(publish_time_ns)
         _check_json_topic(topic)
-        if not isinstance(schema, Mapping) or not isinstance(payload, Mapping):
-            raise InputError(f"topic {topic!r}: schema and payload must be JSON objects (mappings)")
+        if not isinstance(schema, Mapping) or not _is_json_object(payload):
+            raise InputError(
+                f"topic {topic!r}: schema and payload must be JSON objects (mappings; "
+                "a payload may also be a dataclass instance)"
+            )
         topic_id = self.json_topic(topic, schema_name, schema)
         self.write_json_to(topic_id, payload, log_time_ns, publish_time_ns=publish)
 
@@ -319,7 +339,7 @@ class LogWriter:
     def write_json_to(
         self,
         topic: JsonTopic,
-        payload: Mapping[str, Any],
+        payload: Mapping[str, Any] | Any,
         log_time_ns: int,
         *,
         publish_time_ns: int | None = None,
@@ -331,9 +351,10 @@ class LogWriter:
         known = self._channels.get(topic.name)
         if known is None or known[0] != topic.channel_id:
             raise InputError(f"topic {topic.name!r}: not a JSON topic of this log's json_topic()")
-        if type(payload) is not dict and not isinstance(payload, Mapping):
+        if not _is_json_object(payload):
             raise InputError(
-                f"topic {topic.name!r}: schema and payload must be JSON objects (mappings)"
+                f"topic {topic.name!r}: schema and payload must be JSON objects (mappings; "
+                "a payload may also be a dataclass instance)"
             )
         try:
             data = _json_bytes(payload)

@@ -109,14 +109,15 @@ class PredictionExporter:
             )
         prediction, motors, battery = topics
         w.write_json_to(prediction, p.export_dict(), t, publish_time_ns=t)
-        w.write_json_to(motors, monitor.motor_state().export_dict(), t, publish_time_ns=t)
-        w.write_json_to(battery, monitor.pack_wells().export_dict(), t, publish_time_ns=t)
+        # the records as they are: their fields are the topics' schemas
+        w.write_json_to(motors, monitor.motor_state(), t, publish_time_ns=t)
+        w.write_json_to(battery, monitor.pack_wells(), t, publish_time_ns=t)
         for alert in monitor.alerts[self._alerts_written :]:
             w.write_json(
                 "/energy/alerts",
                 "uav_energy.Alert",
                 ALERT_SCHEMA,
-                dataclasses.asdict(alert),
+                alert,
                 max(alert.time_ns, 0),
                 publish_time_ns=max(alert.time_ns, 0),
             )
