@@ -120,10 +120,11 @@ def replay_log(
     batches = iter(read_ahead)
     try:
         with fewer_collections():
+            copy = exporter.write_input if exporter is not None and exporter.copy_input else None
             for item in itertools.chain.from_iterable(batches):
                 summary.frames += 1
-                if exporter is not None:
-                    exporter.write_input(item)
+                if copy is not None:
+                    copy(item)
                 for s in item.samples:
                     summary.samples += 1
                     p = mon.update(s)
@@ -135,8 +136,7 @@ def replay_log(
                         exporter.write(mon, p)
                     if on_prediction is not None:
                         on_prediction(mon, p)
-                frac = (item.time_ns - t0) / span
-                if progress is not None and frac >= next_progress:
+                if progress is not None and (frac := (item.time_ns - t0) / span) >= next_progress:
                     progress(frac)
                     next_progress = frac + 0.01
         if read_ahead.interrupted:
