@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import resource
+import statistics
 import subprocess
 import sys
 import time
@@ -243,7 +244,7 @@ def main() -> int:
         f"ratio pipeline / bare throughput: {t_bare / t_pipe:.2f}  (goal >= 0.8; best of "
         f"{args.repeats} each; the rounds' own ratios: "
         + ", ".join(f"{r:.2f}" for r in pairs)
-        + ")"
+        + f"; their median {statistics.median(pairs):.2f})"
     )
     print(
         f"the same in CPU time (what the process itself used): "
