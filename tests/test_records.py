@@ -66,6 +66,19 @@ def test_default_factories_give_a_new_value_each_time():
     assert R(3, [4]).xs == [4]
 
 
+def test_field_names_like_the_generated_codes_helpers_are_plain_fields():
+    @fast_init
+    @dataclass(frozen=True)
+    class R:
+        _set: int
+        _FACTORY: list[int] = field(default_factory=list)
+        _default_x: int = 3
+
+    r = R(1)
+    assert (r._set, r._FACTORY, r._default_x) == (1, [], 3)
+    assert R(1, [2], 4) == R(_set=1, _FACTORY=[2], _default_x=4)
+
+
 def test_what_it_does_not_take_is_refused_at_the_class():
     @dataclass
     class Mutable:
@@ -95,6 +108,22 @@ def test_what_it_does_not_take_is_refused_at_the_class():
         a: int
         b: InitVar[int]
 
-    for cls in (Mutable, Slotted, Post, KwOnly, NoInit, WithInitVar, int):
+    @dataclass(frozen=True)
+    class NamedSelf:
+        self: int
+
+    named_like_its_code = dataclasses.make_dataclass("C", [("__fi_set", int)], frozen=True)
+
+    for cls in (
+        Mutable,
+        Slotted,
+        Post,
+        KwOnly,
+        NoInit,
+        WithInitVar,
+        NamedSelf,
+        named_like_its_code,
+        int,
+    ):
         with pytest.raises(TypeError):
             fast_init(cls)

@@ -7,7 +7,8 @@ seven fields ~0.9 us here against ~0.45 us for one that fills its instance dict 
 defaults and resulting instance (fields, equality, hash, repr, pickling,
 ``dataclasses.replace``), and the instance stays frozen (assigning a field raises
 FrozenInstanceError as before). Only plain dataclasses are taken: frozen, not slotted, no
-``__post_init__``, no init=False or keyword-only fields, no ``InitVar``.
+``__post_init__``, no init=False or keyword-only fields, no ``InitVar``, and no field named
+``self`` or starting with ``__fi_`` (the generated code's own names).
 """
 
 from __future__ import annotations
@@ -32,17 +33,20 @@ def fast_init(cls: type[T]) -> type[T]:
     every = cls.__dataclass_fields__  # type: ignore[attr-defined]
     if len(every) != len(fields) or any(not f.init or f.kw_only for f in fields):
         raise TypeError(f"fast_init: {cls.__name__} has InitVar, init=False or kw_only fields")
-    namespace: dict[str, Any] = {"_set": object.__setattr__, "_FACTORY": _FACTORY}
+    clash = [f.name for f in fields if f.name == "self" or f.name.startswith("__fi_")]
+    if clash:
+        raise TypeError(f"fast_init: {cls.__name__}: field names {clash} clash with its code")
+    namespace: dict[str, Any] = {"__fi_set": object.__setattr__, "__fi_factory": _FACTORY}
     args, factories = [], []
     for f in fields:
         if f.default is not dataclasses.MISSING:
-            namespace[f"_default_{f.name}"] = f.default
-            args.append(f"{f.name}=_default_{f.name}")
+            namespace[f"__fi_default_{f.name}"] = f.default
+            args.append(f"{f.name}=__fi_default_{f.name}")
         elif f.default_factory is not dataclasses.MISSING:
-            namespace[f"_factory_{f.name}"] = f.default_factory
-            args.append(f"{f.name}=_FACTORY")
+            namespace[f"__fi_factory_{f.name}"] = f.default_factory
+            args.append(f"{f.name}=__fi_factory")
             factories.append(
-                f"    if {f.name} is _FACTORY:\n        {f.name} = _factory_{f.name}()\n"
+                f"    if {f.name} is __fi_factory:\n        {f.name} = __fi_factory_{f.name}()\n"
             )
         else:
             args.append(f.name)
@@ -50,7 +54,7 @@ def fast_init(cls: type[T]) -> type[T]:
     source = (
         f"def __init__(self, {', '.join(args)}):\n"
         + "".join(factories)
-        + f"    _set(self, '__dict__', {{{values}}})\n"
+        + f"    __fi_set(self, '__dict__', {{{values}}})\n"
     )
     exec(source, namespace)  # the same technique dataclasses itself uses
     init = namespace["__init__"]

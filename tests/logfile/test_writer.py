@@ -180,9 +180,10 @@ def test_a_json_topic_handle_writes_like_write_json_and_only_on_its_own_log(tmp_
 
 def test_a_dataclass_payload_is_written_as_the_object_of_its_fields(tmp_path):
     """A record (the exporter's motors and wells) is written like the dict of its fields:
-    tuples as arrays, non-finite numbers as null, nested records as objects, also where
-    orjson declines it (an int beyond 64 bits goes through the standard encoder). A
-    dataclass itself, not an instance, is refused like any other non-object."""
+    tuples as arrays, non-finite numbers as null, nested records as objects, fields named
+    "_..." left out, also where orjson declines it (an int beyond 64 bits goes through the
+    standard encoder). A dataclass itself, not an instance, is refused like any other
+    non-object."""
     from dataclasses import dataclass
 
     @dataclass(frozen=True)
@@ -194,6 +195,7 @@ def test_a_dataclass_payload_is_written_as_the_object_of_its_fields(tmp_path):
         n: int
         xs: tuple[float, ...]
         inner: Inner
+        _private: float = 1.0  # left out, by orjson and by the standard encoder alike
 
     schema = {"type": "object"}
     rec = Rec(1, (1.5, float("nan"), float("inf")), Inner(2.0))

@@ -8,6 +8,7 @@ from __future__ import annotations
 import random
 import struct
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pymavlink.generator.mavcrc import x25crc
@@ -198,6 +199,51 @@ def test_any_fast_type_straight_from_the_wire_gives_the_samples_and_counts_of_it
     assert fast.parsed == slow.parsed and fast.rejects == slow.rejects
 
 
+WIRE_TYPES = [
+    "ESC_TELEMETRY_1_TO_4",
+    "ESC_TELEMETRY_5_TO_8",
+    "GLOBAL_POSITION_INT",
+    "LOCAL_POSITION_NED",
+    "BATTERY_STATUS",
+    "SYS_STATUS",
+]
+
+
+def _compare_paths(msg_id: int, payload: bytes, sysid: int = 1) -> list[object]:
+    from uav_energy.mavlink.decode import Decoder
+
+    frame = frame_of(msg_id, payload, sysid=sysid)
+    wire, ref = Decoder(), Decoder()
+    fast, slow = FrameParser(), FrameParser(fast=False)
+    got, took = _samples_of(wire, fast, frame)
+    want = [s for m in slow.parse(frame) for s in ref.decode(m, 123)]
+    assert took
+    assert repr(got) == repr(want)  # repr: NaN equals NaN
+    assert wire.decoded == ref.decoded and wire.rejects == ref.rejects
+    return got
+
+
+@pytest.mark.parametrize("name", WIRE_TYPES)
+def test_each_wire_type_reads_every_field_from_its_own_place(name: str) -> None:
+    """A payload whose every byte differs (so every field has its own value): a wire
+    getter that reads one field for another (vx for vy, current for remaining) fails."""
+    msg_id = getattr(mavlink, f"MAVLINK_MSG_ID_{name}")
+    size = mavlink.mavlink_map[msg_id].unpacker.size
+    (sample,) = _compare_paths(msg_id, bytes(range(1, size + 1)))
+    values = [v for v in vars(sample).values() if isinstance(v, float) and v == v]
+    assert len(values) == len(set(values))  # the fields read are all different
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(WIRE_TYPES), st.randoms(use_true_random=False), st.integers(1, 254))
+def test_each_wire_type_on_random_payloads_gives_the_message_paths_samples(
+    name: str, rnd: random.Random, sysid: int
+) -> None:
+    msg_id = getattr(mavlink, f"MAVLINK_MSG_ID_{name}")
+    size = mavlink.mavlink_map[msg_id].unpacker.size
+    _compare_paths(msg_id, bytes(rnd.randrange(256) for _ in range(size)), sysid)
+
+
 def test_the_frequent_types_skip_the_message_object_and_the_rest_do_not() -> None:
     from uav_energy.mavlink.decode import Decoder
 
@@ -225,8 +271,13 @@ def test_mutated_frames_replayed_give_the_samples_and_counts_of_the_message_path
 
     rng = random.Random(20261213)
     mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
-    attitude = mavlink.MAVLink_attitude_message(1000, 0.1, -0.2, 3.0, 0.01, 0.02, 0.03)
-    frames = [*base_frames(), attitude.pack(mav)]
+    distinct = [
+        mavlink.MAVLink_attitude_message(1000, 0.1, -0.2, 3.0, 0.01, 0.02, 0.03),
+        mavlink.MAVLink_sys_status_message(1, 2, 3, 4, 11800, 2345, 67, 5, 6, 7, 8, 9, 10),
+        mavlink.MAVLink_global_position_int_message(1, 453876000, -756960000, 2, 3, 4, 5, 6, 7),
+        mavlink.MAVLink_local_position_ned_message(1, 1.0, 2.0, -3.0, 4.0, 5.0, 6.0),
+    ]  # every velocity and battery field different
+    frames = [*base_frames(), *(m.pack(mav) for m in distinct)]
     wire, ref = Decoder(), Decoder()
     fast, slow = FrameParser(), FrameParser(fast=False)
     direct = 0

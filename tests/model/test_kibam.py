@@ -231,7 +231,9 @@ def test_time_to_empty_is_the_closed_forms_root_to_a_nanosecond(
     data, battery, current, reserve_fraction
 ):
     """The discharge root (Newton, which stops once its own error estimate is within the
-    tolerance) against brentq on the closed form at 1e-13 s: within 2e-9 s + 1e-15 t."""
+    tolerance) against brentq on the closed form at 1e-13 s: within the stated tolerance,
+    1e-9 s + 4e-16 t (plus brentq's own 1e-13 s + 8.9e-16 t). (A near-tangential root, where
+    |y1'|/|y1''| < 1e-8 s, is beyond this: float noise there exceeds 1e-9 s anyway.)"""
     from scipy.optimize import brentq
 
     from uav_energy.model.kibam import _wells_scalar, flow_rate_per_s
@@ -247,4 +249,4 @@ def test_time_to_empty_is_the_closed_forms_root_to_a_nanosecond(
 
     hi = (y1 + y2 - reserve) / current
     want = brentq(excess, 0.0, hi, xtol=1e-13, rtol=4 * np.finfo(float).eps, maxiter=500)
-    assert abs(t - want) <= 2e-9 + 1e-15 * want
+    assert abs(t - want) <= 1e-9 + 1e-13 + (4e-16 + 8.9e-16) * want

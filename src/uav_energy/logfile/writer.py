@@ -56,7 +56,8 @@ _ORJSON_OPTIONS = orjson.OPT_SERIALIZE_NUMPY
 
 def _json_bytes(payload: Any) -> bytes:
     """Compact JSON (UTF-8); NaN and +-inf (not JSON) are written as null; a dataclass
-    instance as the object of its fields.
+    instance as the object of its fields, those whose names start with "_" left out
+    (orjson's rule, kept on both paths).
 
     orjson writes the common payloads (dicts of numbers, strings, lists, tuples, numpy
     scalars, dataclass instances) about 20x faster than the standard library, with NaN/inf
@@ -67,8 +68,7 @@ def _json_bytes(payload: Any) -> bytes:
         return orjson.dumps(payload, option=_ORJSON_OPTIONS)
     except TypeError:
         pass
-    if _is_record(payload):
-        payload = dataclasses.asdict(payload)
+    payload = _records_as_dicts(payload)
     try:
         text = _ENCODER.encode(payload)
     except ValueError:
@@ -79,6 +79,22 @@ def _json_bytes(payload: Any) -> bytes:
 def _is_record(payload: object) -> bool:
     """A dataclass instance (not a dataclass itself)."""
     return dataclasses.is_dataclass(payload) and not isinstance(payload, type)
+
+
+def _records_as_dicts(value: Any) -> Any:
+    """``value`` with each dataclass instance in it as the dict orjson writes for it (its
+    fields in order, none whose name starts with "_"), for the standard encoder."""
+    if _is_record(value):
+        return {
+            f.name: _records_as_dicts(getattr(value, f.name))
+            for f in dataclasses.fields(value)
+            if not f.name.startswith("_")
+        }
+    if isinstance(value, Mapping):
+        return {k: _records_as_dicts(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_records_as_dicts(v) for v in value]
+    return value
 
 
 def _is_json_object(payload: object) -> bool:
