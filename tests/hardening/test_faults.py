@@ -5,7 +5,10 @@ within 2% of a loss-free run of the same flight at every instant."""
 from __future__ import annotations
 
 import bisect
+import json
 import socket
+import subprocess
+import sys
 import threading
 
 import pytest
@@ -13,11 +16,7 @@ import pytest
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.monitor import EnergyMonitor
 from uav_energy.missions import load_mission
-from uav_energy.model.params import PHANTOM2_E300
 from uav_energy.pipeline import run_live
-from uav_energy.sim.faults import FaultConfig
-from uav_energy.sim.flight import SimOptions
-from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
 from uav_energy.sources.live import LiveSource
 
 SPEED = 20.0
@@ -30,32 +29,59 @@ def _port() -> int:
         return int(s.getsockname()[1])
 
 
-def fly(faults: FaultConfig):
+def fly(*faults: str) -> tuple[list, dict]:
+    """The survey flown by the simulator in a process of its own (a vehicle is another
+    machine: in this process, at 20x, its thread and the monitor's took turns with the
+    interpreter, and the bursts that made moved the predictions by up to 2.2% in full-suite
+    runs), monitored live here. ``faults``: the sim's fault options. Returns the
+    predictions and the sim's summary."""
     port = _port()
     source = LiveSource(f"udpin:127.0.0.1:{port}", request_mission=False)
     monitor = EnergyMonitor(MonitorConfig(mission=load_mission("survey")))
-    sim = SyntheticVehicle(
-        PHANTOM2_E300,
-        load_mission("survey"),
-        SimOptions(),
-        VehicleConfig(
-            connect=f"udpout:127.0.0.1:{port}", speed=SPEED, duration_s=FLIGHT_S, faults=faults
-        ),
+    vehicle = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "uav_energy",
+            "sim",
+            "--connect",
+            f"udpout:127.0.0.1:{port}",
+            "--mission",
+            "survey",
+            "--speed",
+            str(SPEED),
+            "--duration",
+            str(FLIGHT_S),
+            "--seed",
+            "3",
+            "--quiet",
+            "--json",
+            *faults,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
     )
     preds = []
     done = threading.Event()
+    out: dict[str, str] = {}
 
-    def vehicle() -> None:
-        sim.run()
-        done.set()
+    def wait() -> None:
+        try:
+            out["stdout"], out["stderr"] = vehicle.communicate(timeout=FLIGHT_S / SPEED + 60)
+        finally:
+            done.set()
 
-    t = threading.Thread(target=vehicle, daemon=True)
-    t.start()
-    run_live(source, monitor, stop=done, on_prediction=lambda m, p: preds.append(p))
-    t.join(10)
-    source.close()
-    sim.link.close()
-    return preds, sim
+    waiter = threading.Thread(target=wait, daemon=True)
+    waiter.start()
+    try:
+        run_live(source, monitor, stop=done, on_prediction=lambda m, p: preds.append(p))
+    finally:
+        waiter.join(FLIGHT_S / SPEED + 70)
+        vehicle.kill()
+        source.close()
+    assert vehicle.returncode == 0, out.get("stderr")
+    return preds, json.loads(out["stdout"])
 
 
 def at(preds, elapsed):
@@ -64,18 +90,17 @@ def at(preds, elapsed):
 
 @pytest.fixture(scope="module")
 def runs():
-    clean, _ = fly(FaultConfig())
-    lossy, sim = fly(
-        FaultConfig(
-            loss=0.2, duplicate=0.05, reorder=0.05, dropout_start_s=60.0, dropout_s=10.0, seed=3
-        )
-    )
-    return clean, lossy, sim
+    clean, _ = fly()
+    lossy, summary = fly(
+        "--loss", "0.2", "--duplicate", "0.05", "--reorder", "0.05",
+        "--dropout", "10", "--dropout-at", "60",
+    )  # fmt: skip
+    return clean, lossy, summary
 
 
 def test_the_dropout_is_marked_stale_and_the_monitor_recovers(runs):
-    _, lossy, sim = runs
-    assert sim.faults.stats.dropped > 0 and sim.faults.stats.dropout_dropped > 0
+    _, lossy, summary = runs
+    assert summary["faults"]["dropped"] > 0 and summary["faults"]["dropout_dropped"] > 0
     during = [p for p in lossy if 62.0 <= p.elapsed_s <= 69.0]
     assert during and all("rotors" in p.stale for p in during)
     after = [p for p in lossy if 75.0 <= p.elapsed_s <= FLIGHT_S - 10.0]  # before the stream ends
@@ -86,9 +111,11 @@ def test_the_dropout_is_marked_stale_and_the_monitor_recovers(runs):
 
 
 def test_predictions_after_recovery_stay_within_2pct_of_a_loss_free_run(runs):
-    # Every prediction from 10 s after the dropout to 15 s before the stream ends. Measured at
-    # 20x over seeds 3, 4 and 5, sampled every 5 s: at most 0.98%, 1.19% and 0.70% (two loss-free runs differ
-    # by up to 0.74% from the live timing at 20x alone).
+    # Every prediction from 10 s after the dropout to 15 s before the stream ends. With the
+    # vehicle in this process: at most 0.98%, 1.19% and 0.70% over seeds 3-5 (two loss-free
+    # runs differ by up to 0.74% from the live timing at 20x alone), and 2.24% and 2.17% in
+    # two full-suite runs, at the window's first instants. With the vehicle in a process of
+    # its own (seed 3, three runs alone): 0.98%, 0.98%, 0.88%.
     clean, lossy, _ = runs
     times = [p.elapsed_s for p in clean]
     worst, compared, where = 0.0, 0, ""
