@@ -115,7 +115,7 @@ def test_predictions_after_recovery_stay_within_2pct_of_a_loss_free_run(runs):
     # vehicle in this process: at most 0.98%, 1.19% and 0.70% over seeds 3-5 (two loss-free
     # runs differ by up to 0.74% from the live timing at 20x alone), and 2.24% and 2.17% in
     # two full-suite runs, at the window's first instants. With the vehicle in a process of
-    # its own (seed 3, three runs alone): 0.98%, 0.98%, 0.88%.
+    # its own (seed 3, seven runs alone): 0.53-1.06%.
     clean, lossy, _ = runs
     times = [p.elapsed_s for p in clean]
     worst, compared, where = 0.0, 0, ""
