@@ -68,12 +68,7 @@ def _json_bytes(payload: Any) -> bytes:
         return orjson.dumps(payload, option=_ORJSON_OPTIONS)
     except TypeError:
         pass
-    payload = _records_as_dicts(payload)
-    try:
-        text = _ENCODER.encode(payload)
-    except ValueError:
-        text = _ENCODER.encode(_finite(payload))
-    return text.encode("ascii")
+    return _ENCODER.encode(_plain(payload)).encode("ascii")
 
 
 def _is_record(payload: object) -> bool:
@@ -81,35 +76,28 @@ def _is_record(payload: object) -> bool:
     return dataclasses.is_dataclass(payload) and not isinstance(payload, type)
 
 
-def _records_as_dicts(value: Any) -> Any:
-    """``value`` with each dataclass instance in it as the dict orjson writes for it (its
-    fields in order, none whose name starts with "_"), for the standard encoder."""
+def _plain(value: Any) -> Any:
+    """``value`` as the standard encoder can write it the way orjson does: non-finite
+    floats as None, mappings as dicts, lists and tuples as lists, a dataclass instance as
+    the dict of its fields in order (none whose name starts with "_")."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
     if _is_record(value):
         return {
-            f.name: _records_as_dicts(getattr(value, f.name))
+            f.name: _plain(getattr(value, f.name))
             for f in dataclasses.fields(value)
             if not f.name.startswith("_")
         }
     if isinstance(value, Mapping):
-        return {k: _records_as_dicts(v) for k, v in value.items()}
+        return {k: _plain(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [_records_as_dicts(v) for v in value]
+        return [_plain(v) for v in value]
     return value
 
 
 def _is_json_object(payload: object) -> bool:
     """What write_json takes as a message: a mapping, or a dataclass instance (its fields)."""
     return type(payload) is dict or isinstance(payload, Mapping) or _is_record(payload)
-
-
-def _finite(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, Mapping):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_finite(v) for v in value]
-    return value
 
 
 def _close_chunk(writer: McapWriter) -> None:

@@ -39,48 +39,44 @@ RAD_S_PER_RPM = 2.0 * math.pi / 60.0
 MAV_TYPE_GCS = 6
 
 
-def _esc_wire() -> dict[int, tuple[str, int, slice, slice, slice]]:
-    """Message id -> (type, first rotor index, where rpm, current and voltage lie)."""
-    out = {}
+def _wire_fields(cls: Any, *names: str) -> Callable[[tuple[Any, ...]], tuple[Any, ...]]:
+    """The fields ``names`` of message ``cls`` from unpack_frame's values, in that order:
+    a scalar as its value, an array as the tuple of its values."""
+    where = wire_slices(cls.id)
+    arrays = dict(zip(cls.ordered_fieldnames, cls.array_lengths, strict=True))  # wire order
+    return itemgetter(*(where[n] if arrays[n] else where[n].start for n in names))
+
+
+_ESC_WIRE = {
+    cls.id: (cls.msgname, first, *(wire_slices(cls.id)[n] for n in ("rpm", "current", "voltage")))
     for cls, first in (
         (mavlink.MAVLink_esc_telemetry_1_to_4_message, 0),
         (mavlink.MAVLink_esc_telemetry_5_to_8_message, 4),
-    ):
-        where = wire_slices(cls.id)
-        out[cls.id] = (cls.msgname, first, where["rpm"], where["current"], where["voltage"])
-    return out
-
-
-_ESC_WIRE = _esc_wire()
-
-
-def _wire_starts(cls: Any, names: Sequence[str]) -> tuple[int, ...]:
-    """Where the scalar fields ``names`` of message ``cls`` lie in unpack_frame's values."""
-    where = wire_slices(cls.id)
-    return tuple(where[n].start for n in names)
-
-
-_GLOBAL_POSITION = mavlink.MAVLink_global_position_int_message
-_GLOBAL_POSITION_FIELDS = ("lat", "lon", "relative_alt", "vx", "vy", "vz")
-_GLOBAL_POSITION_AT = _wire_starts(_GLOBAL_POSITION, _GLOBAL_POSITION_FIELDS)
-_LOCAL_POSITION = mavlink.MAVLink_local_position_ned_message
-_LOCAL_POSITION_FIELDS = ("x", "y", "z", "vx", "vy", "vz")
-_LOCAL_POSITION_AT = _wire_starts(_LOCAL_POSITION, _LOCAL_POSITION_FIELDS)
-_BATTERY = mavlink.MAVLink_battery_status_message
-_battery_where = wire_slices(_BATTERY.id)
-_BATTERY_ID = _battery_where["id"].start
-_BATTERY_CELLS, _BATTERY_CELLS_EXT = _battery_where["voltages"], _battery_where["voltages_ext"]
-_battery_values = itemgetter(
-    *_wire_starts(
-        _BATTERY, ("current_battery", "current_consumed", "energy_consumed", "battery_remaining")
     )
+}
+"""ESC telemetry, the bulk of a log: message id -> (type, first rotor index, where its rpm,
+current and voltage lie), read by slicing (a little cheaper than :func:`_wire_fields`)."""
+_GLOBAL_POSITION = mavlink.MAVLink_global_position_int_message
+_global_position_values = _wire_fields(
+    _GLOBAL_POSITION, "lat", "lon", "relative_alt", "vx", "vy", "vz"
+)
+_LOCAL_POSITION = mavlink.MAVLink_local_position_ned_message
+_local_position_values = _wire_fields(_LOCAL_POSITION, "x", "y", "z", "vx", "vy", "vz")
+_BATTERY = mavlink.MAVLink_battery_status_message
+_battery_values = _wire_fields(
+    _BATTERY,
+    "id",
+    "voltages",
+    "voltages_ext",
+    "current_battery",
+    "current_consumed",
+    "energy_consumed",
+    "battery_remaining",
 )
 _SYS_STATUS = mavlink.MAVLink_sys_status_message
-_sys_status_values = itemgetter(
-    *_wire_starts(_SYS_STATUS, ("voltage_battery", "current_battery", "battery_remaining"))
+_sys_status_values = _wire_fields(
+    _SYS_STATUS, "voltage_battery", "current_battery", "battery_remaining"
 )
-_global_position_values = itemgetter(*_GLOBAL_POSITION_AT)
-_local_position_values = itemgetter(*_LOCAL_POSITION_AT)
 _NOT_ON_THE_WIRE: Any = object()
 
 
@@ -265,14 +261,7 @@ class Decoder:
 
     def _battery_status_wire(self, values: tuple[Any, ...], system_id: int, t: int) -> list[Sample]:
         self.decoded["BATTERY_STATUS"] += 1
-        return self._battery_status_of(
-            t,
-            system_id,
-            values[_BATTERY_ID],
-            values[_BATTERY_CELLS],
-            values[_BATTERY_CELLS_EXT],
-            *_battery_values(values),
-        )
+        return self._battery_status_of(t, system_id, *_battery_values(values))
 
     def _battery_status_of(
         self,
