@@ -7,6 +7,7 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from uav_energy.errors import UavEnergyError
 
@@ -21,6 +22,16 @@ def cmd_paper(args: argparse.Namespace) -> int:
     from uav_energy.model.motor import check_variant
     from uav_energy.paper_report import paper_json, paper_text
 
+    if args.figures:
+        from uav_energy.figures import FIGURE_NAMES
+        from uav_energy.outputs import check_outputs
+
+        folder = Path(args.figures)
+        check_outputs(
+            {f"--figures {folder}:": folder / name for name in FIGURE_NAMES},
+            [args.profile],
+            folders={"--figures": folder},
+        )
     vehicle = _vehicle(args)
     variant = check_variant(args.variant)
     if args.json:
@@ -36,7 +47,9 @@ def cmd_paper(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    from uav_energy.commands.arguments import OneLineParser
+
+    parser = OneLineParser(
         prog="uav-energy",
         description="Energy monitor and co-simulator for quadrotor UAVs "
         "(Jaafar & Yanikomeroglu energy model + KiBaM).",

@@ -8,6 +8,7 @@ from uav_energy.model import sweeps
 from uav_energy.model.motor import Variant
 from uav_energy.model.paper import PAPER_EXPERIMENT, Experiment
 from uav_energy.model.params import PHANTOM2_E300, VehicleParams
+from uav_energy.outputs import save_figure
 
 
 def _pyplot():
@@ -37,6 +38,16 @@ def _twin(plt, x, left, right, xlabel, left_label, right_label, title):
     return fig
 
 
+FIGURE_NAMES = (
+    "fig1_rotor_speed.png",
+    "fig2_distance.png",
+    "fig3_wind.png",
+    "fig4_dlc.png",
+    "fig5_gamma.png",
+)
+"""The files :func:`write_figures` writes, in its folder."""
+
+
 def write_figures(
     out_dir: str | Path,
     vehicle: VehicleParams = PHANTOM2_E300,
@@ -51,7 +62,7 @@ def write_figures(
 
     def save(fig, name: str) -> None:
         p = out / name
-        fig.savefig(p, dpi=110)
+        save_figure(fig, p, dpi=110)  # written beside, renamed into place when complete
         plt.close(fig)
         paths.append(p)
 

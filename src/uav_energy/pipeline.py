@@ -18,6 +18,7 @@ from typing import Any
 
 from uav_energy.errors import InputError, LogFormatError
 from uav_energy.estimator.config import MonitorConfig
+from uav_energy.estimator.forecast import NO_MODEL_CURRENT
 from uav_energy.estimator.monitor import EnergyMonitor
 from uav_energy.estimator.prediction import Prediction
 from uav_energy.gc_policy import fewer_collections
@@ -52,6 +53,13 @@ class RunSummary:
     rejects: dict[str, int] = field(default_factory=dict)
     problem: str | None = None
     imported_from: str | None = None
+    warm_up_s: float = 0.0
+    """With a start into the log: the seconds before it that were run through the monitor
+    (no predictions kept or exported), so the window starts from the vehicle's state there."""
+    verdict_note: str | None = None
+    """Why there is no mission verdict (feasible / margin), when there is none."""
+    nothing_done: str | None = None
+    """Why the run produced no prediction at all (the command then exits non-zero)."""
 
 
 def is_mcap(path: Path) -> bool:
@@ -110,8 +118,12 @@ def replay_log(
         if summary.truth_empty_time_s is not None
         else summary.log_duration_s
     )
-    tracker = _CheckpointTracker(horizon, summary.truth_empty_time_s)
+    tracker = _CheckpointTracker(horizon, summary.truth_empty_time_s, start_s or 0.0)
     next_progress = 0.0
+    if start_s:
+        # the window starts mid-flight: bring the monitor to the vehicle's state there
+        warm_up(mcap_path, decoder, mon, start_s, progress)
+        summary.warm_up_s = start_s
     # as fast as possible, frames are read and decoded a batch at a time, then estimated
     # (keeping each stage's code and data in the CPU caches makes the replay ~15% faster);
     # a paced replay hands on every frame as it is due. ``stop`` is looked at between
@@ -146,10 +158,59 @@ def replay_log(
     finally:
         batches.close()
         src.close()
-    if progress is not None:
-        progress(1.0)
+    if progress is not None and summary.problem is None:
+        progress(1.0)  # a replay that stopped early leaves its bar where it stopped
     _finish_summary(summary, mon, tracker, decoder, src)
+    summary.nothing_done = _nothing_done(summary, mon, start_s, end_s)
     return summary
+
+
+def warm_up(
+    mcap_path: str | Path,
+    decoder: Decoder,
+    mon: EnergyMonitor,
+    start_s: float,
+    progress: Callable[[float], None] | None = None,
+) -> None:
+    """Run the log's first ``start_s`` through the monitor as fast as possible, so a
+    window that starts mid-flight starts from the vehicle's state there (the packs
+    drained, the mission flown so far); its predictions are dropped (the window's sinks
+    see none of them). ``progress`` gets the fraction of the whole log."""
+    warm = ReplaySource(mcap_path, decoder=decoder, end_s=start_s, speed=0.0)
+    t0 = warm.summary.start_log_time_ns or 0
+    span = max(int(warm.duration_s * 1e9), 1)
+    next_progress = 0.0
+    try:
+        for item in warm:
+            for s in item.samples:
+                mon.update(s)
+            if progress is not None and (frac := (item.time_ns - t0) / span) >= next_progress:
+                progress(frac)
+                next_progress = frac + 0.01
+    finally:
+        warm.close()
+
+
+def _nothing_done(
+    summary: RunSummary, mon: EnergyMonitor, start_s: float | None, end_s: float | None
+) -> str | None:
+    """Why a replay gave no prediction (None when it gave some)."""
+    if summary.predictions:
+        return None
+    if summary.problem is not None:
+        return None  # the problem says it
+    if not summary.frames:
+        a = start_s or 0.0
+        b = summary.log_duration_s if end_s is None else min(end_s, summary.log_duration_s)
+        return f"the log has no messages between {a:g} s and {b:.1f} s"
+    others = mon.counters.other_systems
+    if not mon.counters.samples and others:
+        which = ", ".join(str(k) for k in sorted(others))
+        return f"no messages from system {mon.system_id}; the log has systems {which}"
+    return (
+        f"{summary.frames} messages, but none the monitor uses (rotor speeds, battery, "
+        "position, mission, heartbeat): no prediction was made"
+    )
 
 
 READ_BATCH = 64
@@ -189,10 +250,15 @@ class _ReadAhead:
 class _CheckpointTracker:
     """Predicted-vs-actual figures kept online (constant memory, whatever the log length)."""
 
-    def __init__(self, horizon_s: float, truth_s: float | None) -> None:
+    def __init__(
+        self, horizon_s: float, truth_s: float | None, window_start_s: float = 0.0
+    ) -> None:
         self.truth = truth_s
         self.at = {f"{int(f * 100)}%": f * horizon_s for f in CHECKPOINTS}
-        self.values: dict[str, float | None] = {}
+        # a checkpoint before the replayed window has no prediction of its own
+        self.values: dict[str, float | None] = {
+            k: None for k, at in self.at.items() if at < window_start_s
+        }
         self.max_err_pct: float | None = None
 
     def add(self, t_s: float, end_s: float | None) -> None:
@@ -213,6 +279,12 @@ def _finish_summary(
     src: ReplaySource,
 ) -> None:
     summary.consumed_model_as = mon.consumed_model_as
+    if "rotors" not in mon.last_seen_ns:
+        summary.verdict_note = NO_MODEL_CURRENT
+    elif mon.route.mission is None:
+        summary.verdict_note = (
+            mon.route.note or "no mission (give --mission, or a log that holds its mission)"
+        )
     last = mon.latest
     if last is not None:
         summary.consumed_measured_as = last.consumed_measured_as
@@ -270,8 +342,12 @@ def run_live(
     on_prediction: Callable[[EnergyMonitor, Prediction], None] | None = None,
     idle_sleep_s: float = 0.005,
     idle_predictions: bool = True,
+    on_wait: Callable[[float], None] | None = None,
 ) -> LiveSummary:
     """Drive a :class:`LiveSource` until ``duration_s`` (wall) or ``stop`` is set.
+
+    ``on_wait(seconds)`` is called on every idle turn until a vehicle's heartbeat arrives
+    (the wall seconds waited so far), so a caller can say that nothing has come yet.
 
     With ``idle_predictions``, a silent link still gets predictions on the vehicle clock
     (so staleness shows); those are not in the stream, so a replay cannot repeat them."""
@@ -307,6 +383,8 @@ def run_live(
                         summary.stale_predictions += 1
                         _emit(summary, monitor, p, exporter, publisher, on_prediction)
             if not items:
+                if on_wait is not None and not source.stats.vehicle_heartbeats:
+                    on_wait(time.monotonic() - wall0)
                 time.sleep(idle_sleep_s)
     summary.wall_time_s = time.monotonic() - wall0
     summary.mission_downloaded = bool(source.stats.mission_downloads)

@@ -111,7 +111,7 @@ def test_a_stream_that_stops_is_marked_stale_and_then_recovers():
     good = round(HOVER * RPM_PER_RAD_S)
     feed(mon, dec, [esc([good] * 4)] * 30)
     p = mon.tick(T0 + 30 * 100_000_000 + 3 * 10**9)
-    assert p is not None and "rotors" in p.stale and p.status.startswith("stale")
+    assert p is not None and "rotors" in p.stale and p.data_status.startswith("stale")
     preds = feed(mon, dec, [esc([good] * 4)] * 5, start_ns=T0 + 34 * 10**9)
     assert preds[-1].stale == () or "rotors" not in preds[-1].stale
 

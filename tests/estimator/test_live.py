@@ -67,7 +67,7 @@ def test_live_monitor_downloads_the_mission_and_predicts_on_vehicle_time(tmp_pat
     summary, preds, _, _, sim = _fly(_port(), 10.0, 3.0, tmp_path)
     assert summary.mission_downloaded and summary.frames > 500
     last = preds[-1]
-    assert last.status == "ok"
+    assert last.data_status == "ok"
     # ~30 s of flight seen in 3 s of wall time: the monitor runs on the vehicle's clock
     assert 20.0 < last.elapsed_s < 40.0
     truth = sim.engine.sample()

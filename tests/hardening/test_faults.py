@@ -132,7 +132,7 @@ def test_predictions_after_recovery_stay_within_2pct_of_a_loss_free_run(runs):
             worst = diff
             where = (
                 f"at {b.elapsed_s:.1f} s: {b.predicted_flight_end_s:.1f} s lossy against "
-                f"{a.predicted_flight_end_s:.1f} s loss-free (statuses {b.status!r}, {a.status!r})"
+                f"{a.predicted_flight_end_s:.1f} s loss-free (statuses {b.data_status!r}, {a.data_status!r})"
             )
     assert compared > 500  # of ~1,050 instants (0.1 s apart)
     assert worst < 0.02, f"{100 * worst:.2f}% at worst, {where}"

@@ -1,5 +1,6 @@
-"""SIGINT/SIGTERM during an export finish the MCAP (valid, with its summary); after SIGKILL
-everything up to the last flushed chunk is recoverable (docs/log_format.md)."""
+"""SIGINT/SIGTERM during an export finish the MCAP (valid, with its summary) and put it in
+place; after SIGKILL the name given holds nothing half-written, and everything up to the
+last flushed chunk is recoverable from the temporary file beside it (docs/log_format.md)."""
 
 from __future__ import annotations
 
@@ -38,12 +39,24 @@ def _start(out: Path) -> subprocess.Popen[str]:
     )
 
 
-def _wait_for_data(out: Path, proc: subprocess.Popen[str]) -> None:
+def _partial(out: Path) -> Path | None:
+    """The export while it is written: beside ``out``, under the guard's temporary name."""
+    found = sorted(out.parent.glob(f"{out.stem}.partial-*{out.suffix}"))
+    return found[0] if found else None
+
+
+def _wait_for_data(out: Path, proc: subprocess.Popen[str]) -> Path:
     deadline = time.monotonic() + 30
-    while time.monotonic() < deadline and (not out.exists() or out.stat().st_size < 20_000):
+    while time.monotonic() < deadline:
+        partial = _partial(out)
+        if partial is not None and partial.stat().st_size >= 20_000:
+            break
         assert proc.poll() is None, proc.stderr.read() if proc.stderr else ""
         time.sleep(0.1)
     time.sleep(1.5)  # > the 1 s flush interval
+    assert partial is not None
+    assert not out.exists()  # the target appears only once the file is finished
+    return partial
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
@@ -55,6 +68,7 @@ def test_a_signal_during_export_leaves_a_finished_valid_file(tmp_path, sig):
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 130, err
     assert "Traceback" not in err
+    assert _partial(out) is None  # finished, then renamed into place
     with LogReader(out) as r:
         s = r.summary()
         n = sum(1 for _ in r.records())
@@ -65,14 +79,15 @@ def test_a_signal_during_export_leaves_a_finished_valid_file(tmp_path, sig):
 def test_after_sigkill_the_flushed_part_of_the_export_is_recoverable(tmp_path):
     out = tmp_path / "export.mcap"
     proc = _start(out)
-    _wait_for_data(out, proc)
+    partial = _wait_for_data(out, proc)
     proc.kill()
     proc.communicate(timeout=30)
+    assert not out.exists()  # no half-written file under the name the user gave
     got = 0
-    with LogReader(out) as r, pytest.raises(LogFormatError) as err:
+    with LogReader(partial) as r, pytest.raises(LogFormatError) as err:
         for _ in r.records():
             got += 1
-    assert got > 100 and str(out) in str(err.value)
+    assert got > 100 and str(partial) in str(err.value)
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])

@@ -14,6 +14,7 @@ import numpy as np
 from uav_energy.calibration.calibrate import CalibrationResult
 from uav_energy.calibration.fit_motor import steady_current_curve_a
 from uav_energy.calibration.validate import ValidationResult
+from uav_energy.outputs import save_figure
 
 
 def _figure(rows: int, height: float):  # type: ignore[no-untyped-def]
@@ -25,11 +26,9 @@ def _figure(rows: int, height: float):  # type: ignore[no-untyped-def]
 
 
 def _save(fig, path: str | Path) -> Path:  # type: ignore[no-untyped-def]
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(p, dpi=110)
-    return p
+    save_figure(fig, path, dpi=110)  # written beside, renamed into place when complete
+    return Path(path)
 
 
 def calibration_figure(result: CalibrationResult, path: str | Path) -> Path:

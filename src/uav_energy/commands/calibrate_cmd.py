@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from uav_energy.commands.arguments import POLE_PAIRS, SECONDS_POSITIVE
 from uav_energy.commands.common import add_profile_arg, vehicle_from
 
 
@@ -38,10 +39,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         help="figure of measured vs fitted power (default: next to the profile, *_fit.png)",
     )
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
-    p.add_argument("--pole-pairs", type=int, default=1, help="ESC rpm = mechanical rpm x this")
+    p.add_argument(
+        "--pole-pairs", type=POLE_PAIRS, default=1, help="ESC rpm = mechanical rpm x this"
+    )
     p.add_argument(
         "--accel-window",
-        type=float,
+        type=SECONDS_POSITIVE,
         default=None,
         metavar="S",
         help="half-width of the dv/dt smoothing window (default 1.5 x the ESC sample spacing)",
@@ -70,9 +73,11 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.calibration.calibrate import calibrate_logs
     from uav_energy.calibration.plots import calibration_figure
     from uav_energy.calibration.report import report_dict, report_lines
-    from uav_energy.errors import InputError
-    from uav_energy.model.params import dumps_profile, load_profile
+    from uav_energy.model.params import dumps_profile, loads_profile
+    from uav_energy.outputs import check_outputs, write_text
 
+    plot = args.plot or default_plot_path(args.output, "fit")
+    check_outputs({"-o": args.output, "--plot": plot}, [*args.logs, args.profile])
     base = vehicle_from(args)
     result = calibrate_logs(
         args.logs,
@@ -81,13 +86,9 @@ def run(args: argparse.Namespace) -> int:
         half_window_s=args.accel_window,
         pole_pairs=args.pole_pairs,
     )
-    try:
-        args.output.parent.mkdir(parents=True, exist_ok=True)
-        args.output.write_text(dumps_profile(result.vehicle), encoding="utf-8")
-    except OSError as err:
-        raise InputError(f"{args.output}: cannot write the profile: {err.strerror}") from None
-    load_profile(args.output)  # what sim, replay and live will read
-    plot = args.plot or default_plot_path(args.output, "fit")
+    text = dumps_profile(result.vehicle)
+    loads_profile(text, source=str(args.output))  # what sim, replay and live will read
+    write_text(args.output, text)
     calibration_figure(result, plot)
     if args.json:
         out = report_dict(result)

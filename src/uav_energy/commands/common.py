@@ -48,13 +48,17 @@ class Progress:
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self._last_plain = -1e9
 
-    def update(self, text: str, t: float = 0.0, plain_every: float = 30.0) -> None:
+    def update(
+        self, text: str, t: float = 0.0, plain_every: float = 30.0, *, final: bool = False
+    ) -> None:
+        """Show ``text``; off a terminal, a line only every ``plain_every`` of ``t``, and
+        always for the ``final`` state (a bar that reached its end says so)."""
         if not self.enabled:
             return
         if self.tty:
             self.stream.write("\r\x1b[2K" + text)
             self.stream.flush()
-        elif t - self._last_plain >= plain_every:
+        elif final or t - self._last_plain >= plain_every:
             self._last_plain = t
             self.stream.write(text + "\n")
             self.stream.flush()

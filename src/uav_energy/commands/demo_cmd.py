@@ -16,10 +16,12 @@ import json
 import sys
 import threading
 import time
+from contextlib import nullcontext
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from uav_energy.commands.arguments import SECONDS_POSITIVE, SEED, number
 from uav_energy.commands.common import (
     add_profile_arg,
     install_stop_handlers,
@@ -47,14 +49,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     add_profile_arg(p)
     p.add_argument(
         "--speed",
-        type=float,
+        type=number(0, lo_open=True),
         default=None,
         help=f"x real time (default {INTERACTIVE_SPEED:g} with the dashboard, "
         f"{HEADLESS_SPEED:g} headless)",
     )
     p.add_argument(
         "--duration",
-        type=float,
+        type=SECONDS_POSITIVE,
         default=20.0,
         metavar="S",
         help="headless: stop after S wall seconds (default %(default)s)",
@@ -67,7 +69,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         metavar="FILE.mcap",
         help="export predictions to MCAP (the dashboard's `e` toggles it)",
     )
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=SEED, default=0)
     p.add_argument("--json", action="store_true", help="headless: print the summary as JSON")
     p.set_defaults(func=run)
 
@@ -85,7 +87,8 @@ class DemoSummary:
     remaining_flight_time_s: float | None
     remaining_band_s: tuple[float, float] | None
     state_of_charge: float | None
-    status: str | None
+    data_status: str | None
+    energy_status: str | None
     predicted_flight_time_s: float | None
     truth_flight_time_s: float | None
     truth_from: str
@@ -100,10 +103,12 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.estimator.monitor import EnergyMonitor
     from uav_energy.mavlink.decode import Decoder
     from uav_energy.missions import load_mission
+    from uav_energy.outputs import check_outputs
     from uav_energy.sim.flight import SimOptions
     from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
     from uav_energy.sources.live import LiveSource
 
+    check_outputs({"--export": args.export}, [args.profile, args.mission])
     headless = args.headless or not interactive()
     speed = (
         args.speed
@@ -177,11 +182,8 @@ def _headless(
     from uav_energy.sinks.export import PredictionExporter
 
     exporter = PredictionExporter(args.export, source="uav-energy demo") if args.export else None
-    try:
+    with exporter or nullcontext():
         live = run_live(source, monitor, exporter=exporter, duration_s=args.duration, stop=stop)
-    finally:
-        if exporter is not None:
-            exporter.finish()
     stop.set()  # the vehicle stops too, before the truth is computed
     sim_time = sim.last_sample.time_s
     truth, truth_from = sim.engine.empty_time_s, "the simulator (the pack emptied during the demo)"
@@ -208,7 +210,8 @@ def _headless(
         remaining_flight_time_s=None if p is None else p.remaining_flight_time_s,
         remaining_band_s=band,
         state_of_charge=None if p is None else p.state_of_charge,
-        status=None if p is None else p.status,
+        data_status=None if p is None else p.data_status,
+        energy_status=None if p is None else p.energy_status,
         predicted_flight_time_s=predicted,
         truth_flight_time_s=truth,
         truth_from=truth_from,
@@ -241,7 +244,7 @@ def print_summary(s: DemoSummary, stream: Any = None) -> None:
         ("wall time / flight time", f"{s.wall_time_s:.1f} s / {s.sim_time_s:.1f} s"),
         ("frames / samples / predictions", f"{s.frames} / {s.samples} / {s.predictions}"),
         ("mission", "downloaded from the vehicle" if s.mission_downloaded else "not downloaded"),
-        ("status", str(s.status)),
+        ("data / energy status", f"{s.data_status or 'no data'} / {s.energy_status or 'unknown'}"),
         ("remaining flight time", _s(s.remaining_flight_time_s) + band),
         (
             "state of charge",

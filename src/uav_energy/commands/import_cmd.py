@@ -22,9 +22,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 def run(args: argparse.Namespace) -> int:
     from uav_energy.errors import InputError
     from uav_energy.importers import import_log
+    from uav_energy.outputs import check_outputs
 
     if not args.log.exists():
         raise InputError(f"{args.log}: no such file", hint="give a .tlog, .bin or .ulg log")
+    check_outputs({"-o": args.output}, [args.log])
     progress = Progress(enabled=not args.json)
     try:
         report = import_log(

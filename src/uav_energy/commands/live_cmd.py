@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
+from contextlib import nullcontext
 from dataclasses import asdict
 
+from uav_energy.commands.arguments import SECONDS_POSITIVE
 from uav_energy.commands.common import Progress, install_stop_handlers, interactive
 from uav_energy.commands.monitor_args import add_monitor_args, monitor_config
 
@@ -20,7 +23,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument(
         "--headless", action="store_true", help="no dashboard: a status line, then a summary"
     )
-    p.add_argument("--duration", type=float, default=None, metavar="S", help="stop after S seconds")
+    p.add_argument(
+        "--duration", type=SECONDS_POSITIVE, default=None, metavar="S", help="stop after S seconds"
+    )
     p.add_argument(
         "--publish",
         default=None,
@@ -39,11 +44,13 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.estimator.monitor import EnergyMonitor
     from uav_energy.mavlink.connection import signing_key_from
     from uav_energy.mavlink.decode import Decoder
+    from uav_energy.outputs import check_outputs
     from uav_energy.pipeline import run_live
     from uav_energy.sinks.export import PredictionExporter
     from uav_energy.sinks.publish import PredictionPublisher
     from uav_energy.sources.live import LiveSource
 
+    check_outputs({"--export": args.export}, [args.profile, args.mission])
     stop = install_stop_handlers()
     config = monitor_config(args)
     key = signing_key_from(args.signing_key) if args.signing_key else None
@@ -60,6 +67,29 @@ def run(args: argparse.Namespace) -> int:
         request_mission=not args.no_mission_download,
     )
     monitor = EnergyMonitor(config)
+    progress = Progress(enabled=not args.json)
+    who = f"system {args.sysid}" if args.sysid else "the first vehicle"
+    if not args.json:
+        note(f"listening on {args.connect} for {who}; Ctrl-C to stop")
+    waited = {"next": WAIT_NOTE_EVERY_S}
+
+    def waiting(seconds: float) -> None:
+        if seconds >= waited["next"]:
+            waited["next"] += WAIT_NOTE_EVERY_S
+            note(
+                f"no heartbeat yet after {seconds:.0f} s on {args.connect}; is the vehicle "
+                "(or `uav-energy sim --connect`) sending to this address?"
+            )
+
+    def show(mon: EnergyMonitor, p) -> None:  # type: ignore[no-untyped-def]
+        rem = "n/a" if p.remaining_flight_time_s is None else f"{p.remaining_flight_time_s:7.1f} s"
+        progress.update(
+            f"live t={p.elapsed_s:7.1f} s  remaining {rem}  I={p.battery_current_a:6.1f} A  "
+            f"SoC {100 * p.state_of_charge:5.1f}%  data {p.data_status}, energy {p.energy_status}",
+            p.elapsed_s,
+            plain_every=10,
+        )
+
     exporter = (
         PredictionExporter(
             args.export,
@@ -71,35 +101,24 @@ def run(args: argparse.Namespace) -> int:
         else None
     )
     publisher = None
-    progress = Progress(enabled=not args.json)
-
-    def show(mon: EnergyMonitor, p) -> None:  # type: ignore[no-untyped-def]
-        rem = "n/a" if p.remaining_flight_time_s is None else f"{p.remaining_flight_time_s:7.1f} s"
-        progress.update(
-            f"live t={p.elapsed_s:7.1f} s  remaining {rem}  I={p.battery_current_a:6.1f} A  "
-            f"SoC {100 * p.state_of_charge:5.1f}%  {p.status}",
-            p.elapsed_s,
-            plain_every=10,
-        )
-
     try:
-        if args.publish:
-            publisher = PredictionPublisher(
-                args.publish, system_id=args.sysid or 1, allow_remote=args.allow_remote
+        with exporter or nullcontext():
+            if args.publish:
+                publisher = PredictionPublisher(
+                    args.publish, system_id=args.sysid or 1, allow_remote=args.allow_remote
+                )
+            summary = run_live(
+                source,
+                monitor,
+                exporter=exporter,
+                publisher=publisher,
+                duration_s=args.duration,
+                stop=stop,
+                on_prediction=show,
+                on_wait=None if args.json else waiting,
             )
-        summary = run_live(
-            source,
-            monitor,
-            exporter=exporter,
-            publisher=publisher,
-            duration_s=args.duration,
-            stop=stop,
-            on_prediction=show,
-        )
     finally:
         progress.done()
-        if exporter is not None:
-            exporter.finish()
         source.close()
         if publisher is not None:
             publisher.close()
@@ -107,9 +126,34 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(asdict(summary), indent=2, default=str))
     else:
         last = summary.last
+        rem = last.get("remaining_flight_time_s")
         print(
-            f"live: {summary.frames} frames, {summary.predictions} predictions in {summary.wall_time_s:.1f} s; "
-            f"mission {'downloaded' if summary.mission_downloaded else 'not downloaded'}; "
-            f"remaining {last.get('remaining_flight_time_s')} s; status {last.get('status')}"
+            f"live: {summary.frames} frames, {summary.predictions} predictions in "
+            f"{summary.wall_time_s:.1f} s; mission "
+            f"{'downloaded' if summary.mission_downloaded else 'not downloaded'}; remaining "
+            f"{'n/a' if rem is None else f'{rem:.1f} s'}; data {last.get('data_status', 'no data')}, "
+            f"energy {last.get('energy_status', 'unknown')}"
         )
+    if not summary.frames:
+        print(
+            f"uav-energy: error: nothing arrived on {args.connect} in {summary.wall_time_s:.1f} s "
+            "(hint: check that the vehicle, or `uav-energy sim --connect`, sends to this address)",
+            file=sys.stderr,
+        )
+        return 1
+    if not summary.predictions:
+        print(
+            f"uav-energy: error: {summary.frames} frames arrived but none from {who}, so no "
+            "prediction was made (hint: check --sysid)",
+            file=sys.stderr,
+        )
+        return 1
     return 0
+
+
+WAIT_NOTE_EVERY_S = 5.0
+"""While no heartbeat has arrived, a line every this many seconds says so."""
+
+
+def note(text: str) -> None:
+    print(f"live: {text}", file=sys.stderr, flush=True)

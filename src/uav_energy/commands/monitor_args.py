@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from uav_energy.commands.arguments import POLE_PAIRS, SYSTEM_ID, integer, number
 from uav_energy.commands.common import add_profile_arg, vehicle_from
 from uav_energy.estimator.config import MonitorConfig
 
@@ -19,16 +20,36 @@ def add_monitor_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--current-mode", default="paper", choices=["paper", "power_balance"])
     p.add_argument(
         "--reserve",
-        type=float,
+        type=number(0, 1, hi_open=True),
         default=0.10,
         metavar="FRACTION",
         help="reserve as a fraction of the available well (default 0.10)",
     )
-    p.add_argument("--pole-pairs", type=int, default=1, help="ESC rpm = mechanical rpm x this")
-    p.add_argument("--safety-factor", type=float, default=1.2)
-    p.add_argument("--safety-margin", type=float, default=60.0, metavar="S")
     p.add_argument(
-        "--sysid", type=int, default=None, help="system id to follow (default: first vehicle)"
+        "--packs",
+        type=integer(1, 16),
+        default=None,
+        metavar="N",
+        help="packs the vehicle flies on (default: the profile's pack_count)",
+    )
+    p.add_argument(
+        "--pole-pairs", type=POLE_PAIRS, default=1, help="ESC rpm = mechanical rpm x this"
+    )
+    p.add_argument(
+        "--safety-factor",
+        type=number(1, 100),
+        default=1.2,
+        help="the return's time is multiplied by this (default %(default)s)",
+    )
+    p.add_argument(
+        "--safety-margin",
+        type=number(0, unit="s"),
+        default=60.0,
+        metavar="S",
+        help="seconds kept on top of the return (default %(default)s)",
+    )
+    p.add_argument(
+        "--sysid", type=SYSTEM_ID, default=None, help="system id to follow (default: first vehicle)"
     )
     p.add_argument(
         "--export", type=Path, default=None, metavar="FILE.mcap", help="export predictions to MCAP"
@@ -47,7 +68,7 @@ def add_monitor_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--dlc-power",
-        type=float,
+        type=number(0, lo_open=True, unit="W"),
         default=None,
         metavar="W",
         help="DLC source power (default: the eq. DLC2 bound)",
@@ -90,5 +111,6 @@ def monitor_config(args: argparse.Namespace, log_mission_name: str | None = None
         safety_margin_s=args.safety_margin,
         system_id=args.sysid,
         pole_pairs=args.pole_pairs,
+        pack_count=args.packs,
         mission=mission,
     )

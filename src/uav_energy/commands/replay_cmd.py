@@ -5,9 +5,11 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from contextlib import nullcontext
 from dataclasses import asdict
 from pathlib import Path
 
+from uav_energy.commands.arguments import SECONDS, SECONDS_POSITIVE, SPEED_FACTOR
 from uav_energy.commands.common import Progress, install_stop_handlers, interactive
 from uav_energy.commands.monitor_args import add_monitor_args, monitor_config
 
@@ -17,12 +19,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("log", type=Path)
     p.add_argument("--headless", action="store_true", help="no dashboard: progress, then a summary")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    p.add_argument("--speed", type=float, default=0.0, help="x real time; 0 = as fast as possible")
     p.add_argument(
-        "--start", type=float, default=None, metavar="S", help="start S seconds into the log"
+        "--speed", type=SPEED_FACTOR, default=0.0, help="x real time; 0 = as fast as possible"
     )
     p.add_argument(
-        "--end", type=float, default=None, metavar="S", help="stop S seconds into the log"
+        "--start", type=SECONDS, default=None, metavar="S", help="start S seconds into the log"
+    )
+    p.add_argument(
+        "--end",
+        type=SECONDS_POSITIVE,
+        default=None,
+        metavar="S",
+        help="stop S seconds into the log",
     )
     add_monitor_args(p)
     p.set_defaults(func=run)
@@ -59,14 +67,34 @@ def print_summary(s, stream=sys.stdout) -> None:  # type: ignore[no-untyped-def]
         )
     rows.append(("max |error| from 20% on", _fmt(s.max_abs_error_pct_after_20pct, " %", 2)))
     last = s.last
+    if s.warm_up_s:
+        rows.insert(
+            2,
+            (
+                "window",
+                f"from {s.warm_up_s:g} s (the {s.warm_up_s:g} s before it run through the "
+                "monitor first, so the window starts from the vehicle's state there)",
+            ),
+        )
     if last:
         rows.append(("remaining at the end", _fmt(last.get("remaining_flight_time_s"), " s")))
         rows.append(
             (
-                "mission feasible / margin",
-                f"{last.get('mission_feasible')} / {_fmt(last.get('mission_margin_s'), ' s')}",
+                "data / energy status at the end",
+                f"{last.get('data_status')} / {last.get('energy_status')}",
             )
         )
+        feasible = last.get("mission_feasible")
+        rows.append(
+            (
+                "mission feasible / margin",
+                f"{feasible} / {_fmt(last.get('mission_margin_s'), ' s')}"
+                if feasible is not None
+                else f"n/a: {s.verdict_note or 'not priced'}",
+            )
+        )
+    elif s.verdict_note:
+        rows.append(("mission feasible / margin", f"n/a: {s.verdict_note}"))
     for a in s.alerts:
         rows.append((f"alert at {a['elapsed_s']:.1f} s", f"[{a['severity']}] {a['message']}"))
     for k, v in s.rejects.items():
@@ -80,9 +108,11 @@ def print_summary(s, stream=sys.stdout) -> None:  # type: ignore[no-untyped-def]
 
 def run(args: argparse.Namespace) -> int:
     from uav_energy.logfile.reader import LogReader
+    from uav_energy.outputs import check_outputs
     from uav_energy.pipeline import open_log, replay_log
     from uav_energy.sinks.export import PredictionExporter
 
+    check_outputs({"--export": args.export}, [args.log, args.profile, args.mission])
     stop = install_stop_handlers()
     mcap_path, imported_from = open_log(args.log)
     with LogReader(mcap_path) as r:
@@ -96,7 +126,9 @@ def run(args: argparse.Namespace) -> int:
 
     def show(frac: float) -> None:
         bar = "#" * int(frac * 40)
-        progress.update(f"replay [{bar:<40}] {100 * frac:5.1f}%", frac * 100, plain_every=25)
+        progress.update(
+            f"replay [{bar:<40}] {100 * frac:5.1f}%", frac * 100, plain_every=25, final=frac >= 1
+        )
 
     exporter = (
         PredictionExporter(
@@ -109,20 +141,19 @@ def run(args: argparse.Namespace) -> int:
         else None
     )
     try:
-        summary = replay_log(
-            mcap_path,
-            config,
-            speed=args.speed,
-            start_s=args.start,
-            end_s=args.end,
-            exporter=exporter,
-            progress=show,
-            stop=stop,
-        )
+        with exporter or nullcontext():
+            summary = replay_log(
+                mcap_path,
+                config,
+                speed=args.speed,
+                start_s=args.start,
+                end_s=args.end,
+                exporter=exporter,
+                progress=show,
+                stop=stop,
+            )
     finally:
         progress.done()
-        if exporter is not None:
-            exporter.finish()
     summary.source = str(args.log)
     summary.imported_from = imported_from
     if args.json:
@@ -135,4 +166,7 @@ def run(args: argparse.Namespace) -> int:
     if summary.problem:
         print(f"uav-energy: error: {summary.problem}", file=sys.stderr)
         return 2
+    if summary.nothing_done:
+        print(f"uav-energy: error: {summary.nothing_done}", file=sys.stderr)
+        return 1
     return 0

@@ -9,6 +9,17 @@ from contextlib import nullcontext
 from dataclasses import asdict
 from pathlib import Path
 
+from uav_energy.commands.arguments import (
+    POLE_PAIRS,
+    PROBABILITY,
+    SECONDS,
+    SECONDS_POSITIVE,
+    SEED,
+    SPEED_FACTOR,
+    SYSTEM_ID,
+    integer,
+    number,
+)
 from uav_energy.commands.common import (
     Progress,
     add_profile_arg,
@@ -16,6 +27,7 @@ from uav_energy.commands.common import (
     vehicle_from,
 )
 from uav_energy.errors import InputError
+from uav_energy.outputs import PendingFile, check_outputs
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -34,10 +46,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--mission", default="paper", help="a .plan or .toml file, or a built-in: paper, survey"
     )
     add_profile_arg(p)
-    p.add_argument("--speed", type=float, default=1.0, help="x real time; 0 = as fast as possible")
+    p.add_argument(
+        "--speed", type=SPEED_FACTOR, default=1.0, help="x real time; 0 = as fast as possible"
+    )
     p.add_argument(
         "--duration",
-        type=float,
+        type=SECONDS_POSITIVE,
         default=None,
         metavar="S",
         help="stop after S sim seconds (default: 5 s after the pack is empty)",
@@ -45,25 +59,34 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--record", type=Path, default=None, metavar="FILE.mcap", help="record the emitted stream"
     )
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=SEED, default=0)
     p.add_argument(
-        "--packs", type=int, default=None, help="number of packs (default: the profile's)"
+        "--packs",
+        type=integer(1, 16),
+        default=None,
+        help="number of packs (default: the profile's)",
     )
     p.add_argument("--current-mode", default="paper", choices=["paper", "power_balance"])
     p.add_argument(
-        "--motor-lag", type=float, default=0.0, metavar="S", help="first-order motor time constant"
+        "--motor-lag",
+        type=number(0, 10, unit="s"),
+        default=0.0,
+        metavar="S",
+        help="first-order motor time constant",
     )
     p.add_argument(
         "--rpm-noise",
-        type=float,
+        type=number(0, unit="rad/s"),
         default=0.0,
         metavar="RAD_S",
         help="rpm measurement noise (1 sigma)",
     )
     p.add_argument(
-        "--pole-pairs", type=int, default=1, help="ESC rpm = mechanical rpm x this (eRPM)"
+        "--pole-pairs", type=POLE_PAIRS, default=1, help="ESC rpm = mechanical rpm x this (eRPM)"
     )
-    p.add_argument("--physics-dt", type=float, default=0.02, metavar="S")
+    p.add_argument(
+        "--physics-dt", type=number(0, 1, lo_open=True, unit="s"), default=0.02, metavar="S"
+    )
     p.add_argument(
         "--rate",
         action="append",
@@ -71,19 +94,23 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar="MSG=HZ",
         help="telemetry rate, e.g. ESC_TELEMETRY_1_TO_4=50 (repeatable)",
     )
-    p.add_argument("--loss", type=float, default=0.0, help="drop probability per frame")
-    p.add_argument("--duplicate", type=float, default=0.0, help="duplicate probability per frame")
-    p.add_argument("--reorder", type=float, default=0.0, help="reorder probability per frame")
-    p.add_argument("--dropout", type=float, default=0.0, metavar="S", help="link dropout length")
+    p.add_argument("--loss", type=PROBABILITY, default=0.0, help="drop probability per frame")
     p.add_argument(
-        "--dropout-at", type=float, default=30.0, metavar="S", help="dropout start (sim time)"
+        "--duplicate", type=PROBABILITY, default=0.0, help="duplicate probability per frame"
     )
-    p.add_argument("--gusts", type=float, default=0.0, metavar="N", help="gust force amplitude")
-    p.add_argument("--gust-period", type=float, default=8.0, metavar="S")
+    p.add_argument("--reorder", type=PROBABILITY, default=0.0, help="reorder probability per frame")
+    p.add_argument("--dropout", type=SECONDS, default=0.0, metavar="S", help="link dropout length")
+    p.add_argument(
+        "--dropout-at", type=SECONDS, default=30.0, metavar="S", help="dropout start (sim time)"
+    )
+    p.add_argument(
+        "--gusts", type=number(0, unit="N"), default=0.0, metavar="N", help="gust force amplitude"
+    )
+    p.add_argument("--gust-period", type=SECONDS_POSITIVE, default=8.0, metavar="S")
     p.add_argument(
         "--signing-key", default=None, help="64 hex digits or a passphrase: sign every frame"
     )
-    p.add_argument("--sysid", type=int, default=1)
+    p.add_argument("--sysid", type=SYSTEM_ID, default=1)
     p.add_argument("--allow-remote", action="store_true", help="allow non-loopback addresses")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress line")
@@ -118,6 +145,7 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.sim.flight import SimOptions
     from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
 
+    check_outputs({"--record": args.record}, [args.profile, args.mission])
     stop = install_stop_handlers()
     vehicle = vehicle_from(args)
     mission = load_mission(args.mission)
@@ -166,13 +194,15 @@ def run(args: argparse.Namespace) -> int:
             s.time_s,
         )
 
+    # the recording is written beside its name and put in place once finished
+    pending = PendingFile(args.record, keep_on_error=True) if args.record else None
     writer_cm = (
         LogWriter(
-            args.record,
+            pending.partial,
             source="uav-energy sim",
             metadata={"mission": mission.name, "vehicle": vehicle.name},
         )
-        if args.record
+        if pending is not None
         else nullcontext()
     )
     try:
@@ -183,6 +213,8 @@ def run(args: argparse.Namespace) -> int:
             except KeyboardInterrupt:
                 summary = sim._summary(0.0)
             sim.write_truth_summary(summary)
+        if pending is not None:
+            pending.commit()
     finally:
         progress.done()
         sim.link.close()

@@ -7,6 +7,7 @@ import argparse
 import json
 from pathlib import Path
 
+from uav_energy.commands.arguments import POLE_PAIRS, number
 from uav_energy.commands.calibrate_cmd import default_plot_path, finite_json
 from uav_energy.commands.common import add_profile_arg, vehicle_from
 
@@ -25,7 +26,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     add_profile_arg(p)
     p.add_argument(
         "--fit-fraction",
-        type=float,
+        type=number(0, 1, lo_open=True, hi_open=True),
         default=None,
         metavar="F",
         help="calibrate on the first F of the log (the profile is then the base) and "
@@ -53,7 +54,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         help="with --fit-fraction: also write the profile calibrated on the first part",
     )
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
-    p.add_argument("--pole-pairs", type=int, default=1, help="ESC rpm = mechanical rpm x this")
+    p.add_argument(
+        "--pole-pairs", type=POLE_PAIRS, default=1, help="ESC rpm = mechanical rpm x this"
+    )
     p.set_defaults(func=run)
 
 
@@ -63,9 +66,17 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.calibration.validate import result_dict, result_lines, validate
     from uav_energy.errors import InputError
     from uav_energy.model.params import dumps_profile
+    from uav_energy.outputs import check_outputs, write_text
 
     if args.profile_out is not None and args.fit_fraction is None:
         raise InputError("--profile-out needs --fit-fraction (nothing is calibrated otherwise)")
+    if args.plot is not None:
+        plot = args.plot
+    elif args.profile:
+        plot = default_plot_path(Path(args.profile), "validate")
+    else:
+        plot = Path(f"{args.log.stem}_validate.png")
+    check_outputs({"--plot": plot, "--profile-out": args.profile_out}, [args.log, args.profile])
     result = validate(
         args.log,
         vehicle_from(args),
@@ -74,15 +85,9 @@ def run(args: argparse.Namespace) -> int:
         current_mode=args.current_mode,
         pole_pairs=args.pole_pairs,
     )
-    if args.plot is not None:
-        plot = args.plot
-    elif args.profile:
-        plot = default_plot_path(Path(args.profile), "validate")
-    else:
-        plot = Path(f"{args.log.stem}_validate.png")
     validation_figure(result, plot)
     if args.profile_out is not None and result.calibration is not None:
-        args.profile_out.write_text(dumps_profile(result.vehicle), encoding="utf-8")
+        write_text(args.profile_out, dumps_profile(result.vehicle))
     if args.json:
         out = result_dict(result)
         out["plot"] = str(plot)

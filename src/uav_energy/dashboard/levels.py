@@ -17,6 +17,21 @@ _RANK = {UNKNOWN: 0, OK: 1, WARNING: 2, CRITICAL: 3}
 COLOUR = {OK: "green", WARNING: "yellow", CRITICAL: "red", UNKNOWN: "grey62"}
 
 
+ENERGY_LEVEL = {
+    "ok": OK,
+    "warning": WARNING,
+    "critical": CRITICAL,
+    "empty": CRITICAL,
+    "unknown": UNKNOWN,
+}
+"""The monitor's energy_status as a dashboard level."""
+
+
+def has_model_current(p: Prediction) -> bool:
+    """Whether the monitor has rotor speeds to compute its battery current from."""
+    return not (p.data_status == "no rotor data" or "rotors: no data" in p.data_status)
+
+
 def worst(*levels: str) -> str:
     return max(levels, key=lambda lv: _RANK[lv], default=UNKNOWN)
 
@@ -30,7 +45,7 @@ def remaining_level(p: Prediction | None, cfg: DashboardConfig) -> str:
         return CRITICAL
     r = p.remaining_flight_time_s
     if r is None:
-        return OK if p.status == "ok" else UNKNOWN  # ok with no end in sight: charging
+        return OK if p.data_status == "ok" else UNKNOWN  # ok with no end in sight: charging
     if r < cfg.critical_remaining_s:
         return CRITICAL
     if r < cfg.warning_remaining_s:
@@ -63,7 +78,8 @@ def return_level(p: Prediction | None, cfg: DashboardConfig) -> str:
 
 
 def overall_level(p: Prediction | None, cfg: DashboardConfig) -> str:
-    return worst(remaining_level(p, cfg), mission_level(p, cfg), return_level(p, cfg))
+    energy = UNKNOWN if p is None else ENERGY_LEVEL.get(p.energy_status, UNKNOWN)
+    return worst(remaining_level(p, cfg), mission_level(p, cfg), return_level(p, cfg), energy)
 
 
 # --- numbers as text ---------------------------------------------------------------------------

@@ -26,6 +26,7 @@ from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.monitor import EnergyMonitor
 from uav_energy.logfile.reader import LogReader
 from uav_energy.mavlink.decode import Decoder
+from uav_energy.pipeline import warm_up
 from uav_energy.sources.replay import ReplaySource
 
 NS = 1_000_000_000
@@ -209,6 +210,8 @@ class ReplayPlayer:
         src = ReplaySource(
             self.path, decoder=decoder, start_s=self.start_s, end_s=self.end_s, speed=0.0
         )
+        if self.start_s > 0:
+            warm_up(self.path, decoder, mon, self.start_s)  # the vehicle's state at the start
         self.monitor = mon
         self.buffer.reset()
         self._position = self.start_s

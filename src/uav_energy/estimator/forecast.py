@@ -23,6 +23,9 @@ if TYPE_CHECKING:
 NS = 1_000_000_000
 
 
+NO_MODEL_CURRENT = "no model current: the data has no rotor speeds"
+
+
 @dataclass
 class Priced:
     time_ns: int
@@ -155,6 +158,10 @@ def price(
         return Priced(now_ns, None, False, None, None, str(error))
     if cost is None:
         return Priced(now_ns, None, None, None, None, "no mission")
+    if "rotors" not in mon.last_seen_ns:
+        # the packs' state comes from the model current, which needs the rotor speeds:
+        # without them there is no evidence for a verdict (the mission's cost still stands)
+        return Priced(now_ns, cost, None, None, None, NO_MODEL_CURRENT)
     c = mon.config
     t_fail, bank_end = run_profile_flight(mon.bank, list(cost.segments), mon.charge_a, c.reserve_as)
     if t_fail is not None:

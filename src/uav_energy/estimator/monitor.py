@@ -27,6 +27,7 @@ from uav_energy.estimator.prediction import (
     MotorState,
     PackWells,
     Prediction,
+    energy_status,
 )
 from uav_energy.estimator.route import RouteTracker
 from uav_energy.estimator.stats import Ema, ErrorStats
@@ -164,7 +165,9 @@ class EnergyMonitor:
                 return None
             self.system_id = sid
         if sid != self.system_id:
-            self.counters.foreign_system += 1
+            counters = self.counters
+            counters.foreign_system += 1
+            counters.other_systems[sid] = counters.other_systems.get(sid, 0) + 1
             return None
         t = sample.time_ns
         if self.now_ns is not None and t < self.now_ns - NS // 100:
@@ -429,13 +432,13 @@ class EnergyMonitor:
                 remaining = cells.flight_time_s(max(load, 0.0), self.charge_a)
                 remaining_res = cells.flight_time_s(max(load, 0.0), self.charge_a, c.reserve_as)
             band, _ = forecast.band(self, remaining, evidence)
-        status = "ok"
+        data_status = "ok"
         if not have_rotors:
-            status = "no rotor data"
+            data_status = "no rotor data"
         elif evidence < c.min_evidence_s:
-            status = "insufficient data"
+            data_status = "insufficient data"
         if stale:
-            status = "stale: " + ", ".join(stale)
+            data_status = "stale: " + ", ".join(stale)
         if remaining is not None and not math.isfinite(remaining):
             remaining = None  # charging faster than flying: no end in sight
         if remaining_res is not None and not math.isfinite(remaining_res):
@@ -443,6 +446,16 @@ class EnergyMonitor:
 
         priced = forecast.priced_mission(self, now_ns)
         ret_time, ret_charge, ret_margin = forecast.return_check(self, remaining, priced)
+        energy = energy_status(
+            have_model_current=have_rotors,
+            enough_evidence=evidence >= c.min_evidence_s,
+            empty=self.empty,
+            return_now=self.return_now,
+            remaining_to_reserve_s=remaining_res,
+            return_margin_s=ret_margin,
+            mission_feasible=priced.feasible,
+            safety_margin_s=c.safety_margin_s,
+        )
 
         cells = self._cells
         d = cells.discharging_index
@@ -462,7 +475,8 @@ class EnergyMonitor:
         return Prediction(
             time_ns=now_ns,
             elapsed_s=elapsed,
-            status=status,
+            data_status=data_status,
+            energy_status=energy,
             remaining_flight_time_s=remaining,
             remaining_flight_time_to_reserve_s=remaining_res,
             remaining_flight_time_band_s=band,

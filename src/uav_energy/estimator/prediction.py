@@ -31,8 +31,13 @@ class Prediction:
     """Source time of the newest sample this prediction used (Unix ns)."""
     elapsed_s: float
     """Since the first sample of the flight."""
-    status: str
-    """"ok", "insufficient data", "stale: rotors, battery", "no rotor data"."""
+    data_status: str
+    """Whether the inputs support a prediction: "ok", "insufficient data", "no rotor data",
+    "stale: rotors, battery". Says nothing about the energy left (:attr:`energy_status`)."""
+    energy_status: str
+    """What the energy left means, from the remaining time against the reserve and the
+    return: "ok", "warning", "critical", "empty", or "unknown" when the data cannot say
+    (:attr:`data_status` says why). See :func:`energy_status`."""
 
     remaining_flight_time_s: float | None
     remaining_flight_time_to_reserve_s: float | None
@@ -112,6 +117,44 @@ class Prediction:
         return d
 
 
+ENERGY_STATUSES = ("unknown", "ok", "warning", "critical", "empty")
+
+
+def energy_status(
+    *,
+    have_model_current: bool,
+    enough_evidence: bool,
+    empty: bool,
+    return_now: bool,
+    remaining_to_reserve_s: float | None,
+    return_margin_s: float | None,
+    mission_feasible: bool | None,
+    safety_margin_s: float,
+) -> str:
+    """The energy verdict, only from evidence:
+
+    - "unknown": no model current (no rotor data) or too little of it yet;
+    - "empty": the available charge is exhausted;
+    - "critical": return now (latched), or the reserve is reached;
+    - "warning": the mission cannot be finished with the reserve, or the return margin
+      is below the safety margin (return-now is near), or with no return priced (no
+      position or home) less than the safety margin is left before the reserve;
+    - "ok" otherwise."""
+    if empty:
+        return "empty"
+    if not (have_model_current and enough_evidence):
+        return "unknown"
+    if return_now or (remaining_to_reserve_s is not None and remaining_to_reserve_s <= 0.0):
+        return "critical"
+    if mission_feasible is False:
+        return "warning"
+    if return_margin_s is not None:
+        return "warning" if return_margin_s < safety_margin_s else "ok"
+    if remaining_to_reserve_s is not None and remaining_to_reserve_s < safety_margin_s:
+        return "warning"
+    return "ok"
+
+
 @fast_init
 @dataclass(frozen=True)
 class MotorState:
@@ -159,6 +202,8 @@ class Counters:
     samples: int = 0
     time_backwards: int = 0
     foreign_system: int = 0
+    other_systems: dict[int, int] = field(default_factory=dict)
+    """Samples from each system id not followed."""
     unknown_rotor_values: int = 0
     mission_items: int = 0
     reasons: dict[str, int] = field(default_factory=dict)

@@ -34,6 +34,7 @@ from uav_energy.importers.report import (
 )
 from uav_energy.logfile import LogWriter
 from uav_energy.mavlink.logs import FrameRecorder
+from uav_energy.outputs import PendingFile, check_outputs
 
 ULOG_MAGIC = b"ULog\x01\x12\x35"
 DATAFLASH_MAGIC = b"\xa3\x95"
@@ -83,14 +84,14 @@ def import_log(
     *,
     progress: Callable[[float], None] | None = None,
 ) -> ImportReport:
-    """Convert ``src_path`` into the MCAP log ``out_path`` (overwritten); see the module.
+    """Convert ``src_path`` into the MCAP log ``out_path`` (replaced once complete; never
+    the source itself); see the module.
 
     ``progress`` is called with the fraction done, rising from 0 to 1.
     """
     src, out = Path(src_path), Path(out_path)
     kind, how = detect_format(src)
-    if out.exists() and out.resolve() == src.resolve():
-        raise InputError(f"{out}: the output would overwrite the log being imported")
+    check_outputs({"output": out}, [src])
     report = ReportBuilder(source=str(src), format=kind, output=str(out))
     if how == "extension":
         report.warn(
@@ -105,12 +106,13 @@ def import_log(
         "import_detected_by": how,
     }
     steps = Progress(progress)
+    pending = PendingFile(out)  # written beside, renamed into place once complete
     try:
-        writer = LogWriter(out, source=f"import:{kind}:{src.name}", metadata=metadata)
+        writer = LogWriter(pending.partial, source=f"import:{kind}:{src.name}", metadata=metadata)
     except OSError as exc:
         raise InputError(f"{out}: cannot write the converted log: {exc.strerror}") from None
     try:
-        with writer:
+        with pending, writer:
             recorder = FrameRecorder(writer)
             _CONVERTERS[kind](src, recorder, report, steps)
             for why, count in recorder.failed.items():
@@ -127,7 +129,7 @@ def import_log(
                 publish_time_ns=t_ns,
             )
     except InputError:
-        out.unlink(missing_ok=True)
+        pending.discard()  # nothing readable: no output (an older file there is kept)
         raise
     steps.done()
     return result

@@ -318,14 +318,23 @@ def load_profile(path: str | Path, base: VehicleParams = PHANTOM2_E300) -> Vehic
         raise ParameterError(
             "profile", f"cannot read file: {err.strerror}", source=str(p)
         ) from None
+    except UnicodeDecodeError as err:
+        raise ParameterError(
+            "profile", f"not a text file (byte {err.start} is not UTF-8)", source=str(p)
+        ) from None
+    return loads_profile(text, source=str(p), base=base)
+
+
+def loads_profile(text: str, *, source: str, base: VehicleParams = PHANTOM2_E300) -> VehicleParams:
+    """:func:`load_profile` of a TOML text; ``source`` names it in errors."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise ParameterError("profile", f"not valid TOML: {err}", source=str(p)) from None
+        raise ParameterError("profile", f"not valid TOML: {err}", source=source) from None
     try:
         return with_overrides(base, data)
     except ParameterError as err:
-        raise err.in_source(str(p)) from None
+        raise err.in_source(source) from None
 
 
 def to_profile_dict(params: VehicleParams) -> dict[str, Any]:

@@ -4,6 +4,10 @@ prediction's source time in Unix ns).
 Topics: /energy/prediction (every prediction), /energy/motors and /energy/battery (with each
 prediction), /energy/alerts (when raised). Optionally the input stream goes into the same
 file (``copy_input``), so one file holds what was seen and what was said.
+
+The file is written beside its target under a temporary name and renamed when finished
+(:class:`~uav_energy.outputs.PendingFile`): a failure never leaves a half-written export
+where a good one was; after a kill the temporary file holds the flushed prefix.
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ from typing import Any, Union, get_args, get_origin, get_type_hints
 from uav_energy.estimator.monitor import EnergyMonitor
 from uav_energy.estimator.prediction import Alert, Band, MotorState, PackWells, Prediction
 from uav_energy.logfile.writer import JsonTopic, LogWriter
+from uav_energy.outputs import OutputError, PendingFile
 from uav_energy.sources.replay import ReplayItem
 
 _SCHEMA = "https://json-schema.org/draft/2020-12/schema"
@@ -65,7 +70,11 @@ ALERT_SCHEMA = schema_for(Alert, "uav_energy.Alert")
 
 
 class PredictionExporter:
-    """Context manager; ``write(monitor, prediction)`` after each prediction."""
+    """Context manager; ``write(monitor, prediction)`` after each prediction.
+
+    :meth:`finish` (or leaving the ``with`` block normally, or by an interrupt) finishes
+    the file and puts it in place at ``path``; leaving by another exception finishes it
+    and keeps it under its temporary name (:attr:`partial_path`)."""
 
     def __init__(
         self,
@@ -75,7 +84,12 @@ class PredictionExporter:
         metadata: dict[str, str] | None = None,
         copy_input: bool = False,
     ) -> None:
-        self.writer = LogWriter(path, source=source, metadata=metadata)
+        self.pending = PendingFile(path, keep_on_error=True)
+        try:
+            self.writer = LogWriter(self.pending.partial, source=source, metadata=metadata)
+        except OSError as exc:
+            raise OutputError(f"{path}: cannot write the export: {exc.strerror}") from None
+        self.path = self.pending.target
         self.copy_input = copy_input
         self._alerts_written = 0
         self._topics: tuple[JsonTopic, JsonTopic, JsonTopic] | None = None
@@ -84,11 +98,23 @@ class PredictionExporter:
     def __enter__(self) -> PredictionExporter:
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.finish()
+    def __exit__(self, exc_type: type[BaseException] | None, *_: object) -> None:
+        if exc_type is None or issubclass(exc_type, KeyboardInterrupt | SystemExit):
+            self.finish()  # the user stopped it: what was written is a finished file
+        else:
+            self.writer.finish()
+            self.pending.done = True  # kept as partial_path for the user to look at
+
+    @property
+    def partial_path(self) -> Path:
+        """Where the file is written until it is finished."""
+        return self.pending.partial
 
     def finish(self) -> None:
+        """Finish the file and rename it over the target. Idempotent."""
         self.writer.finish()
+        if not self.pending.done:
+            self.pending.commit()
 
     def write_input(self, item: ReplayItem) -> None:
         """Copy one input message into the file, if ``copy_input`` (and it has a frame).

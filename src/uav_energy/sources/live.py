@@ -30,6 +30,8 @@ MAV_TYPE_GCS = 6
 @dataclass
 class LiveStats:
     frames: int = 0
+    vehicle_heartbeats: int = 0
+    """HEARTBEATs from anything but a ground station: a vehicle is there."""
     last_frame_wall_s: float | None = None
     mission_downloads: int = 0
     mission_error: str | None = None
@@ -96,6 +98,8 @@ class LiveSource:
             self.stats.last_frame_wall_s = now_s
             self.stats.per_type[kind] = self.stats.per_type.get(kind, 0) + 1
             sysid = msg.get_srcSystem()
+            if kind == "HEARTBEAT" and msg.type != MAV_TYPE_GCS:
+                self.stats.vehicle_heartbeats += 1
             if kind == "HEARTBEAT" and msg.type != MAV_TYPE_GCS and self.system_id is None:
                 self.system_id = sysid
                 self.vehicle_component = msg.get_srcComponent()

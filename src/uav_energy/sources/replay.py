@@ -13,6 +13,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
+from uav_energy.errors import InputError
 from uav_energy.logfile.reader import LogReader
 from uav_energy.mavlink.decode import Decoder
 from uav_energy.mavlink.fastpath import decode_frame
@@ -48,6 +49,20 @@ class ReplayItem:
         return f"ReplayItem(time_ns={self.time_ns}, msg={self._msg}, samples={self.samples})"
 
 
+def check_window(path: Path, start_s: float | None, end_s: float | None, duration_s: float) -> None:
+    """Refuse a replay window that holds nothing: a start at or past the log's end, an
+    end not after the start (seconds since the log's first message)."""
+    if start_s is not None and start_s > 0 and start_s >= duration_s:
+        raise InputError(
+            f"{path}: --start {start_s:g} s is past the end: the log ends at {duration_s:.1f} s",
+            hint="give a start within the log",
+        )
+    if end_s is not None and end_s <= (start_s or 0.0):
+        raise InputError(
+            f"--end {end_s:g} s is not after --start {start_s or 0.0:g} s: the window is empty"
+        )
+
+
 class ReplaySource:
     def __init__(
         self,
@@ -69,6 +84,17 @@ class ReplaySource:
         self.reader = LogReader(self.path)
         self.summary = self.reader.summary()
         self.frames_read = 0
+        try:
+            check_window(self.path, start_s, end_s, self.duration_s)
+        except InputError:
+            self.reader.close()
+            raise
+
+    @property
+    def duration_s(self) -> float:
+        """From the log's first message to its last."""
+        t0, t1 = self.summary.start_log_time_ns, self.summary.end_log_time_ns
+        return 0.0 if t0 is None or t1 is None else (t1 - t0) / 1e9
 
     def _window(self) -> tuple[int | None, int | None]:
         t0 = self.summary.start_log_time_ns

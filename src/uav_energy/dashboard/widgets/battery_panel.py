@@ -81,8 +81,13 @@ class BatteryPanel(Panel):
         p = snap.prediction
         assert p is not None
         t = Text(no_wrap=True, overflow="crop")
+        cap = p.available_charge_as + p.bound_charge_as
+        bound = p.bound_charge_as / cap * p.state_of_charge if cap > 0 else 0.0
         rows = [
             ("SoC  ", f"{100 * p.state_of_charge:.1f} %", "bold"),
+            # the bound well is in the SoC but cannot be drawn at once (KiBaM): at "empty"
+            # the SoC is this, not 0
+            ("  bound ", f"{100 * bound:.1f} % (not drawable now)", "dim"),
             ("I mod ", num(p.battery_current_a, "A"), "bold"),
             ("  meas ", num(p.measured_current_a, "A"), ""),
             ("Q mod ", num(p.consumed_model_as, "As", 0), "bold"),

@@ -14,9 +14,11 @@ from textual.widgets import Digits, Static
 from uav_energy.dashboard.levels import (
     COLOUR,
     CRITICAL,
+    ENERGY_LEVEL,
     UNKNOWN,
     WARNING,
     clock,
+    has_model_current,
     mission_level,
     overall_level,
     remaining_level,
@@ -35,7 +37,7 @@ class PredictionsPanel(Panel):
     PredictionsPanel Digits.-critical { color: $error; }
     PredictionsPanel Digits.-unknown { color: $text-muted; }
     PredictionsPanel Digits.-stale { color: $text-muted; }
-    PredictionsPanel #details { height: 4; }
+    PredictionsPanel #details { height: 5; }
     """
     TITLE = "Remaining flight time"
 
@@ -67,7 +69,7 @@ class PredictionsPanel(Panel):
             details.update(Text("waiting for data", style="dim italic"), layout=False)
             return
         r = p.remaining_flight_time_s
-        if r is None and p.status == "ok":
+        if r is None and p.data_status == "ok":
             digits.update("--:--")
         else:
             digits.update(clock(r))
@@ -88,12 +90,12 @@ class PredictionsPanel(Panel):
         elif band is not None:
             t.append("band       ", style="dim")
             t.append(f"{clock(band.low)} – {clock(band.high)}")
-        elif p.remaining_flight_time_s is None and p.status == "ok":
+        elif p.remaining_flight_time_s is None and p.data_status == "ok":
             t.append("charging faster than flying", style="cyan")
         else:
             t.append("insufficient data", style="italic yellow")
-            if p.status not in ("ok", "insufficient data"):
-                t.append(f" ({p.status})", style="dim")
+            if p.data_status not in ("ok", "insufficient data"):
+                t.append(f" ({p.data_status})", style="dim")
         t.append("\n")
         t.append("to reserve ", style="dim")
         t.append(clock(p.remaining_flight_time_to_reserve_s), style="bold")
@@ -101,7 +103,8 @@ class PredictionsPanel(Panel):
         t.append("mission    ", style="dim")
         ml = mission_level(p, cfg)
         if p.mission_feasible is None:
-            t.append("no mission", style="dim")
+            why = "no mission" if has_model_current(p) else "n/a: no model current"
+            t.append(why, style="dim")
         else:
             t.append(seconds(p.mission_margin_s, signed=True), style=f"bold {COLOUR[ml]}")
             t.append(" ")
@@ -122,4 +125,9 @@ class PredictionsPanel(Panel):
             t.append("safe" if rl != WARNING else "soon", style=f"bold {COLOUR[rl]}")
         if p.return_margin_s is not None:
             t.append(f" {seconds(p.return_margin_s, signed=True)}", style="dim")
+        t.append("\n")
+        t.append("energy     ", style="dim")
+        el = ENERGY_LEVEL.get(p.energy_status, UNKNOWN)
+        t.append(p.energy_status.upper(), style=f"bold {COLOUR[el]}")
+        t.append(f" (data {p.data_status})", style="dim")
         return t

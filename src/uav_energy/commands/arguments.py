@@ -1,0 +1,119 @@
+"""The one validation of the numeric options of every command, and the parser that
+reports a bad argument in one line.
+
+Each numeric option is declared with :func:`number` or :func:`integer` as its argparse
+``type``: a value that is not a number, not finite, or out of range is refused before any
+work with the same message shape everywhere::
+
+    uav-energy replay: error: argument --speed: must be a finite number >= 0, got 'nan'
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Callable
+from typing import NoReturn
+
+
+def _text(x: float) -> str:
+    return str(int(x)) if float(x).is_integer() and abs(x) < 1e15 else repr(x)
+
+
+def _bounds(lo: float | None, hi: float | None, lo_open: bool, hi_open: bool) -> str:
+    parts = []
+    if lo is not None:
+        parts.append(f"{'>' if lo_open else '>='} {_text(lo)}")
+    if hi is not None:
+        parts.append(f"{'<' if hi_open else '<='} {_text(hi)}")
+    return " and ".join(parts)
+
+
+def number(
+    lo: float | None = None,
+    hi: float | None = None,
+    *,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    unit: str = "",
+) -> Callable[[str], float]:
+    """An argparse ``type``: a finite float within the bounds (open or closed)."""
+    rule = _bounds(lo, hi, lo_open, hi_open)
+    what = "a finite number" + (f" {rule}" if rule else "") + (f" ({unit})" if unit else "")
+
+    def parse(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            x = math.nan
+        ok = math.isfinite(x)
+        if ok and lo is not None:
+            ok = x > lo if lo_open else x >= lo
+        if ok and hi is not None:
+            ok = x < hi if hi_open else x <= hi
+        if not ok:
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}")
+        return x
+
+    parse.__name__ = "number"
+    return parse
+
+
+def integer(lo: int | None = None, hi: int | None = None) -> Callable[[str], int]:
+    """An argparse ``type``: a whole number within ``[lo, hi]``."""
+    rule = _bounds(lo, hi, False, False)
+    what = "a whole number" + (f" {rule}" if rule else "")
+
+    def parse(text: str) -> int:
+        try:
+            x = int(text, 10)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}") from None
+        if (lo is not None and x < lo) or (hi is not None and x > hi):
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}")
+        return x
+
+    parse.__name__ = "integer"
+    return parse
+
+
+# the options several commands share, declared once
+POLE_PAIRS = integer(1, 100)
+"""ESC electrical rpm per mechanical rpm: 1 (already mechanical) to 100."""
+SYSTEM_ID = integer(1, 255)
+SEED = integer(0, 2**32 - 1)
+SECONDS_POSITIVE = number(0, lo_open=True, unit="s")
+SECONDS = number(0, unit="s")
+SPEED_FACTOR = number(0)
+"""x real time; 0 = as fast as possible."""
+PROBABILITY = number(0, 1)
+
+
+def refuse(parser_prog: str, message: str) -> NoReturn:
+    """One line on stderr, exit code 2: what a bad argument gets."""
+    print(f"{parser_prog}: error: {message} (see {parser_prog} --help)", file=sys.stderr)
+    raise SystemExit(2)
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, with a bad argument reported in one line (no usage block) and exit 2.
+    Subcommand parsers are of the same class (argparse makes them from their parent's)."""
+
+    def error(self, message: str) -> NoReturn:
+        refuse(self.prog, " ".join(message.split()))
+
+
+__all__ = [
+    "POLE_PAIRS",
+    "PROBABILITY",
+    "SECONDS",
+    "SECONDS_POSITIVE",
+    "SEED",
+    "SPEED_FACTOR",
+    "SYSTEM_ID",
+    "OneLineParser",
+    "integer",
+    "number",
+    "refuse",
+]
