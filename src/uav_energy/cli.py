@@ -27,11 +27,10 @@ def cmd_paper(args: argparse.Namespace) -> int:
         from uav_energy.outputs import check_outputs
 
         folder = Path(args.figures)
-        check_outputs(
-            {f"--figures {folder}:": folder / name for name in FIGURE_NAMES},
-            [args.profile],
-            folders={"--figures": folder},
-        )
+        check_outputs({}, folders={"--figures": folder})
+        if folder.is_dir():  # a folder to be made cannot hold an input
+            for name in FIGURE_NAMES:
+                check_outputs({"--figures": folder / name}, [args.profile])
     vehicle = _vehicle(args)
     variant = check_variant(args.variant)
     if args.json:

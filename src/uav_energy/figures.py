@@ -8,7 +8,7 @@ from uav_energy.model import sweeps
 from uav_energy.model.motor import Variant
 from uav_energy.model.paper import PAPER_EXPERIMENT, Experiment
 from uav_energy.model.params import PHANTOM2_E300, VehicleParams
-from uav_energy.outputs import save_figure
+from uav_energy.outputs import OutputError, save_figure
 
 
 def _pyplot():
@@ -57,7 +57,10 @@ def write_figures(
     """Write fig1..fig5 PNGs into ``out_dir``; returns their paths."""
     plt = _pyplot()
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"{out}: cannot make the figures' folder: {exc.strerror}") from None
     paths: list[Path] = []
 
     def save(fig, name: str) -> None:

@@ -161,7 +161,8 @@ def replay_log(
     if progress is not None and summary.problem is None:
         progress(1.0)  # a replay that stopped early leaves its bar where it stopped
     _finish_summary(summary, mon, tracker, decoder, src)
-    summary.nothing_done = _nothing_done(summary, mon, start_s, end_s)
+    topics = [t.topic for t in src.summary.topics if t.message_count]
+    summary.nothing_done = _nothing_done(summary, mon, start_s, end_s, topics)
     return summary
 
 
@@ -191,18 +192,34 @@ def warm_up(
         warm.close()
 
 
+def _s(seconds: float) -> str:
+    """Seconds as a user typed them: 100.0001, 300, 603.6."""
+    return f"{seconds:.6f}".rstrip("0").rstrip(".")
+
+
 def _nothing_done(
-    summary: RunSummary, mon: EnergyMonitor, start_s: float | None, end_s: float | None
+    summary: RunSummary,
+    mon: EnergyMonitor,
+    start_s: float | None,
+    end_s: float | None,
+    topics: list[str],
 ) -> str | None:
     """Why a replay gave no prediction (None when it gave some)."""
     if summary.predictions:
         return None
     if summary.problem is not None:
         return None  # the problem says it
+    if not any(t.startswith("/mavlink/") for t in topics):
+        exported = any(t.startswith("/energy/") for t in topics)
+        return "the log holds no MAVLink messages" + (
+            " (it is an export of predictions: replay the log they were made from)"
+            if exported
+            else f" (its topics: {', '.join(topics) or 'none'})"
+        )
     if not summary.frames:
         a = start_s or 0.0
         b = summary.log_duration_s if end_s is None else min(end_s, summary.log_duration_s)
-        return f"the log has no messages between {a:g} s and {b:.1f} s"
+        return f"the log has no messages between {_s(a)} s and {_s(b)} s"
     others = mon.counters.other_systems
     if not mon.counters.samples and others:
         which = ", ".join(str(k) for k in sorted(others))

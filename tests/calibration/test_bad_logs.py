@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from uav_energy.cli import main
+from tests.cli_guard import main
 
 from .conftest import DATAFLASH_LOG, PX4_LOG, hover_rpm, varying_rpm, write_synthetic_log
 

@@ -7,7 +7,8 @@ import math
 
 import pytest
 
-from uav_energy.cli import build_parser, main
+from tests.cli_guard import main
+from uav_energy.cli import build_parser
 from uav_energy.commands.monitor_args import monitor_config
 from uav_energy.model.params import load_profile
 

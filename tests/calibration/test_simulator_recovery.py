@@ -20,9 +20,9 @@ import json
 import numpy as np
 import pytest
 
+from tests.cli_guard import main
 from uav_energy.calibration.fit_motor import current_specs
 from uav_energy.calibration.lsq import fit_linear
-from uav_energy.cli import main
 from uav_energy.logfile.reader import LogReader
 from uav_energy.model.params import load_profile
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 import math
 
-from uav_energy.cli import main
+from tests.cli_guard import main
 
 from .conftest import ROOT
 

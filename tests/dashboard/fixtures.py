@@ -26,7 +26,8 @@ NOW = T0 + int(ELAPSED_S * NS)
 OK_PREDICTION = Prediction(
     time_ns=NOW,
     elapsed_s=ELAPSED_S,
-    status="ok",
+    data_status="ok",
+    energy_status="ok",
     remaining_flight_time_s=398.0,
     remaining_flight_time_to_reserve_s=339.0,
     remaining_flight_time_band_s=Band(390.0, 406.0),
@@ -68,12 +69,13 @@ WARNING_PREDICTION = replace(
     mission_margin_s=22.0,
     mission_margin_band_s=Band(12.0, 32.0),
     return_margin_s=-7.0,
+    energy_status="warning",
     state_of_charge=0.21,
     available_charge_as=4_000.0,
     bound_charge_as=11_000.0,
 )
 STALE_PREDICTION = replace(
-    OK_PREDICTION, status="stale: rotors, battery", stale=("rotors", "battery")
+    OK_PREDICTION, data_status="stale: rotors, battery", stale=("rotors", "battery")
 )
 
 MOTORS = MotorState(

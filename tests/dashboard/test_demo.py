@@ -10,10 +10,12 @@ import time
 
 import pytest
 
+from tests.cli_guard import run_process
+
 
 def test_demo_without_a_terminal_runs_headless_and_prints_the_summary():
     t = time.monotonic()
-    proc = subprocess.run(
+    proc = run_process(
         [sys.executable, "-m", "uav_energy", "demo", "--duration", "3"],
         stdin=subprocess.DEVNULL,
         capture_output=True,

@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import json
 import socket
-import subprocess
 import sys
 from pathlib import Path
 
 import jsonschema
 from mcap.reader import make_reader
 
+from tests.cli_guard import run_process
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.monitor import EnergyMonitor
 from uav_energy.mavlink.dialect import mavlink
@@ -89,7 +89,7 @@ def test_a_truncated_log_replays_what_it_can_then_fails_with_a_clear_error(tmp_p
     cut = tmp_path / "cut.mcap"
     data = PAPER.read_bytes()
     cut.write_bytes(data[: len(data) // 2])
-    out = subprocess.run(
+    out = run_process(
         [
             sys.executable,
             "-m",
@@ -118,7 +118,7 @@ def test_missing_and_empty_logs_get_one_line_errors(tmp_path):
     empty = tmp_path / "empty.mcap"
     empty.write_bytes(b"")
     for path in (tmp_path / "nope.mcap", empty):
-        out = subprocess.run(
+        out = run_process(
             [sys.executable, "-m", "uav_energy", "replay", str(path), "--headless"],
             capture_output=True,
             text=True,

@@ -69,7 +69,8 @@ def test_band_says_insufficient_data_first_then_shrinks(survey_run):
     early = [p for p in preds if p.elapsed_s < 4.0]
     assert all(p.remaining_flight_time_band_s is None for p in early)
     assert all(
-        p.data_status in ("insufficient data",) or p.data_status.startswith("stale") for p in early[5:]
+        p.data_status in ("insufficient data",) or p.data_status.startswith("stale")
+        for p in early[5:]
     )
 
     def rel_width(p):

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+from tests.cli_guard import run_process
 
 ULOG = (
     Path(__file__).resolve().parents[2].parent
@@ -22,7 +23,7 @@ pytestmark = pytest.mark.skipif(
 
 def test_import_command_writes_the_mcap_and_lists_what_it_converted(tmp_path):
     out = tmp_path / "px4.mcap"
-    r = subprocess.run(
+    r = run_process(
         [sys.executable, "-m", "uav_energy", "import", str(ULOG), "-o", str(out)],
         capture_output=True,
         text=True,
@@ -33,7 +34,7 @@ def test_import_command_writes_the_mcap_and_lists_what_it_converted(tmp_path):
 
 
 def test_replay_reads_the_ulog_directly_and_reports_the_measured_charge(tmp_path):
-    r = subprocess.run(
+    r = run_process(
         [sys.executable, "-m", "uav_energy", "replay", str(ULOG), "--headless", "--json"],
         capture_output=True,
         text=True,

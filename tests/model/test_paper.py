@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from uav_energy.cli import main
+from tests.cli_guard import main
 from uav_energy.model.claims import check_claims
 from uav_energy.model.paper import Experiment, run_experiment
 from uav_energy.model.params import PHANTOM2_E300

@@ -44,7 +44,7 @@ def _fmt(v: object, unit: str = "", digits: int = 1) -> str:
     return f"{v}{unit}"
 
 
-def print_summary(s, stream=sys.stdout) -> None:  # type: ignore[no-untyped-def]
+def print_summary(s, stream=None) -> None:  # type: ignore[no-untyped-def]
     rows = [
         ("log", s.source + (f" (imported from {s.imported_from})" if s.imported_from else "")),
         ("log duration", _fmt(s.log_duration_s, " s")),
@@ -102,8 +102,9 @@ def print_summary(s, stream=sys.stdout) -> None:  # type: ignore[no-untyped-def]
     if s.problem:
         rows.append(("problem", s.problem))
     width = max(len(k) for k, _ in rows)
+    out = stream if stream is not None else sys.stdout
     for k, v in rows:
-        print(f"{k:<{width}}  {v}", file=stream)
+        print(f"{k:<{width}}  {v}", file=out)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -1,0 +1,117 @@
+"""Every CLI run in the suite goes through here: the files a command is given are hashed
+before and after it, and a changed input fails the test (no command ever modifies one of
+its inputs). In-process runs (:func:`main`, :func:`run_cli`) and whole processes
+(:func:`run_process`) alike.
+
+An input is any argument that names an existing file (an option's value or a positional),
+plus the files given with ``inputs=``; the outputs a command is asked to write are not
+inputs, unless they existed before and were also read (which the guard refuses).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import io
+import os
+import signal
+import subprocess
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from uav_energy.cli import main as _cli_main
+
+OUTPUT_FLAGS = {"--export", "-o", "--output", "--record", "--plot", "--profile-out", "--figures"}
+"""Options whose value is a file the command writes (compared only when it is an input)."""
+
+
+def _digest(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def input_files(argv: Sequence[str], extra: Iterable[str | os.PathLike[str]] = ()) -> list[Path]:
+    """The existing files named in ``argv`` (output options' values left out) and ``extra``."""
+    out: list[Path] = []
+    skip_next = False
+    for arg in argv:
+        if skip_next:
+            skip_next = False
+            continue
+        if arg in OUTPUT_FLAGS:
+            skip_next = True
+            continue
+        p = Path(arg)
+        with contextlib.suppress(OSError, ValueError):
+            if p.is_file():
+                out.append(p)
+    out += [Path(x) for x in extra if Path(x).is_file()]
+    return out
+
+
+class _Hashes:
+    def __init__(self, files: Iterable[Path]) -> None:
+        self.before = {p: (_digest(p), p.stat().st_size) for p in files}
+
+    def check(self, what: str) -> None:
+        for p, (digest, size) in self.before.items():
+            assert p.exists(), f"{what}: the input {p} is gone"
+            assert _digest(p) == digest, (
+                f"{what}: the input {p} was modified ({size} -> {p.stat().st_size} bytes)"
+            )
+
+
+def main(argv: Sequence[str], *, inputs: Iterable[str | os.PathLike[str]] = ()) -> int:
+    """``uav_energy.cli.main(argv)`` with every input file's hash checked after it, and
+    the signal handlers a command installs put back."""
+    args = [str(a) for a in argv]
+    hashes = _Hashes(input_files(args, inputs))
+    handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        rc = _cli_main(args)
+    except SystemExit as exc:  # argparse (--help, a bad argument)
+        rc = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    finally:
+        for s, h in handlers.items():
+            signal.signal(s, h)
+    hashes.check("uav-energy " + " ".join(args))
+    return rc
+
+
+@dataclass
+class Result:
+    code: int
+    stdout: str
+    stderr: str
+
+    @property
+    def error_lines(self) -> list[str]:
+        """stderr without the progress lines commands print off a terminal."""
+        progress = ("replay [", "import ", "sim t=", "live t=", "live: ", "wrote ")
+        return [ln for ln in self.stderr.splitlines() if ln and not ln.startswith(progress)]
+
+
+def run_cli(argv: Sequence[str], *, inputs: Iterable[str | os.PathLike[str]] = ()) -> Result:
+    """:func:`main` with stdout and stderr captured."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(argv, inputs=inputs)
+    return Result(rc, out.getvalue(), err.getvalue())
+
+
+def run_process(
+    cmd: Sequence[str], *, inputs: Iterable[str | os.PathLike[str]] = (), **kwargs: object
+) -> subprocess.CompletedProcess[str]:
+    """``subprocess.run(cmd, ...)`` of a ``uav-energy`` process, with its inputs' hashes
+    checked after it."""
+    args = [str(a) for a in cmd]
+    hashes = _Hashes(input_files(args[1:], inputs))  # not the interpreter itself
+    kwargs.setdefault("capture_output", True)
+    kwargs.setdefault("text", True)
+    proc = subprocess.run(args, **kwargs)  # type: ignore[call-overload]
+    hashes.check(" ".join(args))
+    return proc
