@@ -122,7 +122,8 @@ def replay_log(
     next_progress = 0.0
     if start_s:
         # the window starts mid-flight: bring the monitor to the vehicle's state there
-        warm_up(mcap_path, decoder, mon, start_s, progress)
+        copy_warm = exporter.write_input if exporter is not None and exporter.copy_input else None
+        warm_up(mcap_path, decoder, mon, start_s, progress, copy=copy_warm)
         summary.warm_up_s = start_s
     # as fast as possible, frames are read and decoded a batch at a time, then estimated
     # (keeping each stage's code and data in the CPU caches makes the replay ~15% faster);
@@ -172,17 +173,22 @@ def warm_up(
     mon: EnergyMonitor,
     start_s: float,
     progress: Callable[[float], None] | None = None,
+    copy: Callable[[ReplayItem], None] | None = None,
 ) -> None:
     """Run the log's first ``start_s`` through the monitor as fast as possible, so a
     window that starts mid-flight starts from the vehicle's state there (the packs
     drained, the mission flown so far); its predictions are dropped (the window's sinks
-    see none of them). ``progress`` gets the fraction of the whole log."""
+    see none of them). ``progress`` gets the fraction of the whole log; ``copy`` each item
+    (an export that copies its input holds what the monitor saw, the warm-up included, so
+    its replay with the same start gives the same predictions)."""
     warm = ReplaySource(mcap_path, decoder=decoder, end_s=start_s, speed=0.0)
     t0 = warm.summary.start_log_time_ns or 0
     span = max(int(warm.duration_s * 1e9), 1)
     next_progress = 0.0
     try:
         for item in warm:
+            if copy is not None:
+                copy(item)
             for s in item.samples:
                 mon.update(s)
             if progress is not None and (frac := (item.time_ns - t0) / span) >= next_progress:
@@ -417,6 +423,8 @@ def run_live(
         **{f"decode {k}": v for k, v in source.decoder.rejects.items()},
         **{f"monitor {k}": v for k, v in monitor.counters.reasons.items()},
     }
+    if hasattr(source.link, "count_os_drops"):
+        source.link.count_os_drops()
     summary.link = asdict(source.link.stats)
     return summary
 

@@ -137,8 +137,8 @@ def test_a_calibrated_profile_loads_with_profile_in_sim_replay_and_live(px4_prof
     assert json.loads(out)["samples"] > 0
     args = build_parser().parse_args(["live", "--headless", "--profile", p])
     assert monitor_config(args).vehicle == vehicle
-    run(
-        capsys,
+    # the profile loads in live; with no vehicle there, live says so and exits 1
+    rc = main(
         [
             "live",
             "--headless",
@@ -151,6 +151,8 @@ def test_a_calibrated_profile_loads_with_profile_in_sim_replay_and_live(px4_prof
             "--no-mission-download",
         ],
     )
+    err = capsys.readouterr().err
+    assert rc == 1 and "nothing arrived on udpin:127.0.0.1:14791" in err, err
 
 
 def test_validate_with_a_given_profile_validates_the_whole_log(px4_profile, tmp_path, capsys):

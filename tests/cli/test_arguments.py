@@ -15,7 +15,8 @@ from uav_energy.commands.arguments import integer, number
 ROOT = Path(__file__).resolve().parents[2]
 SURVEY = str(ROOT / "replay_logs" / "survey_drain.mcap")
 SHAPE = re.compile(
-    r"^uav-energy \w+: error: argument [-\w/]+: must be a (finite|whole) number.* got '.*' \(see uav-energy \w+ --help\)$"
+    r"^uav-energy: error: argument [-\w/]+: must be a (finite|whole) number.* got '.*' "
+    r"\(hint: see uav-energy \w+ --help\)$"
 )
 
 # (command and what it needs, option, a value to refuse); each case is a finding or its kin

@@ -128,7 +128,9 @@ def test_export_then_replay_gives_the_same_predictions(tmp_path_factory, start, 
             exporter=ex,
             on_prediction=lambda m, p: first.append(p),
         )
-    again = _replay_preds(out)
+    # the export holds the input from the log's start (the warm-up before the window too):
+    # replayed with the same start, it gives the same predictions
+    again = _replay_preds(out, start_s=start or None)
     assert len(again) == len(first)
     for a, b in zip(first, again, strict=True):
         assert dataclasses.asdict(a) == dataclasses.asdict(b)

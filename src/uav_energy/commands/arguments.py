@@ -5,7 +5,9 @@ Each numeric option is declared with :func:`number` or :func:`integer` as its ar
 ``type``: a value that is not a number, not finite, or out of range is refused before any
 work with the same message shape everywhere::
 
-    uav-energy replay: error: argument --speed: must be a finite number >= 0, got 'nan'
+    uav-energy: error: argument --speed: must be a finite number >= 0, got 'nan' (hint: see uav-energy replay --help)
+
+(the shape of every error line of the CLI: ``uav-energy: error: what (hint: what to do)``).
 """
 
 from __future__ import annotations
@@ -92,7 +94,7 @@ PROBABILITY = number(0, 1)
 
 def refuse(parser_prog: str, message: str) -> NoReturn:
     """One line on stderr, exit code 2: what a bad argument gets."""
-    print(f"{parser_prog}: error: {message} (see {parser_prog} --help)", file=sys.stderr)
+    print(f"uav-energy: error: {message} (hint: see {parser_prog} --help)", file=sys.stderr)
     raise SystemExit(2)
 
 

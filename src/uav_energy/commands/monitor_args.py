@@ -111,6 +111,6 @@ def monitor_config(args: argparse.Namespace, log_mission_name: str | None = None
         safety_margin_s=args.safety_margin,
         system_id=args.sysid,
         pole_pairs=args.pole_pairs,
-        pack_count=args.packs,
+        pack_count=getattr(args, "packs", None),
         mission=mission,
     )

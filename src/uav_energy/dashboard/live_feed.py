@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from uav_energy.dashboard.state import LinkInfo, StateBuffer
+from uav_energy.errors import UavEnergyError
 from uav_energy.estimator.monitor import EnergyMonitor
 from uav_energy.estimator.prediction import Prediction
 from uav_energy.gc_policy import fewer_collections
@@ -170,7 +171,7 @@ class LiveFeed:
                     copy_input=self.copy_input,
                     metadata=self.export_metadata,
                 )
-            except OSError as err:
+            except (OSError, UavEnergyError) as err:
                 self.problem = f"cannot export to {path}: {err}"
                 self._export_wanted = False
                 return

@@ -17,6 +17,7 @@ import collections
 import contextlib
 import hashlib
 import ipaddress
+import os
 import select
 import socket
 import threading
@@ -135,7 +136,29 @@ class LinkStats:
     write_errors: int = 0
     dropped: int = 0
     """Datagrams lost because the background receiver's queue was full (poll not called)."""
+    os_dropped: int | None = None
+    """Datagrams the operating system dropped before the receiver read them (its socket
+    buffer was full), as of the last :meth:`Link.count_os_drops`; None where the system
+    does not tell (not Linux, not UDP)."""
     reasons: dict[str, int] = field(default_factory=dict)
+
+
+def udp_receive_drops(sock: socket.socket) -> int | None:
+    """Datagrams the kernel dropped on ``sock`` because its receive buffer was full, from
+    /proc/net/udp (Linux); None where that is not known."""
+    table = "/proc/net/udp6" if sock.family == socket.AF_INET6 else "/proc/net/udp"
+    try:
+        with open(table, encoding="ascii") as f:
+            lines = f.readlines()[1:]
+    except OSError:
+        return None
+    inode = os.fstat(sock.fileno()).st_ino
+    for line in lines:
+        fields = line.split()
+        # sl local_address rem_address st tx:rx tr:when retrnsmt uid timeout inode ref ptr drops
+        if len(fields) >= 13 and fields[9] == str(inode):
+            return int(fields[12])
+    return None
 
 
 @dataclass(frozen=True)
@@ -312,6 +335,14 @@ class Link:
         mav.buf = bytearray()
         mav.buf_index = 0
         mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+
+    def count_os_drops(self) -> int | None:
+        """Refresh and return :attr:`LinkStats.os_dropped` (Linux: the socket's drop
+        counter in /proc/net/udp; None elsewhere)."""
+        if self.datagrams:
+            with contextlib.suppress(OSError, AttributeError, ValueError):
+                self.stats.os_dropped = udp_receive_drops(self.conn.port)
+        return self.stats.os_dropped
 
     def close(self) -> None:
         self._closing.set()
