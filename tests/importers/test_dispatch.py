@@ -65,7 +65,7 @@ def test_a_missing_source_or_an_unwritable_output_is_an_input_error(tmp_path):
     with pytest.raises(InputError, match="cannot read the log"):
         import_log(tmp_path / "missing.ulg", tmp_path / "out.mcap")
     (tmp_path / "t.tlog").write_bytes(_tlog_bytes())
-    with pytest.raises(InputError, match="the folder .* does not exist"):
+    with pytest.raises(InputError, match=r"the folder .* does not exist"):
         import_log(tmp_path / "t.tlog", tmp_path / "no" / "such" / "dir" / "out.mcap")
-    with pytest.raises(InputError, match="is the input .* writing it would destroy the input"):
+    with pytest.raises(InputError, match=r"is the input .* writing it would destroy the input"):
         import_log(tmp_path / "t.tlog", tmp_path / "t.tlog")
