@@ -84,6 +84,9 @@ OPTIONS = {
 }
 
 
+OUTPUT_OPTIONS = {"--export", "--record", "-o", "--plot", "--profile-out", "--figures"}
+
+
 @pytest.fixture(scope="module")
 def files(tmp_path_factory) -> dict[str, str]:
     d = tmp_path_factory.mktemp("cli-property")
@@ -145,8 +148,22 @@ def test_random_argument_vectors_run_or_fail_in_one_line(files, data):
     cmd = data.draw(st.sampled_from(sorted(OPTIONS)), label="command")
     head, tail = _base(cmd, files)
     values = _values(files)
+    # an output may be any path, the log included only where the command reads it (the
+    # guard refuses it there); elsewhere the log is a plain file it may replace, and the
+    # examples after would not replay the same log
+    reads_log = cmd in ("replay", "calibrate", "validate", "import")
+    outputs = [v for v in values if v != files["log"] or reads_log]
+
+    def value_for(opt: str) -> st.SearchStrategy[str]:
+        return st.sampled_from(outputs if opt in OUTPUT_OPTIONS else values)
+
     picks = data.draw(
-        st.lists(st.tuples(st.sampled_from(OPTIONS[cmd]), st.sampled_from(values)), max_size=4),
+        st.lists(
+            st.sampled_from(OPTIONS[cmd]).flatmap(
+                lambda opt: st.tuples(st.just(opt), value_for(opt))
+            ),
+            max_size=4,
+        ),
         label="options",
     )
     argv = [cmd, *head]

@@ -179,3 +179,24 @@ def test_check_outputs_ignores_inputs_that_are_not_files(tmp_path):
     with pytest.raises(OutputError) as err:
         check_outputs({"--export": tmp_path}, [])
     assert isinstance(err.value, InputError) and err.value.exit_code == 2
+
+
+def test_a_run_that_fails_before_writing_anything_leaves_no_file(tmp_path):
+    # found by the property test: a bad --publish address after the export was opened
+    out = tmp_path / "live.mcap"
+    r = run_cli(
+        [
+            "live",
+            "--headless",
+            "--export",
+            out,
+            "--publish",
+            "-1",
+            "--duration",
+            "0.2",
+            "--connect",
+            "udpin:127.0.0.1:0",
+        ]
+    )
+    assert r.code == 2 and len(r.error_lines) == 1, r.stderr
+    assert not out.exists() and not list(tmp_path.iterdir())

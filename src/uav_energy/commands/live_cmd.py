@@ -90,23 +90,23 @@ def run(args: argparse.Namespace) -> int:
             plain_every=10,
         )
 
-    exporter = (
-        PredictionExporter(
-            args.export,
-            source="uav-energy live",
-            copy_input=args.copy_input,
-            metadata={"connect": args.connect},
-        )
-        if args.export
-        else None
-    )
     publisher = None
     try:
+        if args.publish:  # before the export: a bad address leaves no file behind
+            publisher = PredictionPublisher(
+                args.publish, system_id=args.sysid or 1, allow_remote=args.allow_remote
+            )
+        exporter = (
+            PredictionExporter(
+                args.export,
+                source="uav-energy live",
+                copy_input=args.copy_input,
+                metadata={"connect": args.connect},
+            )
+            if args.export
+            else None
+        )
         with exporter or nullcontext():
-            if args.publish:
-                publisher = PredictionPublisher(
-                    args.publish, system_id=args.sysid or 1, allow_remote=args.allow_remote
-                )
             summary = run_live(
                 source,
                 monitor,

@@ -94,6 +94,7 @@ class PredictionExporter:
         self._alerts_written = 0
         self._topics: tuple[JsonTopic, JsonTopic, JsonTopic] | None = None
         self.predictions = 0
+        self.inputs_copied = 0
 
     def __enter__(self) -> PredictionExporter:
         return self
@@ -101,9 +102,12 @@ class PredictionExporter:
     def __exit__(self, exc_type: type[BaseException] | None, *_: object) -> None:
         if exc_type is None or issubclass(exc_type, KeyboardInterrupt | SystemExit):
             self.finish()  # the user stopped it: what was written is a finished file
-        else:
-            self.writer.finish()
+            return
+        self.writer.finish()
+        if self.predictions or self.inputs_copied:
             self.pending.done = True  # kept as partial_path for the user to look at
+        else:
+            self.pending.discard()  # it failed before anything was written
 
     @property
     def partial_path(self) -> Path:
@@ -122,6 +126,7 @@ class PredictionExporter:
         if self.copy_input and item.frame is not None:
             t = item.time_ns
             self.writer.write_mavlink(item.frame, item.msg, t, publish_time_ns=t)
+            self.inputs_copied += 1
 
     def write(self, monitor: EnergyMonitor, p: Prediction) -> None:
         t = p.time_ns
