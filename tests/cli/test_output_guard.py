@@ -181,8 +181,35 @@ def test_check_outputs_ignores_inputs_that_are_not_files(tmp_path):
     assert isinstance(err.value, InputError) and err.value.exit_code == 2
 
 
+@pytest.mark.parametrize(
+    "where", ["-1", "{log}", "{tmp}/new.tlog", "/bin/true", "localhost:14550x"]
+)
+def test_a_link_is_never_a_file_or_a_program(log, tmp_path, monkeypatch, where):
+    # found by the CLI property test: pymavlink opened `--publish -1` as a file to write (in
+    # the working directory), and would open a log, or run an executable, given as a link
+    monkeypatch.chdir(tmp_path)
+    url = where.format(log=log, tmp=tmp_path)
+    for argv in (
+        ["live", "--headless", "--duration", "0.2", "--connect", url],
+        [
+            "live",
+            "--headless",
+            "--duration",
+            "0.2",
+            "--connect",
+            "udpin:127.0.0.1:0",
+            "--publish",
+            url,
+        ],
+        ["sim", "--speed", "0", "--duration", "1", "--connect", url],
+    ):
+        r = run_cli(argv)
+        assert r.code == 4 and len(r.error_lines) == 1, (argv, r.stderr)
+        assert "not SCHEME:HOST:PORT" in r.error_lines[0] or "port" in r.error_lines[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["flight.mcap"]
+
+
 def test_a_run_that_fails_before_writing_anything_leaves_no_file(tmp_path):
-    # found by the property test: a bad --publish address after the export was opened
     out = tmp_path / "live.mcap"
     r = run_cli(
         [
@@ -198,5 +225,5 @@ def test_a_run_that_fails_before_writing_anything_leaves_no_file(tmp_path):
             "udpin:127.0.0.1:0",
         ]
     )
-    assert r.code == 2 and len(r.error_lines) == 1, r.stderr
+    assert r.code == 4 and len(r.error_lines) == 1, r.stderr
     assert not out.exists() and not list(tmp_path.iterdir())

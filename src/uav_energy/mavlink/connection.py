@@ -18,8 +18,10 @@ import contextlib
 import hashlib
 import ipaddress
 import os
+import re
 import select
 import socket
+import stat
 import threading
 import time
 from dataclasses import dataclass, field
@@ -74,8 +76,33 @@ def is_loopback(host: str) -> bool:
             return False
 
 
+def check_connection(url: str) -> None:
+    """A link is a network endpoint (SCHEME:HOST:PORT) or a serial device (``/dev/ttyACM0``,
+    ``COM3``, optionally ``,BAUD``), nothing else: pymavlink's own rules would open a file
+    as a log (or a log to write, replacing it), run an executable, or guess UDP."""
+    if parse_endpoint(url) is not None:
+        return
+    device, _, baud = url.partition(",")
+    if baud and not baud.isdigit():
+        raise LinkError(f"connection string {url!r}: baud rate {baud!r} is not a number")
+    if re.fullmatch(r"COM\d+", device):
+        return
+    try:
+        mode = os.stat(device).st_mode
+    except (OSError, ValueError):
+        mode = None
+    if mode is None or not stat.S_ISCHR(mode):
+        raise LinkError(
+            f"connection string {url!r}: not SCHEME:HOST:PORT ({', '.join(NETWORK_SCHEMES)}) "
+            "nor a serial device",
+            hint="e.g. udpin:127.0.0.1:14550 or /dev/ttyACM0,57600; to read a log file, use "
+            "`uav-energy replay FILE`",
+        )
+
+
 def check_address(url: str, allow_remote: bool) -> None:
     """Listeners bind and senders send to loopback unless the user names another address."""
+    check_connection(url)
     ep = parse_endpoint(url)
     if ep is None or allow_remote:
         return
