@@ -22,11 +22,11 @@ from uav_energy.estimator.forecast import NO_MODEL_CURRENT
 from uav_energy.estimator.monitor import EnergyMonitor
 from uav_energy.estimator.prediction import Prediction
 from uav_energy.gc_policy import fewer_collections
+from uav_energy.logfile import format as fmt
 from uav_energy.mavlink.decode import Decoder
 from uav_energy.sinks.export import PredictionExporter
 from uav_energy.sources.replay import ReplayItem, ReplaySource
 
-MCAP_MAGIC = b"\x89MCAP0\r\n"
 CHECKPOINTS = (0.2, 0.5, 0.8)
 
 
@@ -64,7 +64,7 @@ class RunSummary:
 
 def is_mcap(path: Path) -> bool:
     with open(path, "rb") as f:
-        return f.read(8) == MCAP_MAGIC
+        return f.read(8) == fmt.MCAP_MAGIC
 
 
 def open_log(path: str | Path, work_dir: Path | None = None) -> tuple[Path, str | None]:

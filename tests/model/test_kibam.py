@@ -236,7 +236,7 @@ def test_time_to_empty_is_the_closed_forms_root_to_a_nanosecond(
     |y1'|/|y1''| < 1e-8 s, is beyond this: float noise there exceeds 1e-9 s anyway.)"""
     from scipy.optimize import brentq
 
-    from uav_energy.model.kibam import _wells_scalar, flow_rate_per_s
+    from uav_energy.model.kibam import wells_scalar, flow_rate_per_s
 
     state = data.draw(states(battery))
     y1, y2 = state.available_charge_as, state.bound_charge_as
@@ -245,7 +245,7 @@ def test_time_to_empty_is_the_closed_forms_root_to_a_nanosecond(
     w, k = battery.splitting_factor, flow_rate_per_s(battery)
 
     def excess(x: float) -> float:
-        return _wells_scalar(w, k, y1, y2, -current, x)[0] - reserve
+        return wells_scalar(w, k, y1, y2, -current, x)[0] - reserve
 
     hi = (y1 + y2 - reserve) / current
     want = brentq(excess, 0.0, hi, xtol=1e-13, rtol=4 * np.finfo(float).eps, maxiter=500)

@@ -133,11 +133,6 @@ class ReplayPlayer:
             self._paused = not self._paused
         self._changed()
 
-    def set_paused(self, paused: bool) -> None:
-        with self._lock:
-            self._paused = paused
-        self._changed()
-
     def set_speed(self, speed: float) -> None:
         if not speed > 0:
             return

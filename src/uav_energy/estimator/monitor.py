@@ -312,14 +312,15 @@ class EnergyMonitor:
         src = self.dlc_source()
         if src is None or self.position is None:
             return 0.0, 0.0, None
-        d = float(dlc.distance_m(self.position, src))
-        nu = float(dlc.transmission_efficiency(self.vehicle.dlc, d))
-        p_ch = self.vehicle.battery.max_charge_power_w
-        ps = self.dlc_source_power_w()
-        if ps is None:
-            ps = float(dlc.max_source_power_w(self.vehicle.dlc, nu, p_ch))
-        p0 = float(dlc.harvested_power_w(self.vehicle.dlc, ps, nu, p_ch))
-        return float(charge_current_a(self.vehicle, p0)), p0, d
+        h = dlc.harvest_at(
+            self.vehicle.dlc,
+            self.position,
+            src,
+            self.vehicle.battery.max_charge_power_w,
+            self.dlc_source_power_w(),
+        )
+        p0 = h.harvested_power_w
+        return float(charge_current_a(self.vehicle, p0)), p0, h.distance_m
 
     def dlc_source(self) -> tuple[float, float, float] | None:
         if self.config.dlc_source_m is not None:

@@ -19,6 +19,7 @@ Erratum 6: the printed E_harv has one nu too many (a1 a2 nu * integral(nu P_s dt
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -77,6 +78,35 @@ def harvested_power_w(
         p0 = float(harvested_power_unclipped_w(dlc, source_power_w, nu))
         return min(max(p0, 0.0), max_charge_power_w)  # type: ignore[return-value]
     return np.clip(harvested_power_unclipped_w(dlc, source_power_w, nu), 0.0, max_charge_power_w)
+
+
+@dataclass(frozen=True)
+class Harvest:
+    """What the laser gives at one position: the distance to the source, the source power
+    (the given one, else the eq. DLC2 bound at that distance) and the harvested P0."""
+
+    distance_m: float
+    source_power_w: float
+    harvested_power_w: float
+
+
+def harvest_at(
+    dlc: DlcParams,
+    position_m: ArrayLike,
+    source_m: ArrayLike,
+    max_charge_power_w: float,
+    source_power_w: float | None = None,
+) -> Harvest:
+    """P0 at ``position_m`` from a source at ``source_m`` (eqs. DLC, DLC2): the one
+    harvest computation of the simulator's truth and the monitor's estimate."""
+    d = float(distance_m(position_m, source_m))
+    nu = float(transmission_efficiency(dlc, d))
+    ps = (
+        float(max_source_power_w(dlc, nu, max_charge_power_w))
+        if source_power_w is None
+        else float(source_power_w)
+    )
+    return Harvest(d, ps, float(harvested_power_w(dlc, ps, nu, max_charge_power_w)))
 
 
 def max_source_power_w(dlc: DlcParams, nu: ArrayLike, max_charge_power_w: float) -> FloatArray:

@@ -102,8 +102,3 @@ def comm_power_w(comm: CommParams, node_count: int) -> float:
 def comm_energy_j(power_w: ArrayLike, duration_s: ArrayLike) -> FloatArray:
     """E_comm = integral of P_U dt, for a constant P_U over ``duration_s``."""
     return np.asarray(power_w, dtype=float) * np.asarray(duration_s, dtype=float)
-
-
-def comm_current_a(comm: CommParams, power_w: ArrayLike) -> FloatArray:
-    """i_comm = P_U / e_tr (the paper's communication current)."""
-    return np.asarray(power_w, dtype=float) / comm.transceiver_voltage_v

@@ -101,7 +101,7 @@ def wells(
     args = (available_charge_as, bound_charge_as, current_a, duration_s)
     if all(isinstance(x, float | int) for x in args):
         a, b, c, d = (float(x) for x in args)  # type: ignore[arg-type]
-        s1, s2 = _wells_scalar(w, k, a, b, c, d)
+        s1, s2 = wells_scalar(w, k, a, b, c, d)
         return s1, s2  # type: ignore[return-value]
     y1 = np.asarray(available_charge_as, dtype=float)
     y2 = np.asarray(bound_charge_as, dtype=float)
@@ -116,15 +116,15 @@ def wells(
     return new_y1, new_y2
 
 
-def _wells_scalar(
+def wells_scalar(
     w: float, k: float, y1: float, y2: float, current: float, delta: float
 ) -> tuple[float, float]:
     """The same closed form as :func:`wells` in plain floats (the online hot path)."""
-    decay, p1, p2 = _wells_coefficients(k, delta)
-    return _wells_apply(w, y1, y2, current, decay, p1, p2)
+    decay, p1, p2 = wells_coefficients(k, delta)
+    return wells_apply(w, y1, y2, current, decay, p1, p2)
 
 
-def _wells_coefficients(k: float, delta: float) -> tuple[float, float, float]:
+def wells_coefficients(k: float, delta: float) -> tuple[float, float, float]:
     """e^{-k' delta}, phi1 = (1 - e^{-k' delta})/k' and phi2 = (k' delta - 1 + e^{-k' delta})/k'
     (series where they would cancel): the part of the closed form that depends on the
     step alone, the same for every step of a fixed sample interval."""
@@ -135,21 +135,14 @@ def _wells_coefficients(k: float, delta: float) -> tuple[float, float, float]:
     return decay, p1, p2
 
 
-def _wells_apply(
+def wells_apply(
     w: float, y1: float, y2: float, current: float, decay: float, p1: float, p2: float
 ) -> tuple[float, float]:
-    """The closed form (eqs. y1, y2) from :func:`_wells_coefficients` of the step."""
+    """The closed form (eqs. y1, y2) from :func:`wells_coefficients` of the step."""
     y = y1 + y2
     new_y1 = y1 * decay + y * w * (1.0 - decay) + current * p1 + current * w * p2
     new_y2 = y2 * decay + y * (1.0 - w) * (1.0 - decay) + current * (1.0 - w) * p2
     return new_y1, new_y2
-
-
-def wells_after(
-    battery: BatteryParams, state: KibamState, current_a: ArrayLike, duration_s: ArrayLike
-) -> tuple[FloatArray, FloatArray]:
-    """:func:`wells` from one state, vectorised over currents and durations."""
-    return wells(battery, state.available_charge_as, state.bound_charge_as, current_a, duration_s)
 
 
 def check_step(current_a: float, duration_s: float) -> None:
@@ -166,7 +159,7 @@ def advance(
 ) -> KibamState:
     """The state after ``duration_s`` at constant signed ``current_a`` (closed form)."""
     check_step(current_a, duration_s)
-    y1, y2 = _wells_scalar(
+    y1, y2 = wells_scalar(
         battery.splitting_factor,
         flow_rate_per_s(battery),
         float(state.available_charge_as),
@@ -309,7 +302,7 @@ def time_to_empty_floats(
     y = y1 + y2
 
     def excess(t: float) -> float:
-        return _wells_scalar(w, k, y1, y2, current_a, t)[0] - target
+        return wells_scalar(w, k, y1, y2, current_a, t)[0] - target
 
     if current_a < 0.0:
         hi = (y - target) / -current_a

@@ -16,9 +16,6 @@ import numpy as np
 from uav_energy.errors import InfeasibleError
 from uav_energy.model.kibam import (
     KibamState,
-    _wells_apply,
-    _wells_coefficients,
-    _wells_scalar,
     advance,
     check_step,
     flow_rate_per_s,
@@ -26,6 +23,9 @@ from uav_energy.model.kibam import (
     time_to_empty_floats,
     time_to_empty_s,
     wells,
+    wells_apply,
+    wells_coefficients,
+    wells_scalar,
 )
 from uav_energy.model.params import BatteryParams
 
@@ -236,7 +236,7 @@ def advance_flight(
         p = bank.packs[d]
         signed = bank.signed_current_a(d, load, charge_current_a)
         # y1 has no interior minimum under discharge: positive at the end = positive throughout
-        y1_end, _ = _wells_scalar(
+        y1_end, _ = wells_scalar(
             p.battery.splitting_factor,
             flow_rate_per_s(p.battery),
             p.state.available_charge_as,
@@ -367,9 +367,9 @@ class PackCells:
                 check_step(signed, duration_s)
         if duration_s != self._last_step_s:
             self._last_step_s = duration_s
-            self._coefficients = [_wells_coefficients(k, duration_s) for k in self._ks]
+            self._coefficients = [wells_coefficients(k, duration_s) for k in self._ks]
         return [
-            _wells_apply(
+            wells_apply(
                 w,
                 a,
                 c,
@@ -423,7 +423,7 @@ class PackCells:
             if stage == n:
                 return total  # the last hand-over allowed: the wells after it are not needed
             for i in range(n):
-                y1[i], y2[i] = _wells_scalar(ws[i], ks[i], y1[i], y2[i], signs[i], t)
+                y1[i], y2[i] = wells_scalar(ws[i], ks[i], y1[i], y2[i], signs[i], t)
             nxt = _next_roles(roles, y1, batteries, 0.01)
             if nxt is None:
                 return total
@@ -476,7 +476,7 @@ def run_profile_flight(
                 elapsed = float(np.sum(durations[:first]))
     for i, (load, duration) in enumerate(segments[first:], start=first):
         net = -load + offered
-        n1, n2 = _wells_scalar(w, k, y1, y2, net, duration)
+        n1, n2 = wells_scalar(w, k, y1, y2, net, duration)
         if n1 > reserve_as:
             y1, y2 = n1, n2
             elapsed += duration

@@ -152,11 +152,6 @@ class BatteryParams:
         )
 
     @property
-    def one_c_current_a(self) -> float:
-        """The 1C current: capacity in Ah, as amperes."""
-        return self.capacity_as / 3600.0
-
-    @property
     def max_charge_power_w(self) -> float:
         """P_ch = I_ch e_nom, the most a charging pack accepts."""
         return self.max_charge_current_a * self.nominal_voltage_v

@@ -416,14 +416,14 @@ class FlightEngine:
         src = self.mission.dlc_source_m
         if src is None:
             return math.nan, 0.0, 0.0
-        d = float(dlc.distance_m(self.position, src))
-        nu = float(dlc.transmission_efficiency(self.vehicle.dlc, d))
-        p_ch = self.vehicle.battery.max_charge_power_w
-        ps = self.mission.dlc_source_power_w
-        if ps is None:
-            ps = float(dlc.max_source_power_w(self.vehicle.dlc, nu, p_ch))
-        p0 = float(dlc.harvested_power_w(self.vehicle.dlc, ps, nu, p_ch))
-        return d, float(ps), p0
+        h = dlc.harvest_at(
+            self.vehicle.dlc,
+            self.position,
+            src,
+            self.vehicle.battery.max_charge_power_w,
+            self.mission.dlc_source_power_w,
+        )
+        return h.distance_m, h.source_power_w, h.harvested_power_w
 
     # --- reading ------------------------------------------------------------------------
     def sample(self) -> TruthSample:

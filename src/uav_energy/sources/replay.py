@@ -14,13 +14,14 @@ from pathlib import Path
 from typing import Any
 
 from uav_energy.errors import InputError
+from uav_energy.logfile import format as fmt
 from uav_energy.logfile.reader import LogReader
 from uav_energy.mavlink.decode import Decoder
 from uav_energy.mavlink.fastpath import decode_frame
 from uav_energy.mavlink.frames import FrameParser
 from uav_energy.samples import Sample
 
-RAW_TOPIC = "/mavlink/raw"
+RAW_TOPIC = fmt.RAW_TOPIC  # the log format defines it, once
 
 
 class ReplayItem:
