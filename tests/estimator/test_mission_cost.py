@@ -129,3 +129,23 @@ def test_the_monitors_external_force_follows_the_wind_and_the_mission():
     other = replace(mission, external_force_n=(1.0, 2.0, 3.0), wind_force_n=(0.0, 0.0, 0.0))
     mon.route.mission = other
     np.testing.assert_allclose(mon.external_force_n(), (1.0, 2.0, 3.0))
+
+
+def test_each_monitor_keeps_its_own_fixed_cost_cache():
+    """No module-global cache: the mission's fixed costs live in the monitor's forecaster."""
+    from pathlib import Path
+
+    from uav_energy.estimator.config import MonitorConfig
+    from uav_energy.estimator.monitor import EnergyMonitor
+    from uav_energy.missions import load_mission
+    from uav_energy.pipeline import replay_log
+
+    log = Path(__file__).resolve().parents[2] / "replay_logs" / "survey_drain.mcap"
+    config = MonitorConfig(mission=load_mission("survey"))
+    a, b = EnergyMonitor(config), EnergyMonitor(config)
+    replay_log(log, config, end_s=5.0, monitor=a)
+    assert len(a.forecaster.fixed_costs) >= 1
+    assert len(b.forecaster.fixed_costs) == 0
+    import uav_energy.estimator.mission_cost as mc
+
+    assert not [k for k, v in vars(mc).items() if isinstance(v, dict) and not k.startswith("__")]

@@ -1,26 +1,89 @@
 """Predictions from the monitor's state: the remaining mission, the safe return, DLC needs
-and the confidence band. Functions of an :class:`EnergyMonitor`'s current state (they read
-it, and latch its alerts); the monitor calls them from its prediction tick."""
+and the confidence band. A :class:`Forecaster` is owned by one monitor: it keeps the last
+price of the mission (re-priced once a period), the cache of the mission's fixed costs, the
+"return now" latch and the alerts these raise (through the callback it is given). It reads
+the monitor's state through :class:`MonitorState`, a protocol: this module does not import
+the monitor."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from uav_energy.errors import InfeasibleError
-from uav_energy.estimator.mission_cost import Cost, RouteSpec, price_routes
+from uav_energy.estimator.config import MonitorConfig
+from uav_energy.estimator.mission_cost import Cost, FixedPartCache, RouteSpec, price_routes
 from uav_energy.estimator.prediction import Band
-from uav_energy.estimator.route import Route
+from uav_energy.estimator.route import Route, RouteTracker
+from uav_energy.estimator.stats import Ema, ErrorStats
 from uav_energy.model import dlc
-from uav_energy.model.pack import flight_time_s, run_profile_flight
-
-if TYPE_CHECKING:
-    from uav_energy.estimator.monitor import EnergyMonitor
+from uav_energy.model.motor import MotorCoefficients
+from uav_energy.model.pack import PackBank, PackCells, flight_time_s, run_profile_flight
+from uav_energy.model.params import VehicleParams
 
 NS = 1_000_000_000
+
+
+class MonitorState(Protocol):
+    """What a :class:`Forecaster` reads of its monitor (read only)."""
+
+    @property
+    def config(self) -> MonitorConfig: ...
+
+    @property
+    def vehicle(self) -> VehicleParams: ...
+
+    @property
+    def coeffs(self) -> MotorCoefficients: ...
+
+    @property
+    def route(self) -> RouteTracker: ...
+
+    @property
+    def position(self) -> tuple[float, float, float] | None: ...
+
+    @property
+    def charge_a(self) -> float: ...
+
+    @property
+    def current_error(self) -> ErrorStats: ...
+
+    @property
+    def load(self) -> Ema: ...
+
+    @property
+    def rpm_noise(self) -> Ema: ...
+
+    @property
+    def speeds(self) -> Sequence[float]: ...
+
+    @property
+    def empty(self) -> bool: ...
+
+    @property
+    def last_seen_ns(self) -> dict[str, int]: ...
+
+    @property
+    def bank(self) -> PackBank: ...
+
+    @property
+    def cells(self) -> PackCells: ...
+
+    def external_force_n(self) -> np.ndarray: ...
+
+    def dlc_source(self) -> tuple[float, float, float] | None: ...
+
+    def dlc_source_power_w(self) -> float | None: ...
+
+    def elapsed_s(self, t_ns: int | None = None) -> float: ...
+
+
+Alert = Callable[[str, str, str], None]
+"""(kind, severity, message): raises an alert once per kind."""
 
 
 NO_MODEL_CURRENT = "no model current: the data has no rotor speeds"
@@ -37,17 +100,175 @@ class Priced:
     return_cost: Cost | None = None
 
 
-def band(
-    mon: EnergyMonitor, remaining: float, evidence_s: float
-) -> tuple[Band | None, float | None]:
-    if evidence_s < mon.config.min_evidence_s or not math.isfinite(remaining):
-        return None, None
-    u = relative_uncertainty(mon)
-    u2 = min(2.0 * u, 0.9)
-    return Band(remaining / (1.0 + u2), remaining / (1.0 - u2)), u
+class Forecaster:
+    """The predictions that look ahead, for one monitor (see the module)."""
+
+    def __init__(self, alert: Alert) -> None:
+        self._alert = alert
+        self.priced: Priced | None = None
+        """The last price of the rest of the mission (and of the return)."""
+        self.return_now = False
+        """Latched once the return margin went negative."""
+        self.fixed_costs = FixedPartCache()
+
+    def band(self, mon: MonitorState, remaining: float, evidence_s: float) -> Band | None:
+        """The remaining flight time's band: 2 sigma of :func:`relative_uncertainty`."""
+        if evidence_s < mon.config.min_evidence_s or not math.isfinite(remaining):
+            return None
+        u2 = min(2.0 * relative_uncertainty(mon), 0.9)
+        return Band(remaining / (1.0 + u2), remaining / (1.0 - u2))
+
+    def priced_mission(self, mon: MonitorState, now_ns: int) -> Priced:
+        """The rest of the mission priced now, or the last price if it is less than a
+        period old and nothing changed."""
+        last = self.priced
+        waiting = last is not None and last.cost is None and last.feasible is None
+        changed = mon.route.take_change()
+        due = last is None or (now_ns - last.time_ns) / NS >= mon.config.mission_period_s or changed
+        route = mon.route.remaining(mon.position, now_ns) if due or waiting else None
+        if last is not None and not due and route is None:
+            return last  # priced less than a period ago (or nothing to price yet)
+        mission_cost, return_cost, error = self._costs(mon, route)
+        priced = self._price(mon, mission_cost, error, now_ns)
+        priced.return_cost = return_cost
+        self.priced = priced
+        return priced
+
+    def _costs(
+        self, mon: MonitorState, route: Route | None
+    ) -> tuple[Cost | None, Cost | None, InfeasibleError | None]:
+        """The cost of the rest of the mission and of the return (None where there is
+        nothing to price or the leg cannot be flown), both from one leg plan when both can
+        be flown; and why the mission cannot be flown, if it cannot."""
+        if mon.position is None:
+            return None, None, None
+        c = mon.config
+        specs = []
+        if route is not None:
+            specs.append(
+                RouteSpec(
+                    route.points_m,
+                    route.holds_s,
+                    route.hold_comm_w,
+                    route.travel_comm_w,
+                    route.rotor_speed_rad_s,
+                    route.first_hold_s,
+                )
+            )
+        target = mon.route.return_point(c.return_target, mon.dlc_source())
+        if target is not None:
+            specs.append(
+                RouteSpec(
+                    np.array([target], dtype=float),
+                    np.zeros(1),
+                    np.zeros(1),
+                    mon.route.travel_comm(c),
+                )
+            )
+        force = mon.external_force_n()
+        position = mon.position
+
+        def priced(chosen: list[RouteSpec]) -> list[Cost]:
+            return price_routes(
+                mon.vehicle,
+                mon.coeffs,
+                c.current_mode,
+                position,
+                force,
+                chosen,
+                cache=self.fixed_costs,
+            )
+
+        try:
+            costs = priced(specs)
+        except InfeasibleError:
+            costs = []  # one of them cannot be flown: price each on its own
+        if costs:
+            mission = costs[0] if route is not None else None
+            back = costs[-1] if target is not None else None
+            return mission, back, None
+        mission = back = None
+        error = None
+        if route is not None:
+            try:
+                mission = priced(specs[:1])[0]
+            except InfeasibleError as err:
+                error = err
+        if target is not None:
+            try:
+                back = priced(specs[-1:])[0]
+            except InfeasibleError:
+                back = None
+        return mission, back, error
+
+    def _price(
+        self, mon: MonitorState, cost: Cost | None, error: InfeasibleError | None, now_ns: int
+    ) -> Priced:
+        """Whether the rest of the mission (``cost``) can be flown with the reserve, and the
+        margin with its band; ``error`` says why it cannot be flown at all."""
+        if error is not None:
+            self._alert("mission_infeasible", "critical", f"mission cannot be flown: {error}")
+            return Priced(now_ns, None, False, None, None, str(error))
+        if cost is None:
+            return Priced(now_ns, None, None, None, None, "no mission")
+        if "rotors" not in mon.last_seen_ns:
+            # the packs' state comes from the model current, which needs the rotor speeds:
+            # without them there is no evidence for a verdict (the mission's cost still stands)
+            return Priced(now_ns, cost, None, None, None, NO_MODEL_CURRENT)
+        c = mon.config
+        t_fail, bank_end = run_profile_flight(
+            mon.bank, list(cost.segments), mon.charge_a, c.reserve_as
+        )
+        if t_fail is not None:
+            margin = t_fail - cost.time_s
+            feasible = False
+        else:
+            margin = flight_time_s(bank_end, cost.end_hover_current_a, mon.charge_a, c.reserve_as)
+            margin = margin if math.isfinite(margin) else 1e9
+            feasible = True
+        u = relative_uncertainty(mon)
+        spread = 2.0 * u * (cost.time_s + max(margin, 0.0))
+        band = (
+            Band(margin - spread, margin + spread)
+            if mon.elapsed_s(now_ns) >= c.min_evidence_s
+            else None
+        )
+        if not feasible:
+            self._alert(
+                "mission_infeasible",
+                "critical",
+                f"mission cannot be finished with the reserve: short by {-margin:.0f} s",
+            )
+        return Priced(now_ns, cost, feasible, margin, band)
+
+    def return_check(
+        self, mon: MonitorState, remaining: float | None, priced: Priced
+    ) -> tuple[float | None, float | None, float | None]:
+        """Return time and charge, and the margin against the remaining flight time (PX4's
+        safety factor and margin); latches "return now" once the margin goes negative."""
+        cost = priced.return_cost
+        if cost is None:
+            return None, None, None
+        if remaining is None:
+            return cost.time_s, cost.charge_as, None
+        c = mon.config
+        margin = remaining - (c.safety_factor * cost.time_s + c.safety_margin_s)
+        if margin < 0 and not self.return_now and not mon.empty:
+            self.return_now = True
+            self._alert(
+                "return",
+                "critical",
+                f"return now: {remaining:.0f} s left, return needs {cost.time_s:.0f} s "
+                f"x {c.safety_factor:g} + {c.safety_margin_s:g} s",
+            )
+        return cost.time_s, cost.charge_as, margin
+
+    @staticmethod
+    def dlc_needs(mon: MonitorState, priced: Priced) -> dict[str, Any]:
+        return dlc_needs(mon, priced)
 
 
-def relative_uncertainty(mon: EnergyMonitor) -> float:
+def relative_uncertainty(mon: MonitorState) -> float:
     """1-sigma relative uncertainty of the load behind the remaining-time prediction:
     model-vs-measured bias and its scatter (when the vehicle measures current), the
     rotor-speed noise carried through di/dv, and the load's own variability, each of
@@ -71,146 +292,9 @@ def relative_uncertainty(mon: EnergyMonitor) -> float:
     return math.sqrt(sum(parts))
 
 
-def priced_mission(mon: EnergyMonitor, now_ns: int) -> Priced:
-    last = mon._priced
-    waiting = last is not None and last.cost is None and last.feasible is None
-    due = (
-        last is None
-        or (now_ns - last.time_ns) / NS >= mon.config.mission_period_s
-        or mon.route.changed
-    )
-    route = mon.route.remaining(mon.position, now_ns) if due or waiting else None
-    if last is not None and not due and route is None:
-        return last  # priced less than a period ago (or nothing to price yet)
-    mon.route.changed = False
-    mission_cost, return_cost, error = _costs(mon, route)
-    mon._priced = price(mon, mission_cost, error, now_ns)
-    mon._priced.return_cost = return_cost
-    return mon._priced
-
-
-def _costs(
-    mon: EnergyMonitor, route: Route | None
-) -> tuple[Cost | None, Cost | None, InfeasibleError | None]:
-    """The cost of the rest of the mission and of the return (None where there is nothing
-    to price or the leg cannot be flown), both from one leg plan when both can be flown;
-    and why the mission cannot be flown, if it cannot."""
-    if mon.position is None:
-        return None, None, None
-    c = mon.config
-    specs = []
-    if route is not None:
-        specs.append(
-            RouteSpec(
-                route.points_m,
-                route.holds_s,
-                route.hold_comm_w,
-                route.travel_comm_w,
-                route.rotor_speed_rad_s,
-                route.first_hold_s,
-            )
-        )
-    target = mon.route.return_point(c.return_target, mon.dlc_source())
-    if target is not None:
-        specs.append(
-            RouteSpec(
-                np.array([target], dtype=float),
-                np.zeros(1),
-                np.zeros(1),
-                mon.route.travel_comm(c),
-            )
-        )
-    force = mon.external_force_n()
-
-    def priced(chosen: list[RouteSpec]) -> list[Cost]:
-        return price_routes(mon.vehicle, mon.coeffs, c.current_mode, mon.position, force, chosen)  # type: ignore[arg-type]
-
-    try:
-        costs = priced(specs)
-    except InfeasibleError:
-        costs = []  # one of them cannot be flown: price each on its own
-    if costs:
-        mission = costs[0] if route is not None else None
-        back = costs[-1] if target is not None else None
-        return mission, back, None
-    mission = back = None
-    error = None
-    if route is not None:
-        try:
-            mission = priced(specs[:1])[0]
-        except InfeasibleError as err:
-            error = err
-    if target is not None:
-        try:
-            back = priced(specs[-1:])[0]
-        except InfeasibleError:
-            back = None
-    return mission, back, error
-
-
-def price(
-    mon: EnergyMonitor, cost: Cost | None, error: InfeasibleError | None, now_ns: int
-) -> Priced:
-    """Whether the rest of the mission (``cost``) can be flown with the reserve, and the
-    margin with its band; ``error`` says why it cannot be flown at all."""
-    if error is not None:
-        mon._alert("mission_infeasible", "critical", f"mission cannot be flown: {error}")
-        return Priced(now_ns, None, False, None, None, str(error))
-    if cost is None:
-        return Priced(now_ns, None, None, None, None, "no mission")
-    if "rotors" not in mon.last_seen_ns:
-        # the packs' state comes from the model current, which needs the rotor speeds:
-        # without them there is no evidence for a verdict (the mission's cost still stands)
-        return Priced(now_ns, cost, None, None, None, NO_MODEL_CURRENT)
-    c = mon.config
-    t_fail, bank_end = run_profile_flight(mon.bank, list(cost.segments), mon.charge_a, c.reserve_as)
-    if t_fail is not None:
-        margin = t_fail - cost.time_s
-        feasible = False
-    else:
-        margin = flight_time_s(bank_end, cost.end_hover_current_a, mon.charge_a, c.reserve_as)
-        margin = margin if math.isfinite(margin) else 1e9
-        feasible = True
-    u = relative_uncertainty(mon)
-    spread = 2.0 * u * (cost.time_s + max(margin, 0.0))
-    band = (
-        Band(margin - spread, margin + spread)
-        if mon.elapsed_s(now_ns) >= c.min_evidence_s
-        else None
-    )
-    if not feasible:
-        mon._alert(
-            "mission_infeasible",
-            "critical",
-            f"mission cannot be finished with the reserve: short by {-margin:.0f} s",
-        )
-    return Priced(now_ns, cost, feasible, margin, band)
-
-
-def return_check(
-    mon: EnergyMonitor, remaining: float | None, priced: Priced
-) -> tuple[float | None, float | None, float | None]:
-    """Return time and charge, and the margin against the remaining flight time (PX4's
-    safety factor and margin); latches the "return now" alert once the margin goes negative."""
-    cost = priced.return_cost
-    if cost is None:
-        return None, None, None
-    if remaining is None:
-        return cost.time_s, cost.charge_as, None
-    c = mon.config
-    margin = remaining - (c.safety_factor * cost.time_s + c.safety_margin_s)
-    if margin < 0 and not mon.return_now and not mon.empty:
-        mon.return_now = True
-        mon._alert(
-            "return",
-            "critical",
-            f"return now: {remaining:.0f} s left, return needs {cost.time_s:.0f} s "
-            f"x {c.safety_factor:g} + {c.safety_margin_s:g} s",
-        )
-    return cost.time_s, cost.charge_as, margin
-
-
-def dlc_needs(mon: EnergyMonitor, priced: Priced) -> dict[str, Any]:
+def dlc_needs(mon: MonitorState, priced: Priced) -> dict[str, Any]:
+    """The DLC fields of a prediction: the source power, charging time and distance the
+    rest of the mission needs."""
     out: dict[str, Any] = {
         "dlc_required_source_power_w": None,
         "dlc_required_source_power_feasible": None,

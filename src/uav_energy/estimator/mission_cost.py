@@ -59,8 +59,26 @@ class _Fixed:
     tail_charge_as: float
 
 
-_FIXED_CACHE: dict[tuple[object, ...], _Fixed] = {}
-_FIXED_CACHE_SIZE = 16
+class FixedPartCache:
+    """The fixed parts of the last few routes priced (first in, first out): a monitor
+    re-prices the same mission once a second, and only its legs from the vehicle change.
+    One per monitor (its :class:`~uav_energy.estimator.forecast.Forecaster`); not shared
+    between threads."""
+
+    def __init__(self, size: int = 16) -> None:
+        self.size = size
+        self._parts: dict[tuple[object, ...], _Fixed] = {}
+
+    def get(self, key: tuple[object, ...]) -> _Fixed | None:
+        return self._parts.get(key)
+
+    def put(self, key: tuple[object, ...], fixed: _Fixed) -> None:
+        if len(self._parts) >= self.size:
+            self._parts.pop(next(iter(self._parts)))  # the oldest
+        self._parts[key] = fixed
+
+    def __len__(self) -> int:
+        return len(self._parts)
 
 
 def _fixed_part(
@@ -73,6 +91,7 @@ def _fixed_part(
     travel_comm_w: float,
     external_force_n: np.ndarray,
     v: float,
+    cache: FixedPartCache | None,
 ) -> _Fixed:
     key = (
         vehicle,
@@ -86,7 +105,7 @@ def _fixed_part(
         external_force_n.tobytes(),
         v,
     )
-    fixed = _FIXED_CACHE.get(key)
+    fixed = None if cache is None else cache.get(key)
     if fixed is not None:
         return fixed
     af = vehicle.airframe
@@ -123,9 +142,8 @@ def _fixed_part(
         tail_energy,
         tail_charge,
     )
-    if len(_FIXED_CACHE) >= _FIXED_CACHE_SIZE:
-        _FIXED_CACHE.pop(next(iter(_FIXED_CACHE)))  # the oldest
-    _FIXED_CACHE[key] = fixed
+    if cache is not None:
+        cache.put(key, fixed)
     return fixed
 
 
@@ -190,12 +208,14 @@ def price_routes(
     start_m: Vec3,
     external_force_n: np.ndarray,
     routes: list[RouteSpec],
+    *,
+    cache: FixedPartCache | None = None,
 ) -> list[Cost]:
     """:func:`price_route` for several routes from the same start (the rest of the mission
     and the way home). Their legs from the vehicle (one or two per route, re-planned every
     time the vehicle has moved) are planned in plain floats
     (:func:`motion.leg_stage_durations_floats`); the rest of each route comes from its
-    cached fixed part."""
+    fixed part (kept in ``cache`` when one is given)."""
     af = vehicle.airframe
     force = np.asarray(external_force_n, dtype=float)
     force_f = (float(force[0]), float(force[1]), float(force[2]))
@@ -210,7 +230,9 @@ def price_routes(
             v_h = float(hover.hover_rotor_speed_rad_s(af, force))
             out.append(Cost(0.0, 0.0, 0.0, (), hover_battery_current_a(vehicle, v_h, mode, 0.0)))
             continue
-        fixed = _fixed_part(vehicle, coeffs, mode, points, holds, comm, r.travel_comm_w, force, v)
+        fixed = _fixed_part(
+            vehicle, coeffs, mode, points, holds, comm, r.travel_comm_w, force, v, cache
+        )
         hold_list = holds.tolist()
         if r.first_hold_s is not None:
             hold_list[0] = float(r.first_hold_s)

@@ -19,8 +19,8 @@ from dataclasses import replace
 import numpy as np
 
 from uav_energy.errors import InfeasibleError
-from uav_energy.estimator import forecast
 from uav_energy.estimator.config import MonitorConfig
+from uav_energy.estimator.forecast import Forecaster
 from uav_energy.estimator.prediction import (
     Alert,
     Counters,
@@ -92,8 +92,7 @@ class EnergyMonitor:
         self._measured_consumed0: float | None = None
         self.measured: BatterySample | None = None
         self._next_prediction_ns: int | None = None
-        self._priced: forecast.Priced | None = None
-        self.return_now = False
+        self.forecaster = Forecaster(self._alert)
         self.alerts: list[Alert] = []
         self._alert_kinds: set[str] = set()
         self.latest: Prediction | None = None
@@ -102,6 +101,11 @@ class EnergyMonitor:
         self._has_local = False
         self._hover_cache: tuple[object, tuple[float, ...], float] | None = None
         self._force_cache: tuple[object, tuple[float, ...], np.ndarray] | None = None
+
+    @property
+    def return_now(self) -> bool:
+        """Latched once the return margin went negative (the forecaster's latch)."""
+        return self.forecaster.return_now
 
     @property
     def bank(self) -> PackBank:
@@ -432,7 +436,7 @@ class EnergyMonitor:
                 cells = self._cells
                 remaining = cells.flight_time_s(max(load, 0.0), self.charge_a)
                 remaining_res = cells.flight_time_s(max(load, 0.0), self.charge_a, c.reserve_as)
-            band, _ = forecast.band(self, remaining, evidence)
+            band = self.forecaster.band(self, remaining, evidence)
         data_status = "ok"
         if not have_rotors:
             data_status = "no rotor data"
@@ -445,13 +449,14 @@ class EnergyMonitor:
         if remaining_res is not None and not math.isfinite(remaining_res):
             remaining_res = None
 
-        priced = forecast.priced_mission(self, now_ns)
-        ret_time, ret_charge, ret_margin = forecast.return_check(self, remaining, priced)
+        forecaster = self.forecaster
+        priced = forecaster.priced_mission(self, now_ns)
+        ret_time, ret_charge, ret_margin = forecaster.return_check(self, remaining, priced)
         energy = energy_status(
             have_model_current=have_rotors,
             enough_evidence=evidence >= c.min_evidence_s,
             empty=self.empty,
-            return_now=self.return_now,
+            return_now=forecaster.return_now,
             remaining_to_reserve_s=remaining_res,
             return_margin_s=ret_margin,
             mission_feasible=priced.feasible,
@@ -469,7 +474,7 @@ class EnergyMonitor:
             if math.isfinite(self.measured.consumed_as) and self._measured_consumed0 is not None:
                 consumed_measured = self.measured.consumed_as - self._measured_consumed0
                 consumed_err = self.consumed_model_as - consumed_measured
-        dlc_fields = forecast.dlc_needs(self, priced)
+        dlc_fields = forecaster.dlc_needs(self, priced)
         mission_age_s = (now_ns - priced.time_ns) / NS if priced.cost is not None else 0.0
         cost = priced.cost
         mission_time = None if cost is None else max(cost.time_s - mission_age_s, 0.0)
@@ -491,7 +496,7 @@ class EnergyMonitor:
             return_time_s=ret_time,
             return_charge_as=ret_charge,
             return_margin_s=ret_margin,
-            return_now=self.return_now,
+            return_now=forecaster.return_now,
             available_charge_as=available,
             bound_charge_as=bound,
             state_of_charge=(available + bound) / cap,

@@ -44,6 +44,11 @@ class RouteTracker:
         self.changed = True
         self.note = ""
 
+    def take_change(self) -> bool:
+        """Whether the mission or the target changed since the last call (the flag clears)."""
+        changed, self.changed = self.changed, False
+        return changed
+
     # --- inputs -----------------------------------------------------------------------------
     def set_home(self, lat: float, lon: float, alt: float) -> None:
         if self.template is not None:
