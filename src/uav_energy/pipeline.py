@@ -8,22 +8,24 @@ predicted against what happened (where the log knows), and model-vs-measured err
 from __future__ import annotations
 
 import atexit
-import itertools
+import math
 import shutil
 import tempfile
-from collections.abc import Callable, Generator, Iterable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from uav_energy.errors import InputError, LogFormatError
 from uav_energy.estimator.config import MonitorConfig
+from uav_energy.estimator.estimate import Estimate
 from uav_energy.estimator.forecast import NO_MODEL_CURRENT
 from uav_energy.estimator.monitor import EnergyMonitor
-from uav_energy.estimator.prediction import Prediction
 from uav_energy.gc_policy import fewer_collections
+from uav_energy.ingest import READ_BATCH, InputCopy, ReadAhead, RunCounts, live_batches, run
 from uav_energy.logfile import format as fmt
 from uav_energy.mavlink.decode import Decoder
+from uav_energy.sinks.base import Sink
 from uav_energy.sinks.export import PredictionExporter
 from uav_energy.sources.replay import ReplayItem, ReplaySource
 
@@ -60,6 +62,8 @@ class RunSummary:
     """Why there is no mission verdict (feasible / margin), when there is none."""
     nothing_done: str | None = None
     """Why the run produced no prediction at all (the command then exits non-zero)."""
+    interrupted: bool = False
+    """Stopped by a signal (Ctrl-C, SIGTERM) before the end of the log."""
 
 
 def is_mcap(path: Path) -> bool:
@@ -97,18 +101,18 @@ def replay_log(
     end_s: float | None = None,
     exporter: PredictionExporter | None = None,
     progress: Callable[[float], None] | None = None,
-    on_prediction: Callable[[EnergyMonitor, Prediction], None] | None = None,
+    sinks: Sequence[Sink] = (),
     monitor: EnergyMonitor | None = None,
     stop: Any = None,
 ) -> RunSummary:
+    """Replay a log through the monitor (:func:`uav_energy.ingest.run`) into ``exporter``
+    and ``sinks``; what was read and predicted against what happened, as a summary."""
     mcap_path, imported = open_log(path)
     mon = monitor or EnergyMonitor(config)
     decoder = Decoder(pole_pairs=config.pole_pairs)
     src = ReplaySource(mcap_path, decoder=decoder, start_s=start_s, end_s=end_s, speed=speed)
     summary = RunSummary(source=str(path), imported_from=imported)
-    meta = src.summary.metadata
-    truth = meta.get("truth_empty_time_s")
-    summary.truth_empty_time_s = float(truth) if truth not in (None, "None") else None
+    summary.truth_empty_time_s = _seconds_or_none(src.summary.metadata.get("truth_empty_time_s"))
     t0 = src.summary.start_log_time_ns or 0
     t1 = src.summary.end_log_time_ns or t0
     span = max(t1 - t0, 1)
@@ -118,53 +122,49 @@ def replay_log(
         if summary.truth_empty_time_s is not None
         else summary.log_duration_s
     )
-    tracker = _CheckpointTracker(horizon, summary.truth_empty_time_s, start_s or 0.0)
-    next_progress = 0.0
+    tracker = _CheckpointTracker(horizon, summary.truth_empty_time_s, start_s or 0.0, t0)
     if start_s:
         # the window starts mid-flight: bring the monitor to the vehicle's state there
         copy_warm = exporter.write_input if exporter is not None and exporter.copy_input else None
         warm_up(mcap_path, decoder, mon, start_s, progress, copy=copy_warm)
         summary.warm_up_s = start_s
-    # as fast as possible, frames are read and decoded a batch at a time, then estimated
-    # (keeping each stage's code and data in the CPU caches makes the replay ~15% faster);
+    # as fast as possible, frames are read and decoded a batch at a time, then estimated;
     # a paced replay hands on every frame as it is due. ``stop`` is looked at between
     # batches: every frame read (and counted by the decoder) is replayed
-    read_ahead = _ReadAhead(src, READ_BATCH if speed <= 0 else 1, stop)
+    read_ahead = ReadAhead(
+        src, READ_BATCH if speed <= 0 else 1, stop, progress=progress, t0_ns=t0, span_ns=span
+    )
     batches = iter(read_ahead)
+    all_sinks: list[Sink] = [tracker, *([exporter] if exporter is not None else []), *sinks]
+    counts = RunCounts()
     try:
         with fewer_collections():
-            copy = exporter.write_input if exporter is not None and exporter.copy_input else None
-            for item in itertools.chain.from_iterable(batches):
-                summary.frames += 1
-                if copy is not None:
-                    copy(item)
-                for s in item.samples:
-                    summary.samples += 1
-                    p = mon.update(s)
-                    if p is None:
-                        continue
-                    summary.predictions += 1
-                    tracker.add((p.time_ns - t0) / 1e9, p.predicted_flight_end_s)
-                    if exporter is not None:
-                        exporter.write(mon, p)
-                    if on_prediction is not None:
-                        on_prediction(mon, p)
-                if progress is not None and (frac := (item.time_ns - t0) / span) >= next_progress:
-                    progress(frac)
-                    next_progress = frac + 0.01
+            run(batches, mon, all_sinks, counts=counts)
         if read_ahead.interrupted:
             summary.problem = "interrupted: replayed up to the signal"
+            summary.interrupted = True
     except LogFormatError as err:
         summary.problem = str(err)
     finally:
         batches.close()
         src.close()
+        summary.frames, summary.samples = counts.frames, counts.samples
+        summary.predictions = counts.estimates
     if progress is not None and summary.problem is None:
         progress(1.0)  # a replay that stopped early leaves its bar where it stopped
     _finish_summary(summary, mon, tracker, decoder, src)
     topics = [t.topic for t in src.summary.topics if t.message_count]
     summary.nothing_done = _nothing_done(summary, mon, start_s, end_s, topics)
     return summary
+
+
+def _seconds_or_none(text: object) -> float | None:
+    """A time from the log's metadata, or None when it is missing or not a number."""
+    try:
+        value = float(text)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return None
+    return value if math.isfinite(value) else None
 
 
 def warm_up(
@@ -184,16 +184,9 @@ def warm_up(
     warm = ReplaySource(mcap_path, decoder=decoder, end_s=start_s, speed=0.0)
     t0 = warm.summary.start_log_time_ns or 0
     span = max(int(warm.duration_s * 1e9), 1)
-    next_progress = 0.0
+    batches = ReadAhead(warm, READ_BATCH, progress=progress, t0_ns=t0, span_ns=span)
     try:
-        for item in warm:
-            if copy is not None:
-                copy(item)
-            for s in item.samples:
-                mon.update(s)
-            if progress is not None and (frac := (item.time_ns - t0) / span) >= next_progress:
-                progress(frac)
-                next_progress = frac + 0.01
+        run(batches, mon, [InputCopy(copy)] if copy is not None else [])
     finally:
         warm.close()
 
@@ -236,53 +229,25 @@ def _nothing_done(
     )
 
 
-READ_BATCH = 64
-"""Frames read and decoded before they are estimated, in a replay as fast as possible."""
-
-
-class _ReadAhead:
-    """``items`` in lists of ``size``, read ahead of their use. A reader's LogFormatError
-    comes after the items read before it (everything readable is replayed, then the damage
-    is reported). Once ``stop`` is set, reading ends after the batch in use
-    (:attr:`interrupted`)."""
-
-    def __init__(self, items: Iterable[ReplayItem], size: int, stop: Any = None) -> None:
-        self._items, self._size, self._stop = items, size, stop
-        self.interrupted = False
-
-    def __iter__(self) -> Generator[list[ReplayItem], None, None]:
-        batch: list[ReplayItem] = []
-        stop = self._stop
-        try:
-            for item in self._items:
-                batch.append(item)
-                if len(batch) >= self._size:
-                    yield batch
-                    batch = []
-                    if stop is not None and stop.is_set():
-                        self.interrupted = True
-                        return
-        except LogFormatError:
-            if batch:
-                yield batch
-            raise
-        if batch:
-            yield batch
-
-
 class _CheckpointTracker:
     """Predicted-vs-actual figures kept online (constant memory, whatever the log length)."""
 
     def __init__(
-        self, horizon_s: float, truth_s: float | None, window_start_s: float = 0.0
+        self, horizon_s: float, truth_s: float | None, window_start_s: float = 0.0, t0_ns: int = 0
     ) -> None:
         self.truth = truth_s
+        self.t0_ns = t0_ns
         self.at = {f"{int(f * 100)}%": f * horizon_s for f in CHECKPOINTS}
         # a checkpoint before the replayed window has no prediction of its own
         self.values: dict[str, float | None] = {
             k: None for k, at in self.at.items() if at < window_start_s
         }
         self.max_err_pct: float | None = None
+
+    def write(self, e: Estimate) -> None:
+        """The sink protocol: one estimate's predicted flight end."""
+        p = e.prediction
+        self.add((p.time_ns - self.t0_ns) / 1e9, p.predicted_flight_end_s)
 
     def add(self, t_s: float, end_s: float | None) -> None:
         for key, at in self.at.items():
@@ -362,53 +327,38 @@ def run_live(
     publisher: Any = None,
     duration_s: float | None = None,
     stop: Any = None,
-    on_prediction: Callable[[EnergyMonitor, Prediction], None] | None = None,
+    sinks: Sequence[Sink] = (),
     idle_sleep_s: float = 0.005,
     idle_predictions: bool = True,
     on_wait: Callable[[float], None] | None = None,
 ) -> LiveSummary:
-    """Drive a :class:`LiveSource` until ``duration_s`` (wall) or ``stop`` is set.
-
-    ``on_wait(seconds)`` is called on every idle turn until a vehicle's heartbeat arrives
-    (the wall seconds waited so far), so a caller can say that nothing has come yet.
+    """Drive a :class:`LiveSource` until ``duration_s`` (wall) or ``stop`` is set, through
+    :func:`uav_energy.ingest.run` into ``exporter``, ``publisher`` and ``sinks``.
 
     With ``idle_predictions``, a silent link still gets predictions on the vehicle clock
-    (so staleness shows); those are not in the stream, so a replay cannot repeat them."""
+    (so staleness shows); those are not in the stream, so a replay cannot repeat them.
+    ``on_wait(seconds)`` is called on every idle turn until a vehicle's heartbeat arrives
+    (the wall seconds waited so far), so a caller can say that nothing has come yet.
+    """
     import time
     from dataclasses import asdict
 
     summary = LiveSummary()
     wall0 = time.monotonic()
+    all_sinks = [s for s in (exporter, publisher) if s is not None] + list(sinks)
+    batches = live_batches(
+        source,
+        stop=stop,
+        duration_s=duration_s,
+        idle_sleep_s=idle_sleep_s,
+        quiet=idle_predictions,
+        on_wait=on_wait,
+    )
     with fewer_collections():  # the receiver thread must not wait on long scans
-        while not (stop is not None and stop.is_set()):
-            if duration_s is not None and time.monotonic() - wall0 >= duration_s:
-                break
-            items = source.poll()
-            for item in items:
-                if item.msg is not None:
-                    summary.frames += 1
-                if exporter is not None and item.msg is not None:
-                    exporter.write_input(item)
-                for s in item.samples:
-                    summary.samples += 1
-                    p = monitor.update(s)
-                    if p is not None:
-                        _emit(summary, monitor, p, exporter, publisher, on_prediction)
-            if not items and idle_predictions:
-                # nothing arrived: keep predicting on wall time so staleness shows
-                now = source.clock.time_ns(time.time_ns())
-                last_seen = max(monitor.last_seen_ns.values(), default=None)
-                if last_seen is not None and (now - last_seen) / 1e9 > min(
-                    monitor.config.stale_after_s.values()
-                ):
-                    p = monitor.tick(now)
-                    if p is not None:
-                        summary.stale_predictions += 1
-                        _emit(summary, monitor, p, exporter, publisher, on_prediction)
-            if not items:
-                if on_wait is not None and not source.stats.vehicle_heartbeats:
-                    on_wait(time.monotonic() - wall0)
-                time.sleep(idle_sleep_s)
+        counts = run(batches, monitor, all_sinks)
+    summary.frames, summary.samples = counts.frames, counts.samples
+    summary.predictions = counts.estimates + counts.quiet_estimates
+    summary.stale_predictions = counts.quiet_estimates
     summary.wall_time_s = time.monotonic() - wall0
     summary.mission_downloaded = bool(source.stats.mission_downloads)
     summary.mission_error = source.stats.mission_error
@@ -427,20 +377,3 @@ def run_live(
         source.link.count_os_drops()
     summary.link = asdict(source.link.stats)
     return summary
-
-
-def _emit(
-    summary: LiveSummary,
-    monitor: EnergyMonitor,
-    p: Prediction,
-    exporter: PredictionExporter | None,
-    publisher: Any,
-    on_prediction: Callable[[EnergyMonitor, Prediction], None] | None,
-) -> None:
-    summary.predictions += 1
-    if exporter is not None:
-        exporter.write(monitor, p)
-    if publisher is not None:
-        publisher.publish(p, int(monitor.elapsed_s() * 1000))
-    if on_prediction is not None:
-        on_prediction(monitor, p)

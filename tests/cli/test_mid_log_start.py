@@ -12,6 +12,7 @@ from tests.cli_guard import run_cli
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.missions import load_mission
 from uav_energy.pipeline import replay_log
+from uav_energy.sinks.base import Callback
 
 ROOT = Path(__file__).resolve().parents[2]
 SURVEY = ROOT / "replay_logs" / "survey_drain.mcap"
@@ -24,7 +25,7 @@ def _predictions(start_s: float | None) -> dict[int, float | None]:
         SURVEY,
         config,
         start_s=start_s,
-        on_prediction=lambda mon, p: got.__setitem__(p.time_ns, p.predicted_flight_end_s),
+        sinks=[Callback(lambda e: got.__setitem__(e.time_ns, e.prediction.predicted_flight_end_s))],
     )
     return got
 

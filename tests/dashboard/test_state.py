@@ -28,9 +28,9 @@ def _fill(buffer: StateBuffer, seconds: float) -> EnergyMonitor:
     src = ReplaySource(SURVEY_LOG, end_s=seconds)
     for item in src:
         for s in item.samples:
-            p = mon.update(s)
-            if p is not None:
-                buffer.record(mon, p)
+            e = mon.update(s)
+            if e is not None:
+                buffer.write(e)
     src.close()
     return mon
 

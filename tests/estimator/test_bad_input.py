@@ -27,9 +27,9 @@ def feed(mon, dec, msgs, start_ns=T0, step_ns=100_000_000):
     preds = []
     for k, m in enumerate(msgs):
         for s in dec.decode(m, start_ns + k * step_ns):
-            p = mon.update(s)
-            if p is not None:
-                preds.append(p)
+            e = mon.update(s)
+            if e is not None:
+                preds.append(e.prediction)
     return preds
 
 
@@ -110,8 +110,10 @@ def test_a_stream_that_stops_is_marked_stale_and_then_recovers():
     dec, mon = Decoder(), EnergyMonitor(MonitorConfig())
     good = round(HOVER * RPM_PER_RAD_S)
     feed(mon, dec, [esc([good] * 4)] * 30)
-    p = mon.tick(T0 + 30 * 100_000_000 + 3 * 10**9)
-    assert p is not None and "rotors" in p.stale and p.data_status.startswith("stale")
+    e = mon.tick(T0 + 30 * 100_000_000 + 3 * 10**9)
+    assert e is not None
+    p = e.prediction
+    assert p and "rotors" in p.stale and p.data_status.startswith("stale")
     preds = feed(mon, dec, [esc([good] * 4)] * 5, start_ns=T0 + 34 * 10**9)
     assert preds[-1].stale == () or "rotors" not in preds[-1].stale
 

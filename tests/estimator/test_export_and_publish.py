@@ -67,7 +67,7 @@ def test_predictions_are_published_as_battery_status_and_named_values():
             mon.config,
             end_s=12.0,
             monitor=mon,
-            on_prediction=lambda m, p: pub.publish(p, int(m.elapsed_s() * 1000)),
+            sinks=[pub],
         )
         parser = mavlink.MAVLink(None)
         got = {}

@@ -15,6 +15,7 @@ from uav_energy.model.params import PHANTOM2_E300
 from uav_energy.pipeline import replay_log, run_live
 from uav_energy.sim.flight import SimOptions
 from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
+from uav_energy.sinks.base import Callback
 from uav_energy.sinks.export import PredictionExporter
 from uav_energy.sources.live import LiveSource
 
@@ -54,7 +55,7 @@ def _fly(
             exporter=ex,
             duration_s=seconds,
             idle_predictions=idle_predictions,
-            on_prediction=lambda m, p: preds.append(p),
+            sinks=[Callback(lambda e: preds.append(e.prediction))],
         )
     stop.set()
     t.join(10)
@@ -78,7 +79,7 @@ def test_the_same_stream_gives_the_same_predictions_live_and_replayed(tmp_path):
     # predictions the stream caused (not the idle ticks a silent link gets)
     _, live, out, config, _ = _fly(_port(), 10.0, 2.0, tmp_path, idle_predictions=False)
     replayed = []
-    replay_log(out, config, on_prediction=lambda m, p: replayed.append(p))
+    replay_log(out, config, sinks=[Callback(lambda e: replayed.append(e.prediction))])
     assert len(live) > 100
     assert len(replayed) == len(live)
     for a, b in zip(live, replayed, strict=True):

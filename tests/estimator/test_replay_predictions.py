@@ -15,6 +15,7 @@ from uav_energy.estimator.config import MonitorConfig
 from uav_energy.missions import load_mission
 from uav_energy.model.paper import run_experiment
 from uav_energy.pipeline import replay_log
+from uav_energy.sinks.base import Callback
 from uav_energy.sinks.export import PredictionExporter
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -28,7 +29,7 @@ def survey_run():
     summary = replay_log(
         SURVEY,
         MonitorConfig(mission=load_mission("survey")),
-        on_prediction=lambda m, p: preds.append(p),
+        sinks=[Callback(lambda e: preds.append(e.prediction))],
     )
     return summary, preds
 
@@ -90,7 +91,7 @@ def test_mission_prediction_at_the_start_of_the_paper_flight_is_the_models():
         PAPER,
         MonitorConfig(mission=load_mission("paper")),
         end_s=0.5,
-        on_prediction=lambda m, p: preds.append(p),
+        sinks=[Callback(lambda e: preds.append(e.prediction))],
     )
     first = next(p for p in preds if p.mission_remaining_time_s is not None)
     res = run_experiment()
@@ -106,7 +107,7 @@ def _replay_preds(path, **kw):
     replay_log(
         path,
         MonitorConfig(mission=load_mission("paper")),
-        on_prediction=lambda m, p: preds.append(p),
+        sinks=[Callback(lambda e: preds.append(e.prediction))],
         **kw,
     )
     return preds
@@ -126,7 +127,7 @@ def test_export_then_replay_gives_the_same_predictions(tmp_path_factory, start, 
             start_s=start,
             end_s=start + length,
             exporter=ex,
-            on_prediction=lambda m, p: first.append(p),
+            sinks=[Callback(lambda e: first.append(e.prediction))],
         )
     # the export holds the input from the log's start (the warm-up before the window too):
     # replayed with the same start, it gives the same predictions
@@ -163,7 +164,7 @@ def test_read_ahead_batches_hand_on_every_item_then_the_readers_error():
     """A replay as fast as possible reads and decodes frames a batch at a time: the items
     read before a damaged part are all handed on, in order, before its error."""
     from uav_energy.errors import LogFormatError
-    from uav_energy.pipeline import _ReadAhead
+    from uav_energy.ingest import ReadAhead as _ReadAhead
 
     def damaged(n):
         yield from range(n)

@@ -17,6 +17,7 @@ from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.monitor import EnergyMonitor
 from uav_energy.missions import load_mission
 from uav_energy.pipeline import run_live
+from uav_energy.sinks.base import Callback
 from uav_energy.sources.live import LiveSource
 
 SPEED = 20.0
@@ -75,7 +76,7 @@ def fly(*faults: str) -> tuple[list, dict]:
     waiter = threading.Thread(target=wait, daemon=True)
     waiter.start()
     try:
-        run_live(source, monitor, stop=done, on_prediction=lambda m, p: preds.append(p))
+        run_live(source, monitor, stop=done, sinks=[Callback(lambda e: preds.append(e.prediction))])
     finally:
         waiter.join(FLIGHT_S / SPEED + 70)
         vehicle.kill()

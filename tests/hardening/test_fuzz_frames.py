@@ -85,9 +85,9 @@ def test_100k_mutated_frames_through_the_replay_path():
         for m in msgs:
             assert m.get_msgId() in mavlink.mavlink_map
             for s in decoder.decode(m, T0 + k * 1_000_000):
-                p = mon.update(s)
-                if p is not None:
-                    assert not p.nan_fields()
+                e = mon.update(s)
+                if e is not None:
+                    assert not e.prediction.nan_fields()
     assert accepted + rejected_inputs == 100_000  # every frame either accepted or counted
     assert accepted > 14_000 and rejected_inputs > 60_000
 

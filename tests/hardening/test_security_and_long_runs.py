@@ -20,6 +20,7 @@ from uav_energy.model.params import PHANTOM2_E300
 from uav_energy.pipeline import run_live
 from uav_energy.sim.flight import SimOptions
 from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
+from uav_energy.sinks.base import Callback
 from uav_energy.sources.live import LiveSource
 
 
@@ -76,11 +77,11 @@ def _long_live_run(wall_s: float, speed: float) -> tuple[float, float, int]:
     samples: list[float] = []
     start = time.monotonic()
 
-    def measure(_m, p) -> None:  # type: ignore[no-untyped-def]
+    def measure(e) -> None:  # type: ignore[no-untyped-def]
         if not samples or time.monotonic() - start >= len(samples) * wall_s / 10:
             samples.append(_rss_mb())
 
-    summary = run_live(source, monitor, duration_s=wall_s, on_prediction=measure)
+    summary = run_live(source, monitor, duration_s=wall_s, sinks=[Callback(measure)])
     stop.set()
     t.join(10)
     source.close()

@@ -236,7 +236,7 @@ def test_time_to_empty_is_the_closed_forms_root_to_a_nanosecond(
     |y1'|/|y1''| < 1e-8 s, is beyond this: float noise there exceeds 1e-9 s anyway.)"""
     from scipy.optimize import brentq
 
-    from uav_energy.model.kibam import wells_scalar, flow_rate_per_s
+    from uav_energy.model.kibam import flow_rate_per_s, wells_scalar
 
     state = data.draw(states(battery))
     y1, y2 = state.available_charge_as, state.bound_charge_as

@@ -373,11 +373,12 @@ def _replay(
     try:
         for item in src:
             for s in item.samples:
-                p = mon.update(s)
+                e = mon.update(s)
                 if isinstance(s, RotorSample) and s.first_index == 0:
                     t = (s.time_ns - flight.start_ns) / 1e9
                     currents.append((t, float(np.sum(mon.currents)), mon.discharge_a))
-                if p is not None:
+                if e is not None:
+                    p = e.prediction
                     rem = p.remaining_flight_time_s
                     t = (p.time_ns - flight.start_ns) / 1e9
                     preds.append((t, math.nan if rem is None else rem))

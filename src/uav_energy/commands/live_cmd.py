@@ -41,11 +41,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 
 
 def run(args: argparse.Namespace) -> int:
+    from uav_energy.estimator.estimate import Estimate
     from uav_energy.estimator.monitor import EnergyMonitor
     from uav_energy.mavlink.connection import signing_key_from
     from uav_energy.mavlink.decode import Decoder
     from uav_energy.outputs import check_outputs
     from uav_energy.pipeline import run_live
+    from uav_energy.sinks.base import Callback
     from uav_energy.sinks.export import PredictionExporter
     from uav_energy.sinks.publish import PredictionPublisher
     from uav_energy.sources.live import LiveSource
@@ -81,7 +83,8 @@ def run(args: argparse.Namespace) -> int:
                 "(or `uav-energy sim --connect`) sending to this address?"
             )
 
-    def show(mon: EnergyMonitor, p) -> None:  # type: ignore[no-untyped-def]
+    def show(e: Estimate) -> None:
+        p = e.prediction
         rem = "n/a" if p.remaining_flight_time_s is None else f"{p.remaining_flight_time_s:7.1f} s"
         progress.update(
             f"live t={p.elapsed_s:7.1f} s  remaining {rem}  I={p.battery_current_a:6.1f} A  "
@@ -114,7 +117,7 @@ def run(args: argparse.Namespace) -> int:
                 publisher=publisher,
                 duration_s=args.duration,
                 stop=stop,
-                on_prediction=show,
+                sinks=[Callback(show)],
                 on_wait=None if args.json else waiting,
             )
     finally:

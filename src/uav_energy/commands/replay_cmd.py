@@ -161,7 +161,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(asdict(summary), indent=2, default=str))
     else:
         print_summary(summary)
-    if summary.problem and summary.problem.startswith("interrupted"):
+    if summary.interrupted:
         print(f"uav-energy: {summary.problem}", file=sys.stderr)
         return 130
     if summary.problem:

@@ -12,17 +12,19 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
 from datetime import datetime
 from pathlib import Path
 from typing import Any, Protocol
 
 from uav_energy.dashboard.state import LinkInfo, StateBuffer
 from uav_energy.errors import UavEnergyError
+from uav_energy.estimator.estimate import Estimate
 from uav_energy.estimator.monitor import EnergyMonitor
-from uav_energy.estimator.prediction import Prediction
 from uav_energy.gc_policy import fewer_collections
+from uav_energy.ingest import Quiet, live_batches, run
 from uav_energy.sinks.export import PredictionExporter
+from uav_energy.sources.replay import ReplayItem
 
 LINK_PERIOD_S = 0.1
 """How often (wall) the link figures are handed to the buffer."""
@@ -107,50 +109,51 @@ class LiveFeed:
 
     # --- the loop (the worker thread) --------------------------------------------------------
     def run(self) -> None:
+        """:func:`uav_energy.ingest.run` over the live source into this feed (a sink: the
+        buffer, the export while it is on, the publisher), until :meth:`stop`."""
         try:
             with fewer_collections():  # the receiver thread must not wait on long scans
-                while not self._stop.is_set():
-                    self._apply_export()
-                    self._step()
+                self._apply_export()
+                run(self._batches(), self.monitor, [self])
         finally:
             self._close_export()
             self._publish_link(force=True)
 
-    def _step(self) -> None:
-        mon = self.monitor
-        items = self.source.poll()
-        for item in items:
-            if item.msg is not None:
-                self.frames += 1
-                if self.exporter is not None:
-                    self.exporter.write_input(item)
-            for sample in item.samples:
-                self.samples += 1
-                p = mon.update(sample)
-                if p is not None:
-                    self._emit(p)
-        if not items:
-            # nothing arrived: predict on the vehicle's clock so staleness shows
-            now = self.source.clock.time_ns(self._wall_ns())
-            last_seen = max(mon.last_seen_ns.values(), default=None)
-            if last_seen is not None:
-                self.buffer.set_now(now)
-                if (now - last_seen) / 1e9 > min(mon.config.stale_after_s.values()):
-                    p = mon.tick(now)
-                    if p is not None:
-                        self._emit(p)
+    def _batches(self) -> Iterator[Sequence[ReplayItem | Quiet]]:
+        def between() -> None:
             self._publish_link()
-            time.sleep(self.idle_sleep_s)
-        else:
-            self._publish_link()
+            self._apply_export()
 
-    def _emit(self, p: Prediction) -> None:
+        for batch in live_batches(
+            self.source,
+            stop=self._stop,
+            idle_sleep_s=self.idle_sleep_s,
+            between=between,
+            wall_ns=self._wall_ns,
+        ):
+            first = batch[0]
+            if type(first) is Quiet and self.monitor.last_seen_ns:
+                self.buffer.set_now(first.time_ns)  # the source clock moves on
+            yield batch
+
+    # --- the sink side -----------------------------------------------------------------------
+    copy_input = True
+    """Every item comes through :meth:`write_input` (counted; copied while exporting)."""
+
+    def write_input(self, item: ReplayItem) -> None:
+        if item.msg is not None:
+            self.frames += 1
+            if self.exporter is not None:
+                self.exporter.write_input(item)
+        self.samples += len(item.samples)
+
+    def write(self, estimate: Estimate) -> None:
         self.predictions += 1
-        self.buffer.record(self.monitor, p)
+        self.buffer.write(estimate)
         if self.exporter is not None:
-            self.exporter.write(self.monitor, p)
+            self.exporter.write(estimate)
         if self.publisher is not None:
-            self.publisher.publish(p, int(self.monitor.elapsed_s() * 1000))
+            self.publisher.write(estimate)
 
     # --- export ------------------------------------------------------------------------------
     def _next_export_path(self) -> Path:

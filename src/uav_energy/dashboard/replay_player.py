@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from uav_energy.dashboard.config import DashboardConfig
@@ -24,10 +24,11 @@ from uav_energy.dashboard.state import LinkInfo, PlaybackInfo, StateBuffer
 from uav_energy.errors import LogFormatError
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.monitor import EnergyMonitor
+from uav_energy.ingest import run
 from uav_energy.logfile.reader import LogReader
 from uav_energy.mavlink.decode import Decoder
 from uav_energy.pipeline import warm_up
-from uav_energy.sources.replay import ReplaySource
+from uav_energy.sources.replay import ReplayItem, ReplaySource
 
 NS = 1_000_000_000
 PUBLISH_PERIOD_S = 0.05
@@ -213,31 +214,39 @@ class ReplayPlayer:
         self._anchor = None
         self._problem = None
         self.frames = 0
-        rate_pos, rate_frames = self.start_s, 0
+        outcome = [END]
         try:
-            for item in src:
-                if self._stop.is_set():
-                    return STOP
-                pos = (item.time_ns - self._t0) / NS
-                outcome = self._gate(pos, item.time_ns)
-                if outcome is not None:
-                    return outcome
-                self.frames += 1
-                for sample in item.samples:
-                    p = mon.update(sample)
-                    if p is not None:
-                        self.buffer.record(mon, p)
-                self._position = pos
-                if pos - rate_pos >= 1.0:
-                    self._rate = (self.frames - rate_frames) / (pos - rate_pos)
-                    rate_pos, rate_frames = pos, self.frames
-                self._bad = sum(src.parser.rejects.values()) + sum(decoder.rejects.values())
-                self._publish()
+            run(self._gated(src, decoder, outcome), mon, [self.buffer])
         except LogFormatError as err:
             self._problem = str(err)
         finally:
             src.close()
-        return END
+        return outcome[0]
+
+    def _gated(
+        self, src: ReplaySource, decoder: Decoder, outcome: list[str]
+    ) -> Iterator[tuple[ReplayItem]]:
+        """The source's items one at a time, each when it is due (seeks, pause, pacing);
+        after each has gone through the monitor, the position and the link figures. Ends
+        early with ``outcome[0]`` set to STOP or RESTART."""
+        rate_pos, rate_frames = self.start_s, 0
+        for item in src:
+            if self._stop.is_set():
+                outcome[0] = STOP
+                return
+            pos = (item.time_ns - self._t0) / NS
+            gate = self._gate(pos, item.time_ns)
+            if gate is not None:
+                outcome[0] = gate
+                return
+            self.frames += 1
+            yield (item,)
+            self._position = pos
+            if pos - rate_pos >= 1.0:
+                self._rate = (self.frames - rate_frames) / (pos - rate_pos)
+                rate_pos, rate_frames = pos, self.frames
+            self._bad = sum(src.parser.rejects.values()) + sum(decoder.rejects.values())
+            self._publish()
 
     def _gate(self, pos: float, t_ns: int) -> str | None:
         """Hold the item at ``pos`` until it is due: seeks, pause and pacing. None = play it."""

@@ -23,7 +23,7 @@ from uav_energy.estimator.prediction import Alert, MotorState, PackWells, Predic
 from uav_energy.missions.waypoint import Waypoint
 
 if TYPE_CHECKING:
-    from uav_energy.estimator.monitor import EnergyMonitor
+    from uav_energy.estimator.estimate import Estimate
 
 NS = 1_000_000_000
 NEEDED_KINDS = ("rotors", "battery", "position", "heartbeat")
@@ -181,28 +181,25 @@ class StateBuffer:
             self._clear()
             self._version += 1
 
-    def record(self, monitor: EnergyMonitor, prediction: Prediction) -> None:
-        """Copy the monitor's state after ``prediction`` (call from the ingest thread)."""
-        motors = monitor.motor_state()
-        wells = monitor.pack_wells()
-        mission = monitor.route.mission
-        alerts = self._alerts if len(monitor.alerts) == len(self._alerts) else tuple(monitor.alerts)
-        hb = monitor.heartbeat
+    def write(self, estimate: Estimate) -> None:
+        """The sink protocol: keep the estimate for the UI (call from the ingest thread)."""
+        prediction, motors, ctx = estimate.prediction, estimate.motors, estimate.context
+        alerts = self._alerts + estimate.new_alerts if estimate.new_alerts else self._alerts
         with self._lock:
             self._prediction = prediction
             self._motors = motors
-            self._wells = wells
+            self._wells = estimate.wells
             self._alerts = alerts
             self._now_ns = prediction.time_ns
-            self._last_seen = MappingProxyType(dict(monitor.last_seen_ns))
-            self._stale_after = MappingProxyType(dict(monitor.config.stale_after_s))
-            self._system_id = monitor.system_id
-            self._autopilot = None if hb is None else hb.autopilot
-            self._samples = monitor.counters.samples
-            self._mission_name = None if mission is None else mission.name
-            self._waypoints = () if mission is None else mission.waypoints
-            self._target_index = monitor.route.target_index
-            self._hovering = monitor.route.hovering()
+            self._last_seen = ctx.last_seen_ns
+            self._stale_after = ctx.stale_after_s
+            self._system_id = ctx.system_id
+            self._autopilot = ctx.autopilot
+            self._samples = ctx.samples
+            self._mission_name = ctx.mission_name
+            self._waypoints = ctx.waypoints
+            self._target_index = ctx.target_index
+            self._hovering = ctx.hovering
             self._power.append(total_rotor_power_w(motors))
             if prediction.remaining_flight_time_s is not None:
                 self._remaining.append(prediction.remaining_flight_time_s)

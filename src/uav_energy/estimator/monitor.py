@@ -15,11 +15,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from types import MappingProxyType
 
 import numpy as np
 
 from uav_energy.errors import InfeasibleError
 from uav_energy.estimator.config import MonitorConfig
+from uav_energy.estimator.estimate import Estimate, MonitorContext
 from uav_energy.estimator.forecast import Forecaster
 from uav_energy.estimator.prediction import (
     Alert,
@@ -94,6 +96,8 @@ class EnergyMonitor:
         self._next_prediction_ns: int | None = None
         self.forecaster = Forecaster(self._alert)
         self.alerts: list[Alert] = []
+        self._alerts_emitted = 0
+        self._stale_after = MappingProxyType(dict(c.stale_after_s))
         self._alert_kinds: set[str] = set()
         self.latest: Prediction | None = None
         self.heartbeat: HeartbeatSample | None = None
@@ -161,8 +165,9 @@ class EnergyMonitor:
         return v_h
 
     # --- ingest ---------------------------------------------------------------------------
-    def update(self, sample: Sample) -> Prediction | None:
-        """Ingest one sample; returns a prediction when one is due (else None)."""
+    def update(self, sample: Sample) -> Estimate | None:
+        """Ingest one sample; returns an :class:`Estimate` when a prediction is due (else
+        None)."""
         sid = sample.system_id
         if self.system_id is None:
             if isinstance(sample, HeartbeatSample) and sample.vehicle_type == MAV_TYPE_GCS:
@@ -399,7 +404,7 @@ class EnergyMonitor:
                 out.append(kind)
         return tuple(out)
 
-    def tick(self, now_ns: int | None) -> Prediction | None:
+    def tick(self, now_ns: int | None) -> Estimate | None:
         """Make a prediction if one is due at ``now_ns`` (call it from a live loop too, so
         staleness shows while nothing arrives)."""
         if now_ns is None:
@@ -409,8 +414,38 @@ class EnergyMonitor:
         period = int(self.config.prediction_period_s * NS)
         self._next_prediction_ns = (now_ns // period + 1) * period
         self._integrate_to(max(now_ns, self._last_integration_ns or now_ns))
-        self.latest = self._predict(now_ns)
-        return self.latest
+        p = self.latest = self._predict(now_ns)
+        return self._estimate(p)
+
+    def tick_if_quiet(self, now_ns: int) -> Estimate | None:
+        """A prediction at ``now_ns`` of a link that has gone quiet for longer than the
+        shortest stale threshold (so staleness shows); None otherwise."""
+        last_seen = max(self.last_seen_ns.values(), default=None)
+        if last_seen is None:
+            return None
+        if (now_ns - last_seen) / NS <= min(self.config.stale_after_s.values()):
+            return None
+        return self.tick(now_ns)
+
+    def _estimate(self, p: Prediction) -> Estimate:
+        alerts = self.alerts
+        new = tuple(alerts[self._alerts_emitted :]) if len(alerts) > self._alerts_emitted else ()
+        self._alerts_emitted = len(alerts)
+        mission = self.route.mission
+        hb = self.heartbeat
+        context = MonitorContext(
+            MappingProxyType(dict(self.last_seen_ns)),
+            self._stale_after,
+            self.system_id,
+            None if hb is None else hb.autopilot,
+            self.counters.samples,
+            None if mission is None else mission.name,
+            () if mission is None else mission.waypoints,
+            self.route.target_index,
+            self.route.hovering(),
+            int(self.elapsed_s() * 1000),
+        )
+        return Estimate(p, self.motor_state(), self.pack_wells(), new, context)
 
     def _predict(self, now_ns: int) -> Prediction:
         c = self.config

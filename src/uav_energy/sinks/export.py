@@ -17,7 +17,7 @@ import types
 from pathlib import Path
 from typing import Any, Union, get_args, get_origin, get_type_hints
 
-from uav_energy.estimator.monitor import EnergyMonitor
+from uav_energy.estimator.estimate import Estimate
 from uav_energy.estimator.prediction import Alert, Band, MotorState, PackWells, Prediction
 from uav_energy.logfile.writer import JsonTopic, LogWriter
 from uav_energy.outputs import OutputError, PendingFile
@@ -91,7 +91,6 @@ class PredictionExporter:
             raise OutputError(f"{path}: cannot write the export: {exc.strerror}") from None
         self.path = self.pending.target
         self.copy_input = copy_input
-        self._alerts_written = 0
         self._topics: tuple[JsonTopic, JsonTopic, JsonTopic] | None = None
         self.predictions = 0
         self.inputs_copied = 0
@@ -128,7 +127,9 @@ class PredictionExporter:
             self.writer.write_mavlink(item.frame, item.msg, t, publish_time_ns=t)
             self.inputs_copied += 1
 
-    def write(self, monitor: EnergyMonitor, p: Prediction) -> None:
+    def write(self, estimate: Estimate) -> None:
+        """The estimate's prediction, motors and wells, and the alerts raised with it."""
+        p = estimate.prediction
         t = p.time_ns
         w = self.writer
         topics = self._topics
@@ -141,9 +142,9 @@ class PredictionExporter:
         prediction, motors, battery = topics
         w.write_json_to(prediction, p.export_dict(), t, publish_time_ns=t)
         # the records as they are: their fields are the topics' schemas
-        w.write_json_to(motors, monitor.motor_state(), t, publish_time_ns=t)
-        w.write_json_to(battery, monitor.pack_wells(), t, publish_time_ns=t)
-        for alert in monitor.alerts[self._alerts_written :]:
+        w.write_json_to(motors, estimate.motors, t, publish_time_ns=t)
+        w.write_json_to(battery, estimate.wells, t, publish_time_ns=t)
+        for alert in estimate.new_alerts:
             w.write_json(
                 "/energy/alerts",
                 "uav_energy.Alert",
@@ -152,5 +153,8 @@ class PredictionExporter:
                 max(alert.time_ns, 0),
                 publish_time_ns=max(alert.time_ns, 0),
             )
-        self._alerts_written = len(monitor.alerts)
         self.predictions += 1
+
+    def close(self) -> None:
+        """The sink protocol's close: :meth:`finish`."""
+        self.finish()

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 
+from uav_energy.estimator.estimate import Estimate
 from uav_energy.estimator.prediction import Prediction
 from uav_energy.mavlink import encode
 from uav_energy.mavlink.connection import Link
@@ -33,6 +34,10 @@ class PredictionPublisher:
         self.period_ns = int(period_s * 1e9)
         self._next_ns = 0
         self.sent = 0
+
+    def write(self, estimate: Estimate) -> None:
+        """The sink protocol: publish the estimate's prediction (at most once a period)."""
+        self.publish(estimate.prediction, estimate.context.elapsed_ms)
 
     def publish(self, p: Prediction, boot_ms: int) -> None:
         if p.time_ns < self._next_ns:
