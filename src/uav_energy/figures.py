@@ -48,6 +48,33 @@ FIGURE_NAMES = (
 """The files :func:`write_figures` writes, in its folder."""
 
 
+STYLES = (
+    {"color": "tab:blue", "ls": "-", "marker": "o"},
+    {"color": "tab:orange", "ls": "--", "marker": "s"},
+    {"color": "tab:green", "ls": "-.", "marker": "^"},
+    {"color": "tab:red", "ls": ":", "marker": "D"},
+)
+"""Colour, line and marker together: curves stay apart in grey print and for colour-blind
+readers."""
+
+
+def _stacked(plt, x, top, bottom, xlabel, top_label, bottom_label, title):
+    """Two panels over one x axis (each quantity on its own axes, so curves of different
+    units never lie on top of each other); ``top``/``bottom`` are (label, y) lists."""
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True)
+    every = max(len(x) // 12, 1)
+    for ax, series, ylabel in ((ax1, top, top_label), (ax2, bottom, bottom_label)):
+        for (label, y), style in zip(series, STYLES, strict=False):
+            ax.plot(x, y, label=label, markevery=every, markersize=4, lw=1.4, **style)
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, loc="best")
+    ax2.set_xlabel(xlabel)
+    ax1.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
 def write_figures(
     out_dir: str | Path,
     vehicle: VehicleParams = PHANTOM2_E300,
@@ -71,11 +98,11 @@ def write_figures(
 
     f1 = sweeps.fig1_rotor_speed(vehicle, experiment, variant=variant)
     save(
-        _twin(
+        _stacked(
             plt,
             f1.x,
-            [("tau_14", f1.series["travel_time_s"], "b-")],
-            [("E_trav", f1.series["travel_energy_j"] / 1e3, "r--")],
+            [("tau_14", f1.series["travel_time_s"])],
+            [("E_trav", f1.series["travel_energy_j"] / 1e3)],
             "rotor speed v (rad/s)",
             "travel time tau_14 (s)",
             "travel energy E_trav (kJ)",
@@ -123,24 +150,26 @@ def write_figures(
 
     f4 = sweeps.fig4_dlc(vehicle, experiment, variant=variant)
     powers = [k.split("_")[2] for k in f4.series if k.startswith("harvested_energy")]
-    left = [
-        (f"E_harv, P_s = {p[:-1]} W", f4.series[f"harvested_energy_{p}_j"] / 1e3, "-")
-        for p in powers
-    ]
-    right = [(f"zeta, P_s = {p[:-1]} W", f4.series[f"efficiency_{p}"], ":") for p in powers]
-    save(
-        _twin(
-            plt,
-            f4.x / 1e3,
-            left,
-            right,
-            "distance DLC source - UAV (km)",
-            f"harvested energy over {experiment.hover_duration_s:g} s (kJ)",
-            "efficiency zeta = P0/P_s",
-            f"Fig. 4: harvested energy and efficiency vs distance ({variant})",
-        ),
-        "fig4_dlc.png",
+    fig = _stacked(
+        plt,
+        f4.x / 1e3,
+        [(f"P_s = {p[:-1]} W", f4.series[f"harvested_energy_{p}_j"] / 1e3) for p in powers],
+        [(f"P_s = {p[:-1]} W", f4.series[f"efficiency_{p}"]) for p in powers],
+        "distance DLC source - UAV (km)",
+        f"harvested energy E_harv over {experiment.hover_duration_s:g} s (kJ)",
+        "efficiency zeta = P0/P_s",
+        f"Fig. 4: harvested energy and efficiency vs distance ({variant})",
     )
+    fig.axes[1].annotate(
+        "zeta hardly depends on P_s (the curves lie close: see the markers)\n"
+        "until the receiver saturates at P_ch (500 W, nearest the source)",
+        xy=(0.98, 0.6),
+        xycoords="axes fraction",
+        ha="right",
+        fontsize=8,
+        color="0.3",
+    )
+    save(fig, "fig4_dlc.png")
 
     f5 = sweeps.fig5_gamma(vehicle, experiment, variant=variant)
     fig, ax = plt.subplots(figsize=(7, 4.5))
