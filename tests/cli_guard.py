@@ -3,9 +3,8 @@ before and after it, and a changed input fails the test (no command ever modifie
 its inputs). In-process runs (:func:`main`, :func:`run_cli`) and whole processes
 (:func:`run_process`) alike.
 
-An input is any argument that names an existing file (an option's value or a positional),
-plus the files given with ``inputs=``; the outputs a command is asked to write are not
-inputs, unless they existed before and were also read (which the guard refuses).
+An input is a file the command reads, as its own parser finds it in the arguments (the log
+or logs, ``--profile``, ``--mission``), plus the files given with ``inputs=``.
 """
 
 from __future__ import annotations
@@ -22,9 +21,6 @@ from pathlib import Path
 
 from uav_energy.cli import main as _cli_main
 
-OUTPUT_FLAGS = {"--export", "-o", "--output", "--record", "--plot", "--profile-out", "--figures"}
-"""Options whose value is a file the command writes (compared only when it is an input)."""
-
 
 def _digest(path: Path) -> str:
     h = hashlib.sha256()
@@ -35,21 +31,24 @@ def _digest(path: Path) -> str:
 
 
 def input_files(argv: Sequence[str], extra: Iterable[str | os.PathLike[str]] = ()) -> list[Path]:
-    """The existing files named in ``argv`` (output options' values left out) and ``extra``."""
+    """The files the command reads (its log or logs, --profile, --mission), as the CLI's own
+    parser reads ``argv``; plus ``extra``. None when the arguments do not parse."""
+    from uav_energy.cli import build_parser
+
+    named: list[object] = []
+    with contextlib.redirect_stderr(io.StringIO()), contextlib.suppress(SystemExit):
+        ns, _ = build_parser().parse_known_args(list(argv))
+        for key in ("log", "logs", "profile", "mission"):
+            value = getattr(ns, key, None)
+            named += value if isinstance(value, list) else [value]
     out: list[Path] = []
-    skip_next = False
-    for arg in argv:
-        if skip_next:
-            skip_next = False
+    for x in [*named, *extra]:
+        if x is None:
             continue
-        if arg in OUTPUT_FLAGS:
-            skip_next = True
-            continue
-        p = Path(arg)
+        p = Path(str(x))
         with contextlib.suppress(OSError, ValueError):
             if p.is_file():
                 out.append(p)
-    out += [Path(x) for x in extra if Path(x).is_file()]
     return out
 
 

@@ -74,7 +74,7 @@ class LiveFeed:
         self.buffer = buffer
         self.description = description
         self.export_path = export_path
-        self.copy_input = copy_input
+        self.copy_input_to_export = copy_input
         self.export_metadata = dict(export_metadata or {})
         self.publisher = publisher
         self.idle_sleep_s = idle_sleep_s
@@ -171,7 +171,7 @@ class LiveFeed:
                 self.exporter = self._make_exporter(
                     path,
                     source="uav-energy live (dashboard)",
-                    copy_input=self.copy_input,
+                    copy_input=self.copy_input_to_export,
                     metadata=self.export_metadata,
                 )
             except (OSError, UavEnergyError) as err:
