@@ -52,16 +52,26 @@ def heartbeat(*, armed: bool, active: bool, emergency: bool = False) -> mavlink.
     )
 
 
+def current_ca(current_a: float | None) -> int:
+    """A battery current in cA for SYS_STATUS/BATTERY_STATUS: positive discharging, negative
+    charging; None or NaN is "not measured" (-1), so a measured -0.01 A goes out as 0."""
+    if current_a is None or math.isnan(current_a):
+        return -1
+    ca = _clamp_int(current_a * 100.0, -INT16_MAX, INT16_MAX)
+    return 0 if ca == -1 else ca
+
+
 def sys_status(
-    *, voltage_v: float, current_a: float, remaining_pct: float
+    *, voltage_v: float, current_a: float | None, remaining_pct: float
 ) -> mavlink.MAVLink_message:
+    """SYS_STATUS's battery fields; a charging (negative) current goes out as it is."""
     return mavlink.MAVLink_sys_status_message(
         _SENSORS,
         _SENSORS,
         _SENSORS,
         100,
         _clamp_int(voltage_v * 1000.0, 0, UINT16_MAX - 1),
-        _clamp_int(current_a * 100.0, -1, INT16_MAX),
+        current_ca(current_a),
         _clamp_int(remaining_pct, 0, 100),
         0,
         0,
@@ -76,7 +86,7 @@ def battery_status(
     *,
     battery_id: int,
     cell_voltages_v: Sequence[float],
-    current_a: float,
+    current_a: float | None,
     consumed_mah: float,
     consumed_energy_j: float,
     remaining_pct: float,
@@ -97,7 +107,7 @@ def battery_status(
         mavlink.MAV_BATTERY_TYPE_LIPO,
         INT16_MAX,
         cells,
-        _clamp_int(current_a * 100.0, -INT16_MAX, INT16_MAX),
+        current_ca(current_a),
         _clamp_int(consumed_mah, -(2**31), 2**31 - 1),
         _clamp_int(consumed_energy_j / 100.0, -(2**31), 2**31 - 1),
         _clamp_int(remaining_pct, 0, 100),
