@@ -100,19 +100,6 @@ def _is_json_object(payload: object) -> bool:
     return type(payload) is dict or isinstance(payload, Mapping) or _is_record(payload)
 
 
-def _close_chunk(writer: McapWriter) -> None:
-    """Write out the chunk in progress (if it holds a message) and flush the stream.
-
-    mcap >= 1.6 has the public ``Writer.flush()`` for this. Older versions have no public
-    way; the smallest approach there is the writer's own private chunk finaliser.
-    """
-    flush = getattr(writer, "flush", None)
-    if flush is not None:
-        flush()
-    else:  # pragma: no cover - mcap < 1.6
-        writer._Writer__finalize_chunk()  # type: ignore[attr-defined]
-
-
 def _check_json_topic(topic: object) -> None:
     if not isinstance(topic, str) or not topic:
         raise InputError(f"topic must be a non-empty string, got {topic!r}")
@@ -250,7 +237,7 @@ class LogWriter:
     def flush(self) -> None:
         """Close the chunk in progress and flush the file, so a crash cannot lose it."""
         self._check_open()
-        _close_chunk(self._mcap)
+        self._mcap.flush()  # the chunk in progress, written out (mcap >= 1.6)
         self._stream.flush()
         self._last_flush_ns = self._clock()
 

@@ -31,6 +31,17 @@ class FrameParser:
         self.rejects: Counter[str] = Counter()
         self.parsed = 0
 
+    def direct_samples(self, frame: bytes, t_ns: int, decoder: Any) -> list[Any] | None:
+        """The samples of a frame decoded straight from its bytes
+        (:meth:`Decoder.decode_wire`: the frequent fixed-layout types) when this parser
+        takes the fast path, counted as parsed; None when the frame needs :meth:`parse`."""
+        if not self.fast:
+            return None
+        samples = decoder.decode_wire(frame, t_ns)
+        if samples is not None:
+            self.parsed += 1
+        return samples
+
     def parse(self, frame: bytes) -> list[Any]:
         if self.fast:
             m = decode_frame(frame if isinstance(frame, bytes) else bytes(frame))

@@ -110,6 +110,22 @@ class TruthSample:
     empty_time_s: float | None
 
 
+@dataclass(frozen=True)
+class _Evaluation:
+    """The truth of the last physics step (what :meth:`FlightEngine.sample` reports)."""
+
+    a_mid: np.ndarray
+    cmd: np.ndarray
+    i_r: np.ndarray
+    e_r: np.ndarray
+    comm: float
+    i_dis: float
+    i_ch: float
+    p0: float
+    d: float
+    ps: float
+
+
 @dataclass
 class _Segment:
     kind: str  # "leg" | "hover" | "loiter"
@@ -172,7 +188,7 @@ class FlightEngine:
         f_e = self.external_force_n(0.0)
         v_h = float(hover.hover_rotor_speed_rad_s(vehicle.airframe, f_e))
         self.rotor_speeds = np.full(4, v_h)
-        self._last: dict[str, object] = {}
+        self._last: _Evaluation | None = None
         self._start_next()
         self._evaluate(0.0, 0.0)
 
@@ -397,19 +413,18 @@ class FlightEngine:
         )
         d, ps, p0 = self._dlc()
         i_ch = float(charge_current_a(self.vehicle, p0))
-        self._last = {
-            "v_mid": v_mid,
-            "a_mid": a_mid,
-            "cmd": cmd,
-            "i_r": i_r,
-            "e_r": e_r,
-            "comm": comm,
-            "i_dis": i_dis,
-            "i_ch": i_ch,
-            "p0": p0,
-            "d": d,
-            "ps": ps,
-        }
+        self._last = _Evaluation(
+            np.asarray(a_mid, dtype=float),
+            np.asarray(cmd, dtype=float),
+            np.asarray(i_r, dtype=float),
+            np.asarray(e_r, dtype=float),
+            float(comm),
+            i_dis,
+            i_ch,
+            float(p0),
+            float(d),
+            float(ps),
+        )
         return {"discharge": i_dis, "charge": i_ch, "pack_voltage": pack_v}
 
     def _dlc(self) -> tuple[float, float, float]:
@@ -436,10 +451,11 @@ class FlightEngine:
         if seg.timeline is not None and self.empty_time_s is None:
             vel = seg.timeline.state(seg.elapsed_s).velocity_m_s
         last = self._last
+        assert last is not None  # evaluated in __init__
         phase = "empty" if self.empty_time_s is not None else seg.kind
         packs = []
         for i, p in enumerate(self.bank.packs):
-            signed = self.bank.signed_current_a(i, float(last["i_dis"]), float(last["i_ch"]))  # type: ignore[arg-type]
+            signed = self.bank.signed_current_a(i, last.i_dis, last.i_ch)
             packs.append(
                 PackTruth(
                     p.state.available_charge_as,
@@ -456,28 +472,32 @@ class FlightEngine:
         def tup(x: object) -> tuple[float, ...]:
             return tuple(float(v) for v in np.asarray(x))
 
+        def vec3(x: object) -> tuple[float, float, float]:
+            a, b, c = (float(v) for v in np.asarray(x))
+            return a, b, c
+
         return TruthSample(
             time_s=self.t,
             phase=phase,
             stage=0 if phase == "empty" else stage,
             target_index=seg.index,
-            position_m=tup(pos),  # type: ignore[arg-type]
-            velocity_m_s=tup(vel),  # type: ignore[arg-type]
+            position_m=vec3(pos),
+            velocity_m_s=vec3(vel),
             pitch_rad=pitch,
             roll_rad=roll,
-            rotor_commands_rad_s=tup(last["cmd"]),
+            rotor_commands_rad_s=tup(last.cmd),
             rotor_speeds_rad_s=tup(self.rotor_speeds),
-            rotor_accels_rad_s2=tup(last["a_mid"]),
-            rotor_currents_a=tup(last["i_r"]),
-            rotor_voltages_v=tup(last["e_r"]),
-            comm_power_w=float(last["comm"]),  # type: ignore[arg-type]
-            discharge_current_a=float(last["i_dis"]),  # type: ignore[arg-type]
-            charge_current_a=float(last["i_ch"]),  # type: ignore[arg-type]
-            harvested_power_w=float(last["p0"]),  # type: ignore[arg-type]
-            dlc_distance_m=float(last["d"]),  # type: ignore[arg-type]
-            dlc_source_power_w=float(last["ps"]),  # type: ignore[arg-type]
-            wind_force_n=tup(f_w),  # type: ignore[arg-type]
-            external_force_n=tup(f_e),  # type: ignore[arg-type]
+            rotor_accels_rad_s2=tup(last.a_mid),
+            rotor_currents_a=tup(last.i_r),
+            rotor_voltages_v=tup(last.e_r),
+            comm_power_w=last.comm,
+            discharge_current_a=last.i_dis,
+            charge_current_a=last.i_ch,
+            harvested_power_w=last.p0,
+            dlc_distance_m=last.d,
+            dlc_source_power_w=last.ps,
+            wind_force_n=vec3(f_w),
+            external_force_n=vec3(f_e),
             packs=tuple(packs),
             active_pack=-1 if active is None else active,
             consumed_charge_as=self._acc.consumed_charge_as,

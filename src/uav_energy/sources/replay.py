@@ -117,9 +117,8 @@ class ReplaySource:
                 if first is None:
                     first = t
                 self._pace(wall0, first, t)
-                direct = self.decoder.decode_wire(frame, t) if self.parser.fast else None
+                direct = self.parser.direct_samples(frame, t, self.decoder)
                 if direct is not None:
-                    self.parser.parsed += 1
                     yield ReplayItem(t, frame, None, direct)
                     continue
                 for msg in self.parser.parse(frame):
