@@ -29,8 +29,10 @@ def cmd_paper(args: argparse.Namespace) -> int:
         folder = Path(args.figures)
         check_outputs({}, folders={"--figures": folder})
         if folder.is_dir():  # a folder to be made cannot hold an input
-            for name in FIGURE_NAMES:
-                check_outputs({"--figures": folder / name}, [args.profile])
+            # together: two names that are one file (a link) are refused too
+            check_outputs(
+                {f"--figures ({name})": folder / name for name in FIGURE_NAMES}, [args.profile]
+            )
     vehicle = _vehicle(args)
     variant = check_variant(args.variant)
     if args.json:
@@ -46,7 +48,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from uav_energy.commands.arguments import OneLineParser
+    from uav_energy.commands.arguments import OneLineParser, nonempty
 
     parser = OneLineParser(
         prog="uav-energy",
@@ -58,7 +60,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("paper", help="reproduce the paper's Section V experiment")
     p.add_argument("--variant", default="corrected", help="corrected (default) or as_printed")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--figures", metavar="DIR", help="write Figs. 1-5 as PNG into DIR")
+    p.add_argument(
+        "--figures", type=nonempty, metavar="DIR", help="write Figs. 1-5 as PNG into DIR"
+    )
     p.add_argument("--profile", metavar="FILE.toml", help="vehicle profile overriding Table I")
     p.set_defaults(func=cmd_paper)
 
@@ -92,3 +96,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+    except OSError as err:  # the disk full, a device gone: what and where, in one line
+        where = f"{err.filename}: " if err.filename else ""
+        print(f"uav-energy: error: {where}{err.strerror or err}", file=sys.stderr)
+        return 1
+

@@ -72,11 +72,22 @@ def check_outputs(
         if given is None:
             continue
         path = Path(given)
-        real = real_path(path)
         where = f"{label} {path}"
-        if real.is_dir():
+        try:
+            real = real_path(path)
+            is_dir, exists = real.is_dir(), real.exists()
+            is_file = real.is_file()
+        except OSError as exc:  # a name too long, a loop of links
+            raise OutputError(f"{where}: cannot be used as a file name: {exc.strerror}") from None
+        if is_dir:
             raise OutputError(
                 f"{where}: is a directory, not a file", hint="give a file name inside it"
+            )
+        if exists and not is_file:
+            raise OutputError(
+                f"{where}: is not a regular file (a device, a pipe, a socket); it is left "
+                "as it is",
+                hint="give the name of a file",
             )
         ident = _identity(real)
         if ident is not None and ident in seen_inputs:
@@ -102,7 +113,23 @@ def check_outputs(
         _check_folder(where, folder if folder.exists() else folder.parent)
 
 
+FIGURE_FORMATS = (".png", ".svg", ".pdf", ".jpg", ".jpeg")
+
+
+def check_figure_name(label: str, path: str | os.PathLike[str]) -> None:
+    """A figure's file name must say a format the plotting library writes."""
+    suffix = Path(path).suffix.lower()
+    if suffix not in FIGURE_FORMATS:
+        raise OutputError(
+            f"{label} {path}: a figure is written as {', '.join(FIGURE_FORMATS)}, not "
+            f"{suffix or 'a name without an extension'}",
+            hint="give e.g. fit.png",
+        )
+
+
 def _check_folder(where: str, folder: Path) -> None:
+    if folder.exists() and not folder.is_dir():
+        raise OutputError(f"{where}: {folder} is a file, not a folder", hint="give another path")
     if not folder.is_dir():
         raise OutputError(
             f"{where}: the folder {folder} does not exist", hint="create it, or give another path"

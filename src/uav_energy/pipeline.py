@@ -30,6 +30,17 @@ from uav_energy.sinks.export import PredictionExporter
 from uav_energy.sources.replay import ReplayItem, ReplaySource
 
 CHECKPOINTS = (0.2, 0.5, 0.8)
+MODEL_FIELDS = (
+    "consumed_model_as",
+    "consumed_error_as",
+    "state_of_charge",
+    "available_charge_as",
+    "bound_charge_as",
+    "battery_current_a",
+    "load_current_a",
+    "current_error_a",
+)
+"""A prediction's fields that come from the model current: unknown without rotor speeds."""
 
 
 @dataclass
@@ -39,7 +50,8 @@ class RunSummary:
     samples: int = 0
     predictions: int = 0
     log_duration_s: float = 0.0
-    consumed_model_as: float = 0.0
+    consumed_model_as: float | None = 0.0
+    """None when the log has no rotor speeds (no model current)."""
     consumed_measured_as: float | None = None
     consumed_error_as: float | None = None
     current_error_mean_a: float | None = None
@@ -110,7 +122,15 @@ def replay_log(
     mcap_path, imported = open_log(path)
     mon = monitor or EnergyMonitor(config)
     decoder = Decoder(pole_pairs=config.pole_pairs)
-    src = ReplaySource(mcap_path, decoder=decoder, start_s=start_s, end_s=end_s, speed=speed)
+    src = ReplaySource(
+        mcap_path,
+        decoder=decoder,
+        start_s=start_s,
+        end_s=end_s,
+        speed=speed,
+        stop=stop,
+        name=str(path),
+    )
     summary = RunSummary(source=str(path), imported_from=imported)
     summary.truth_empty_time_s = _seconds_or_none(src.summary.metadata.get("truth_empty_time_s"))
     t0 = src.summary.start_log_time_ns or 0
@@ -267,7 +287,8 @@ def _finish_summary(
     src: ReplaySource,
 ) -> None:
     summary.consumed_model_as = mon.consumed_model_as
-    if "rotors" not in mon.last_seen_ns:
+    no_model = "rotors" not in mon.last_seen_ns
+    if no_model:
         summary.verdict_note = NO_MODEL_CURRENT
     elif mon.route.mission is None:
         summary.verdict_note = (
@@ -278,6 +299,12 @@ def _finish_summary(
         summary.consumed_measured_as = last.consumed_measured_as
         summary.consumed_error_as = last.consumed_error_as
         summary.last = {k: v for k, v in last.export_dict().items() if not isinstance(v, list)}
+    if no_model:  # no model current: its charge, state and errors are not known, not 0
+        summary.consumed_model_as = None
+        summary.consumed_error_as = None
+        for key in MODEL_FIELDS:
+            if key in summary.last:
+                summary.last[key] = None
     if mon.current_error.count:
         summary.current_error_mean_a = mon.current_error.mean
         summary.current_error_max_abs_a = mon.current_error.max_abs

@@ -15,7 +15,7 @@ from uav_energy.commands.arguments import integer, number
 ROOT = Path(__file__).resolve().parents[2]
 SURVEY = str(ROOT / "replay_logs" / "survey_drain.mcap")
 SHAPE = re.compile(
-    r"^uav-energy: error: argument [-\w/]+: must be a (finite|whole) number.* got '.*' "
+    r"^uav-energy: error: argument [-\w/]+: must be .* got '.*' "
     r"\(hint: see uav-energy \w+ --help\)$"
 )
 

@@ -85,11 +85,40 @@ POLE_PAIRS = integer(1, 100)
 """ESC electrical rpm per mechanical rpm: 1 (already mechanical) to 100."""
 SYSTEM_ID = integer(1, 255)
 SEED = integer(0, 2**32 - 1)
-SECONDS_POSITIVE = number(0, lo_open=True, unit="s")
-SECONDS = number(0, unit="s")
-SPEED_FACTOR = number(0)
-"""x real time; 0 = as fast as possible."""
+MAX_SECONDS = 1e7
+"""About four months: longer than any flight, short enough that nothing overflows."""
+SECONDS_POSITIVE = number(0, MAX_SECONDS, lo_open=True, unit="s")
+SECONDS = number(0, MAX_SECONDS, unit="s")
+
+
+_SPEED_RANGE = number(1e-3, 1e6)
+
+
+def _speed_factor(text: str) -> float:
+    try:
+        if float(text) == 0.0:
+            return 0.0
+    except ValueError:
+        pass
+    try:
+        return _SPEED_RANGE(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(
+            f"must be 0 (as fast as possible) or a finite number >= 0.001 and <= 1000000, "
+            f"got {text!r}"
+        ) from None
+
+SPEED_FACTOR = _speed_factor
+"""x real time, 0.001 to 1e6; 0 = as fast as possible (a slower replay would wait hours
+between two frames)."""
 PROBABILITY = number(0, 1)
+
+
+def nonempty(text: str) -> str:
+    """An argparse ``type`` for a name that must be given (a folder, an address)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must not be empty")
+    return text
 
 
 def refuse(parser_prog: str, message: str) -> NoReturn:

@@ -74,10 +74,11 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.calibration.plots import calibration_figure
     from uav_energy.calibration.report import report_dict, report_lines
     from uav_energy.model.params import dumps_profile, loads_profile
-    from uav_energy.outputs import check_outputs, write_text
+    from uav_energy.outputs import check_figure_name, check_outputs, write_text
 
     plot = args.plot or default_plot_path(args.output, "fit")
     check_outputs({"-o": args.output, "--plot": plot}, [*args.logs, args.profile])
+    check_figure_name("--plot", plot)
     base = vehicle_from(args)
     result = calibrate_logs(
         args.logs,
@@ -88,8 +89,8 @@ def run(args: argparse.Namespace) -> int:
     )
     text = dumps_profile(result.vehicle)
     loads_profile(text, source=str(args.output))  # what sim, replay and live will read
+    calibration_figure(result, plot)  # first: if it cannot be written, the profile is kept
     write_text(args.output, text)
-    calibration_figure(result, plot)
     if args.json:
         out = report_dict(result)
         out["profile"] = str(args.output)

@@ -163,6 +163,13 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(asdict(summary), indent=2, default=str))
     else:
         print_summary(summary)
+    if not summary.frames:
+        print(
+            f"uav-energy: error: no frame from the vehicle arrived in {summary.wall_time_s:.1f} s "
+            "(hint: give a longer --duration)",
+            file=sys.stderr,
+        )
+        return 1
     return 0
 
 

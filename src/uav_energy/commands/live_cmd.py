@@ -8,7 +8,7 @@ import sys
 from contextlib import nullcontext
 from dataclasses import asdict
 
-from uav_energy.commands.arguments import SECONDS_POSITIVE
+from uav_energy.commands.arguments import SECONDS_POSITIVE, nonempty
 from uav_energy.commands.common import Progress, install_stop_handlers, interactive
 from uav_energy.commands.monitor_args import add_monitor_args, monitor_config
 
@@ -28,6 +28,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     )
     p.add_argument(
         "--publish",
+        type=nonempty,
         default=None,
         metavar="URL",
         help="send predictions to a ground station (e.g. udpout:127.0.0.1:14551)",
@@ -69,6 +70,15 @@ def run(args: argparse.Namespace) -> int:
         request_mission=not args.no_mission_download,
     )
     monitor = EnergyMonitor(config)
+    publisher = None
+    try:
+        if args.publish:  # before anything is said or written: a bad address ends here
+            publisher = PredictionPublisher(
+                args.publish, system_id=args.sysid or 1, allow_remote=args.allow_remote
+            )
+    except BaseException:
+        source.close()
+        raise
     progress = Progress(enabled=not args.json)
     who = f"system {args.sysid}" if args.sysid else "the first vehicle"
     if not args.json:
@@ -93,12 +103,7 @@ def run(args: argparse.Namespace) -> int:
             plain_every=10,
         )
 
-    publisher = None
     try:
-        if args.publish:  # before the export: a bad address leaves no file behind
-            publisher = PredictionPublisher(
-                args.publish, system_id=args.sysid or 1, allow_remote=args.allow_remote
-            )
         exporter = (
             PredictionExporter(
                 args.export,
@@ -120,6 +125,8 @@ def run(args: argparse.Namespace) -> int:
                 sinks=[Callback(show)],
                 on_wait=None if args.json else waiting,
             )
+            if exporter is not None and not summary.predictions:
+                exporter.discard()  # nothing to keep: an older file there stays
     finally:
         progress.done()
         source.close()

@@ -107,6 +107,20 @@ def print_summary(s, stream=None) -> None:  # type: ignore[no-untyped-def]
         print(f"{k:<{width}}  {v}", file=out)
 
 
+def _settle_export(exporter, summary) -> Path | None:  # type: ignore[no-untyped-def]
+    """Put the export in place only for a run that did its work (or was stopped by the
+    user: what it wrote is a finished file). A damaged log's export stays under its
+    temporary name (returned); a run that predicted nothing leaves no file. An older file
+    at the target is left as it was in both cases."""
+    if exporter is None or summary.interrupted:
+        return None
+    if summary.problem:
+        return exporter.keep_partial()
+    if summary.nothing_done:
+        exporter.discard()
+    return None
+
+
 def run(args: argparse.Namespace) -> int:
     from uav_energy.logfile.reader import LogReader
     from uav_energy.outputs import check_outputs
@@ -153,6 +167,7 @@ def run(args: argparse.Namespace) -> int:
                 progress=show,
                 stop=stop,
             )
+            kept = _settle_export(exporter, summary)
     finally:
         progress.done()
     summary.source = str(args.log)
@@ -165,7 +180,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"uav-energy: {summary.problem}", file=sys.stderr)
         return 130
     if summary.problem:
-        print(f"uav-energy: error: {summary.problem}", file=sys.stderr)
+        where = f"; the export of what was read is kept as {kept}" if kept else ""
+        print(f"uav-energy: error: {summary.problem}{where}", file=sys.stderr)
         return 2
     if summary.nothing_done:
         print(f"uav-energy: error: {summary.nothing_done}", file=sys.stderr)

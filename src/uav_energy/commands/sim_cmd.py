@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from contextlib import nullcontext
 from dataclasses import asdict
 from pathlib import Path
@@ -85,7 +84,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--pole-pairs", type=POLE_PAIRS, default=1, help="ESC rpm = mechanical rpm x this (eRPM)"
     )
     p.add_argument(
-        "--physics-dt", type=number(0, 1, lo_open=True, unit="s"), default=0.02, metavar="S"
+        "--physics-dt", type=number(1e-4, 1, unit="s"), default=0.02, metavar="S"
     )
     p.add_argument(
         "--rate",
@@ -117,6 +116,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+MAX_RATE_HZ = 1000.0
+"""A telemetry stream faster than this is not a vehicle's (and would never end)."""
+
+
 def _rates(items: list[str]) -> dict[str, float]:
     from uav_energy.sim.telemetry import DEFAULT_RATES_HZ
 
@@ -132,8 +135,8 @@ def _rates(items: list[str]) -> dict[str, float]:
             out[name] = float(hz)
         except ValueError:
             raise InputError(f"--rate {item!r}: rate must be a number of Hz") from None
-        if not (out[name] >= 0 and math.isfinite(out[name])):
-            raise InputError(f"--rate {item!r}: rate must be >= 0 Hz")
+        if not (0 <= out[name] <= MAX_RATE_HZ):
+            raise InputError(f"--rate {item!r}: rate must be 0 to {MAX_RATE_HZ:g} Hz")
     return out
 
 

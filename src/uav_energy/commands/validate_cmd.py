@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.calibration.validate import result_dict, result_lines, validate
     from uav_energy.errors import InputError
     from uav_energy.model.params import dumps_profile
-    from uav_energy.outputs import check_outputs, write_text
+    from uav_energy.outputs import check_figure_name, check_outputs, write_text
 
     if args.profile_out is not None and args.fit_fraction is None:
         raise InputError("--profile-out needs --fit-fraction (nothing is calibrated otherwise)")
@@ -77,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         plot = Path(f"{args.log.stem}_validate.png")
     check_outputs({"--plot": plot, "--profile-out": args.profile_out}, [args.log, args.profile])
+    check_figure_name("--plot", plot)
     result = validate(
         args.log,
         vehicle_from(args),

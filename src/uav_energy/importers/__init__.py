@@ -110,6 +110,7 @@ def import_log(
     try:
         writer = LogWriter(pending.partial, source=f"import:{kind}:{src.name}", metadata=metadata)
     except OSError as exc:
+        pending.discard()
         raise InputError(f"{out}: cannot write the converted log: {exc.strerror}") from None
     try:
         with pending, writer:

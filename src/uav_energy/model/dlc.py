@@ -101,6 +101,9 @@ def harvest_at(
     harvest computation of the simulator's truth and the monitor's estimate."""
     d = float(distance_m(position_m, source_m))
     nu = float(transmission_efficiency(dlc, d))
+    if not nu > 0.0:  # so far that the beam is absorbed to the last digit: nothing arrives
+        ps = 0.0 if source_power_w is None else float(source_power_w)
+        return Harvest(d, ps, float(harvested_power_w(dlc, 0.0, 0.0, max_charge_power_w)))
     ps = (
         float(max_source_power_w(dlc, nu, max_charge_power_w))
         if source_power_w is None
@@ -112,7 +115,14 @@ def harvest_at(
 def max_source_power_w(dlc: DlcParams, nu: ArrayLike, max_charge_power_w: float) -> FloatArray:
     """Eq. DLC2: the source power at which P0 reaches P_ch; more is wasted."""
     n = _plain_or_array(nu)
-    return (max_charge_power_w - dlc.a2 * dlc.b1_w * n - dlc.b2_w) / (dlc.a1 * dlc.a2 * n)  # type: ignore[return-value]
+    if isinstance(n, float):  # no light arrives (nu underflowed to 0): no power is enough
+        return (  # type: ignore[return-value]
+            math.inf
+            if n <= 0.0
+            else (max_charge_power_w - dlc.a2 * dlc.b1_w * n - dlc.b2_w) / (dlc.a1 * dlc.a2 * n)
+        )
+    with np.errstate(divide="ignore"):
+        return (max_charge_power_w - dlc.a2 * dlc.b1_w * n - dlc.b2_w) / (dlc.a1 * dlc.a2 * n)
 
 
 def min_source_power_w(dlc: DlcParams, nu: ArrayLike) -> FloatArray:
@@ -125,7 +135,8 @@ def source_power_for_w(dlc: DlcParams, harvested_power: ArrayLike, nu: ArrayLike
     """The P_s that yields a given P0 at efficiency nu (inverse of eq. DLC)."""
     p0 = np.asarray(harvested_power, dtype=float)
     n = np.asarray(nu, dtype=float)
-    return (p0 - dlc.a2 * dlc.b1_w * n - dlc.b2_w) / (dlc.a1 * dlc.a2 * n)
+    with np.errstate(divide="ignore", invalid="ignore"):  # nu = 0: no power is enough (inf)
+        return (p0 - dlc.a2 * dlc.b1_w * n - dlc.b2_w) / (dlc.a1 * dlc.a2 * n)
 
 
 def max_distance_for_power_m(

@@ -119,6 +119,19 @@ class PredictionExporter:
         if not self.pending.done:
             self.pending.commit()
 
+    def discard(self) -> None:
+        """The run produced nothing worth keeping: remove the file; an older file at the
+        target is left as it was."""
+        self.writer.finish()
+        self.pending.discard()
+
+    def keep_partial(self) -> Path:
+        """The run failed part way: finish the file but leave it under its temporary name
+        (an older file at the target is left as it was); returns where it is."""
+        self.writer.finish()
+        self.pending.done = True
+        return self.pending.partial
+
     def write_input(self, item: ReplayItem) -> None:
         """Copy one input message into the file, if ``copy_input`` (and it has a frame).
         The item's message is only looked at then: a replay builds it on demand."""

@@ -74,6 +74,8 @@ class ReplaySource:
         end_s: float | None = None,
         speed: float = 0.0,
         sleep: Callable[[float], None] = time.sleep,
+        stop: Any = None,
+        name: str | None = None,
     ) -> None:
         self.path = Path(path)
         self.decoder = decoder or Decoder()
@@ -81,12 +83,13 @@ class ReplaySource:
         self.start_s = start_s
         self.end_s = end_s
         self.speed = speed
-        self._sleep = sleep
+        # a paced replay waits on ``stop`` (an event), so a signal ends the wait at once
+        self._sleep = sleep if stop is None else stop.wait
         self.reader = LogReader(self.path)
         self.summary = self.reader.summary()
         self.frames_read = 0
         try:
-            check_window(self.path, start_s, end_s, self.duration_s)
+            check_window(Path(name) if name else self.path, start_s, end_s, self.duration_s)
         except InputError:
             self.reader.close()
             raise
