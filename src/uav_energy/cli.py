@@ -100,4 +100,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         where = f"{err.filename}: " if err.filename else ""
         print(f"uav-energy: error: {where}{err.strerror or err}", file=sys.stderr)
         return 1
-

@@ -85,8 +85,7 @@ def check_outputs(
             )
         if exists and not is_file:
             raise OutputError(
-                f"{where}: is not a regular file (a device, a pipe, a socket); it is left "
-                "as it is",
+                f"{where}: is not a regular file (a device, a pipe, a socket); it is left as it is",
                 hint="give the name of a file",
             )
         ident = _identity(real)

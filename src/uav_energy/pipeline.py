@@ -27,6 +27,7 @@ from uav_energy.logfile import format as fmt
 from uav_energy.mavlink.decode import Decoder
 from uav_energy.sinks.base import Sink
 from uav_energy.sinks.export import PredictionExporter
+from uav_energy.sources.factory import ReplaySpec, open_replay
 from uav_energy.sources.replay import ReplayItem, ReplaySource
 
 CHECKPOINTS = (0.2, 0.5, 0.8)
@@ -122,12 +123,9 @@ def replay_log(
     mcap_path, imported = open_log(path)
     mon = monitor or EnergyMonitor(config)
     decoder = Decoder(pole_pairs=config.pole_pairs)
-    src = ReplaySource(
-        mcap_path,
+    src = open_replay(
+        ReplaySpec(mcap_path, config.pole_pairs, start_s, end_s, speed),
         decoder=decoder,
-        start_s=start_s,
-        end_s=end_s,
-        speed=speed,
         stop=stop,
         name=str(path),
     )
@@ -201,7 +199,7 @@ def warm_up(
     see none of them). ``progress`` gets the fraction of the whole log; ``copy`` each item
     (an export that copies its input holds what the monitor saw, the warm-up included, so
     its replay with the same start gives the same predictions)."""
-    warm = ReplaySource(mcap_path, decoder=decoder, end_s=start_s, speed=0.0)
+    warm = open_replay(ReplaySpec(Path(mcap_path), end_s=start_s), decoder=decoder)
     t0 = warm.summary.start_log_time_ns or 0
     span = max(int(warm.duration_s * 1e9), 1)
     batches = ReadAhead(warm, READ_BATCH, progress=progress, t0_ns=t0, span_ns=span)
@@ -326,6 +324,7 @@ def _finish_summary(
     rejects.update({f"decode {k}": v for k, v in decoder.rejects.items()})
     rejects.update({f"frame {k}": v for k, v in src.parser.rejects.items()})
     rejects.update({f"monitor {k}": v for k, v in mon.counters.reasons.items()})
+    rejects.update({f"mission: {k}": v for k, v in mon.route.rejects.items()})
     if mon.counters.foreign_system:
         rejects["monitor: other system ids"] = mon.counters.foreign_system
     summary.rejects = rejects

@@ -152,3 +152,11 @@ def test_a_mission_item_that_is_no_item_is_counted_not_raised():
     good = mavlink.MAVLink_mission_item_message(1, 1, 0, 0, 16, 0, 1, 0, 0, 0, 0, 45.0, 7.0, 50.0)
     (s,) = dec.decode(good, T0)
     assert s.item.seq == 0
+
+
+def test_a_home_position_that_cannot_be_used_is_counted_not_dropped_silently():
+    from uav_energy.samples import HomeSample
+
+    mon = EnergyMonitor(MonitorConfig())
+    mon.update(HomeSample(T0, 1, 512.0, 0.0, 10.0))  # latitude 512 deg
+    assert mon.route.rejects == {"unusable home position": 1}

@@ -270,3 +270,21 @@ def test_two_queries_interleaved_on_an_unfinished_file_do_not_disturb_each_other
                 got_b.append(next(b))
     assert [(r.topic, r.log_time_ns, r.data) for r in got_a] == expected
     assert [(r.topic, r.log_time_ns, r.data) for r in got_b] == expected
+
+
+def test_a_damaged_metadata_record_is_said_in_the_summary_not_swallowed(tmp_path):
+    from uav_energy.logfile import LogWriter
+    from uav_energy.logfile.reader import LogReader
+
+    path = tmp_path / "m.mcap"
+    with LogWriter(path, source="test", metadata={"mission": "survey"}):
+        pass
+    data = bytearray(path.read_bytes())
+    at = data.find(b"uav_energy")  # the metadata record's name, near the start
+    assert at > 0
+    data[at - 13] = 0x01  # the record's opcode (1 + 8 + 4 bytes before the name): not METADATA
+    path.write_bytes(bytes(data))
+    with LogReader(path) as r:
+        s = r.summary()
+    assert "metadata record cannot be read" in (s.problem or "")
+    assert "mission" not in s.metadata

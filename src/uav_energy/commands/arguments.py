@@ -108,6 +108,7 @@ def _speed_factor(text: str) -> float:
             f"got {text!r}"
         ) from None
 
+
 SPEED_FACTOR = _speed_factor
 """x real time, 0.001 to 1e6; 0 = as fast as possible (a slower replay would wait hours
 between two frames)."""

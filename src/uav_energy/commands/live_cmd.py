@@ -45,13 +45,12 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.estimator.estimate import Estimate
     from uav_energy.estimator.monitor import EnergyMonitor
     from uav_energy.mavlink.connection import signing_key_from
-    from uav_energy.mavlink.decode import Decoder
     from uav_energy.outputs import check_outputs
     from uav_energy.pipeline import run_live
     from uav_energy.sinks.base import Callback
     from uav_energy.sinks.export import PredictionExporter
     from uav_energy.sinks.publish import PredictionPublisher
-    from uav_energy.sources.live import LiveSource
+    from uav_energy.sources.factory import open_live
 
     check_outputs({"--export": args.export}, [args.profile, args.mission])
     stop = install_stop_handlers()
@@ -60,15 +59,8 @@ def run(args: argparse.Namespace) -> int:
     if not args.headless and interactive():
         from uav_energy.dashboard.app import run_live_dashboard
 
-        return run_live_dashboard(config, args, key)
-    source = LiveSource(
-        args.connect,
-        decoder=Decoder(pole_pairs=config.pole_pairs),
-        system_id=args.sysid,
-        allow_remote=args.allow_remote,
-        signing_key=key,
-        request_mission=not args.no_mission_download,
-    )
+        return run_live_dashboard(config, args, live_spec(args, config, key))
+    source = open_live(live_spec(args, config, key))
     monitor = EnergyMonitor(config)
     publisher = None
     try:
@@ -159,6 +151,20 @@ def run(args: argparse.Namespace) -> int:
         )
         return 1
     return 0
+
+
+def live_spec(args: argparse.Namespace, config, key: bytes | None):  # type: ignore[no-untyped-def]
+    """The live link the user asked for (``live``'s arguments)."""
+    from uav_energy.sources.factory import LiveSpec
+
+    return LiveSpec(
+        connect=args.connect,
+        pole_pairs=config.pole_pairs,
+        system_id=args.sysid,
+        allow_remote=args.allow_remote,
+        signing_key=key,
+        request_mission=not args.no_mission_download,
+    )
 
 
 WAIT_NOTE_EVERY_S = 5.0

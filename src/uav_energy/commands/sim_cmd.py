@@ -83,9 +83,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--pole-pairs", type=POLE_PAIRS, default=1, help="ESC rpm = mechanical rpm x this (eRPM)"
     )
-    p.add_argument(
-        "--physics-dt", type=number(1e-4, 1, unit="s"), default=0.02, metavar="S"
-    )
+    p.add_argument("--physics-dt", type=number(1e-4, 1, unit="s"), default=0.02, metavar="S")
     p.add_argument(
         "--rate",
         action="append",

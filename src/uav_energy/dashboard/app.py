@@ -46,6 +46,7 @@ from uav_energy.dashboard.widgets import (
 )
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.monitor import EnergyMonitor
+from uav_energy.sources.factory import LiveSpec
 
 FEED_JOIN_TIMEOUT_S = 5.0
 SEEK_PANEL_EVERY = 5
@@ -334,22 +335,12 @@ def run_live_app(
     return code
 
 
-def run_live_dashboard(
-    config: MonitorConfig, args: argparse.Namespace, signing_key: bytes | None
-) -> int:
-    """`uav-energy live` without --headless."""
-    from uav_energy.mavlink.decode import Decoder
+def run_live_dashboard(config: MonitorConfig, args: argparse.Namespace, spec: LiveSpec) -> int:
+    """`uav-energy live` without --headless, on the link ``spec`` describes."""
     from uav_energy.sinks.publish import PredictionPublisher
-    from uav_energy.sources.live import LiveSource
+    from uav_energy.sources.factory import open_live
 
-    source = LiveSource(
-        args.connect,
-        decoder=Decoder(pole_pairs=config.pole_pairs),
-        system_id=args.sysid,
-        allow_remote=args.allow_remote,
-        signing_key=signing_key,
-        request_mission=not args.no_mission_download,
-    )
+    source = open_live(spec)
     publisher = None
     try:
         if args.publish:

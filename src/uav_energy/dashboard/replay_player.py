@@ -28,6 +28,7 @@ from uav_energy.ingest import run
 from uav_energy.logfile.reader import LogReader
 from uav_energy.mavlink.decode import Decoder
 from uav_energy.pipeline import warm_up
+from uav_energy.sources.factory import ReplaySpec, open_replay
 from uav_energy.sources.replay import ReplayItem, ReplaySource
 
 NS = 1_000_000_000
@@ -203,8 +204,9 @@ class ReplayPlayer:
     def _play_once(self) -> str:
         mon = EnergyMonitor(self.config)
         decoder = Decoder(pole_pairs=self.config.pole_pairs)
-        src = ReplaySource(
-            self.path, decoder=decoder, start_s=self.start_s, end_s=self.end_s, speed=0.0
+        src = open_replay(
+            ReplaySpec(self.path, self.config.pole_pairs, self.start_s, self.end_s),
+            decoder=decoder,
         )
         if self.start_s > 0:
             warm_up(self.path, decoder, mon, self.start_s)  # the vehicle's state at the start

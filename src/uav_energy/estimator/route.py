@@ -43,6 +43,11 @@ class RouteTracker:
         self.hovering_since_ns: int | None = None
         self.changed = True
         self.note = ""
+        self.rejects: dict[str, int] = {}
+        """What was refused, by reason (a home position outside the globe, ...): counted."""
+
+    def _reject(self, reason: str) -> None:
+        self.rejects[reason] = self.rejects.get(reason, 0) + 1
 
     def take_change(self) -> bool:
         """Whether the mission or the target changed since the last call (the flag clears)."""
@@ -56,6 +61,7 @@ class RouteTracker:
         try:
             home = GeoOrigin(lat, lon, alt)
         except UavEnergyError:
+            self._reject("unusable home position")
             return
         if self.home != home:
             self.home = home
@@ -87,6 +93,7 @@ class RouteTracker:
             try:
                 self.home = GeoOrigin(first.x / 1e7, first.y / 1e7, first.z)
             except UavEnergyError:
+                self._reject("unusable home position (mission item 0)")
                 return
         if self.home is None:
             return

@@ -525,9 +525,17 @@ class LogReader:
                 )
             )
         metadata: dict[str, str] = {}
+        problem = None
         for mi in index.metadata_indexes:
             if mi.name == fmt.METADATA_NAME:
-                metadata.update(self._metadata_at(mi))
+                found = self._metadata_at(mi)
+                if found is None:  # said, not swallowed: the log's keys are missing
+                    problem = (
+                        f"byte {mi.offset}: the {fmt.METADATA_NAME!r} metadata record cannot be "
+                        "read; its keys (source, mission, truth...) are missing"
+                    )
+                else:
+                    metadata.update(found)
         empty = stats.message_count == 0
         return LogSummary(
             path=self.path,
@@ -537,18 +545,19 @@ class LogReader:
             end_log_time_ns=None if empty else stats.message_end_time,
             has_summary=True,
             metadata=MappingProxyType(metadata),
-            problem=None,
+            problem=problem,
         )
 
-    def _metadata_at(self, mi: MetadataIndex) -> dict[str, str]:
+    def _metadata_at(self, mi: MetadataIndex) -> dict[str, str] | None:
+        """The metadata record the index points at; None when it is not one or is damaged."""
         assert self._map is not None
         try:
             if self._map[mi.offset] != Opcode.METADATA:
-                return {}
+                return None
             body = self._map[mi.offset + _RECORD_HEAD : mi.offset + mi.length]
             return dict(Metadata.read(ReadDataStream(io.BytesIO(body))).metadata)
-        except Exception:
-            return {}
+        except Exception:  # mcap's record parser raises bare errors on damaged bytes
+            return None
 
     def _summary_from_scan(self) -> LogSummary:
         counts: dict[str, int] = {}

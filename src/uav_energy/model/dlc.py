@@ -116,11 +116,12 @@ def max_source_power_w(dlc: DlcParams, nu: ArrayLike, max_charge_power_w: float)
     """Eq. DLC2: the source power at which P0 reaches P_ch; more is wasted."""
     n = _plain_or_array(nu)
     if isinstance(n, float):  # no light arrives (nu underflowed to 0): no power is enough
-        return (  # type: ignore[return-value]
+        bound = (
             math.inf
             if n <= 0.0
             else (max_charge_power_w - dlc.a2 * dlc.b1_w * n - dlc.b2_w) / (dlc.a1 * dlc.a2 * n)
         )
+        return bound  # type: ignore[return-value]
     with np.errstate(divide="ignore"):
         return (max_charge_power_w - dlc.a2 * dlc.b1_w * n - dlc.b2_w) / (dlc.a1 * dlc.a2 * n)
 
