@@ -22,6 +22,7 @@ import re
 import select
 import socket
 import stat
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
@@ -170,6 +171,24 @@ class LinkStats:
     reasons: dict[str, int] = field(default_factory=dict)
 
 
+SO_RCVBUFFORCE = getattr(socket, "SO_RCVBUFFORCE", 33)  # Linux's value; Python lacks the name
+FORCED_RECEIVE_BUFFER_BYTES = 64 * 1024 * 1024
+"""Where the process may (CAP_NET_ADMIN: root, a ground-station service), a buffer that
+holds ~5 s of a 10,000 frame/s burst: the time a busy interpreter (a dashboard rendering, a
+garbage collection) can keep the receiver thread from the socket."""
+
+
+def _enlarge_receive_buffer(sock: socket.socket) -> None:
+    """Bursts of small datagrams overflow the default ~200 kB buffer (~270 frames): ask for
+    8 MB (capped by net.core.rmem_max), and where the system allows it, force 64 MB past
+    that cap. What the kernel still drops is counted (:func:`udp_receive_drops`)."""
+    with contextlib.suppress(OSError):
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError):
+            sock.setsockopt(socket.SOL_SOCKET, SO_RCVBUFFORCE, FORCED_RECEIVE_BUFFER_BYTES)
+
+
 def udp_receive_drops(sock: socket.socket) -> int | None:
     """Datagrams the kernel dropped on ``sock`` because its receive buffer was full, from
     /proc/net/udp (Linux); None where that is not known."""
@@ -232,9 +251,7 @@ class Link:
         ep = parse_endpoint(url)
         self.datagrams = ep is not None and ep[0].startswith("udp")
         if self.datagrams:
-            # bursts of small datagrams overflow the default ~200 kB buffer (~270 frames)
-            with contextlib.suppress(OSError):
-                self.conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
+            _enlarge_receive_buffer(self.conn.port)
         self.mav = self.conn.mav
         self.mav.robust_parsing = True
         self.stats = LinkStats()
