@@ -182,3 +182,21 @@ def test_sigterm_ends_a_slow_paced_replay_at_once(log):
         proc.kill()
     assert proc.returncode == 130, err
     assert "interrupted" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    ("group", "key", "value"),
+    [
+        ("motor", "friction_torque_n_m", "1e-300"),
+        ("motor", "torque_constant_n_m_a", "1e-300"),
+        ("airframe", "max_rotor_speed_rad_s", "1e308"),
+        ("battery", "rate_constant_per_s", "1e308"),
+    ],
+)
+def test_a_profile_value_the_model_cannot_compute_with_is_refused_in_one_line(
+    tmp_path, group, key, value
+):
+    profile = tmp_path / "v.toml"
+    profile.write_text(f"[{group}]\n{key} = {value}\n", encoding="utf-8")
+    line = _one_line(run_cli(["paper", "--profile", profile]), 2)
+    assert f"parameter '{group}.{key}'" in line and "to 1e+12 (SI units)" in line

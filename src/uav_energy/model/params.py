@@ -35,11 +35,22 @@ def _require(key: str, ok: bool, reason: str) -> None:
         raise ParameterError(key, reason)
 
 
+SMALLEST_SI = 1e-12
+LARGEST_SI = 1e12
+"""A vehicle parameter in SI units lies within these magnitudes (Table I spans 5.5e-7 m to
+36000 As): beyond them the model's products and quotients overflow or divide by nothing
+(a torque constant of 1e-300, a rotor speed of 1e308) instead of giving an answer. The lower
+bound is for the parameters that must be > 0 (they divide); one that may be 0 may be small."""
+
+
 def _positive(obj: object, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
         _require(
-            name, math.isfinite(value) and value > 0, f"must be a finite number > 0, got {value!r}"
+            name,
+            math.isfinite(value) and SMALLEST_SI <= value <= LARGEST_SI,
+            f"must be a finite number from {SMALLEST_SI:g} to {LARGEST_SI:g} (SI units), "
+            f"got {value!r}",
         )
 
 
@@ -48,8 +59,8 @@ def _non_negative(obj: object, *names: str) -> None:
         value = getattr(obj, name)
         _require(
             name,
-            math.isfinite(value) and value >= 0,
-            f"must be a finite number >= 0, got {value!r}",
+            math.isfinite(value) and 0 <= value <= LARGEST_SI,
+            f"must be a finite number from 0 to {LARGEST_SI:g} (SI units), got {value!r}",
         )
 
 
