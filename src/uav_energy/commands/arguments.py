@@ -84,6 +84,8 @@ def integer(lo: int | None = None, hi: int | None = None) -> Callable[[str], int
 POLE_PAIRS = integer(1, 100)
 """ESC electrical rpm per mechanical rpm: 1 (already mechanical) to 100."""
 SYSTEM_ID = integer(1, 255)
+PACKS = integer(1, 16)
+"""Packs a vehicle flies on (the simulator's and the monitor's --packs)."""
 SEED = integer(0, 2**32 - 1)
 MAX_SECONDS = 1e7
 """About four months: longer than any flight, short enough that nothing overflows."""
@@ -137,6 +139,7 @@ class OneLineParser(argparse.ArgumentParser):
 
 
 __all__ = [
+    "PACKS",
     "POLE_PAIRS",
     "PROBABILITY",
     "SECONDS",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from uav_energy.commands.arguments import POLE_PAIRS, SYSTEM_ID, integer, number
+from uav_energy.commands.arguments import PACKS, POLE_PAIRS, SYSTEM_ID, number
 from uav_energy.commands.common import add_profile_arg, vehicle_from
 from uav_energy.estimator.config import MonitorConfig
 
@@ -27,7 +27,7 @@ def add_monitor_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--packs",
-        type=integer(1, 16),
+        type=PACKS,
         default=None,
         metavar="N",
         help="packs the vehicle flies on (default: the profile's pack_count)",

@@ -9,6 +9,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from uav_energy.commands.arguments import (
+    PACKS,
     POLE_PAIRS,
     PROBABILITY,
     SECONDS,
@@ -16,7 +17,6 @@ from uav_energy.commands.arguments import (
     SEED,
     SPEED_FACTOR,
     SYSTEM_ID,
-    integer,
     number,
 )
 from uav_energy.commands.common import (
@@ -61,7 +61,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=SEED, default=0)
     p.add_argument(
         "--packs",
-        type=integer(1, 16),
+        type=PACKS,
         default=None,
         help="number of packs (default: the profile's)",
     )
