@@ -76,6 +76,9 @@ class RunSummary:
     nothing_done: str | None = None
     """Why the run produced no prediction at all (the command then exits non-zero)."""
     interrupted: bool = False
+    model_fit: dict[str, Any] | None = None
+    """What the monitor learnt of the vehicle (the last /energy/model), None with --adapt
+    off."""
     """Stopped by a signal (Ctrl-C, SIGTERM) before the end of the log."""
 
 
@@ -303,6 +306,8 @@ def _finish_summary(
         for key in MODEL_FIELDS:
             if key in summary.last:
                 summary.last[key] = None
+    if mon.adaptation.on:
+        summary.model_fit = mon.model_fit().as_dict()
     if mon.current_error.count:
         summary.current_error_mean_a = mon.current_error.mean
         summary.current_error_max_abs_a = mon.current_error.max_abs

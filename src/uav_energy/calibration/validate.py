@@ -185,13 +185,19 @@ def _empty_time_s(flight: FlightData) -> tuple[float | None, str]:
 
 
 def _monitor(
-    flight: FlightData, vehicle: VehicleParams, mode: CurrentMode, soc: float | None
+    flight: FlightData,
+    vehicle: VehicleParams,
+    mode: CurrentMode,
+    soc: float | None,
+    adapt: bool | None = False,
 ) -> EnergyMonitor:
     from uav_energy.missions import builtin_names, load_mission
 
     name = flight.mission_name
     mission = load_mission(name) if name and name in builtin_names() else None
-    mon = EnergyMonitor(MonitorConfig(vehicle=vehicle, current_mode=mode, mission=mission))
+    mon = EnergyMonitor(
+        MonitorConfig(vehicle=vehicle, current_mode=mode, mission=mission, adapt=adapt)
+    )
     if soc is not None:
         packs = tuple(
             replace(p, state=KibamState.full(p.battery, soc))
@@ -254,7 +260,17 @@ def validate(
     notes.append(soc_note)
     notes.append(f"model battery current in the {mode!r} mode")
 
-    mon = _monitor(flight, vehicle, mode, soc)
+    # the monitor learns the battery current (motors + avionics): judged on the battery
+    # current it adapts; judged on the ESC sum (the motors alone) it keeps the calibrated
+    # motor, since how a measured battery current splits between them is not observable
+    adapt = None if chosen == "battery" else False
+    notes.append(
+        "the monitor adapts to the measured battery current"
+        if adapt is None
+        else "the monitor keeps the calibrated profile (judged on the ESC currents: "
+        "adaptation learns the battery's)"
+    )
+    mon = _monitor(flight, vehicle, mode, soc, adapt)
     (ct, c_motors, c_battery), (pt, pr), problem = _replay(flight, mon, pole_pairs)
     # the quantity the measurement sees: the motors' sum (ESC truth) or the battery current
     ci = c_motors if chosen == "esc" else c_battery

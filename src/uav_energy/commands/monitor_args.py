@@ -58,6 +58,20 @@ def add_monitor_args(p: argparse.ArgumentParser) -> None:
         "--copy-input", action="store_true", help="also copy the input stream into the export"
     )
     p.add_argument(
+        "--adapt",
+        choices=["auto", "on", "off"],
+        default="auto",
+        help="learn the vehicle from its measured current and pack reports (auto: once "
+        "the vehicle measures something; off: trust the profile)",
+    )
+    p.add_argument(
+        "--profile-out",
+        type=Path,
+        default=None,
+        metavar="FILE.toml",
+        help="write the learnt vehicle as a profile (--profile loads it)",
+    )
+    p.add_argument(
         "--external-force",
         default=None,
         metavar="FX,FY,FZ",
@@ -113,4 +127,5 @@ def monitor_config(args: argparse.Namespace, log_mission_name: str | None = None
         pole_pairs=args.pole_pairs,
         pack_count=getattr(args, "packs", None),
         mission=mission,
+        adapt={"auto": None, "on": True, "off": False}[getattr(args, "adapt", "auto")],
     )

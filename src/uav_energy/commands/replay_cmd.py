@@ -95,6 +95,7 @@ def print_summary(s, stream=None) -> None:  # type: ignore[no-untyped-def]
         )
     elif s.verdict_note:
         rows.append(("mission feasible / margin", f"n/a: {s.verdict_note}"))
+    rows.extend(_model_rows(s.model_fit))
     for a in s.alerts:
         rows.append((f"alert at {a['elapsed_s']:.1f} s", f"[{a['severity']}] {a['message']}"))
     for k, v in s.rejects.items():
@@ -105,6 +106,32 @@ def print_summary(s, stream=None) -> None:  # type: ignore[no-untyped-def]
     out = stream if stream is not None else sys.stdout
     for k, v in rows:
         print(f"{k:<{width}}  {v}", file=out)
+
+
+def _model_rows(fit: dict | None) -> list[tuple[str, str]]:  # type: ignore[type-arg]
+    """The learnt vehicle, in the summary: what was learnt and how sure, against the
+    profile."""
+    if fit is None:
+        return [("vehicle", "the profile's (--adapt off)")]
+    rows = [("vehicle learnt", fit["note"])]
+    cur = fit.get("current")
+    if cur:
+        named = dict(zip(cur["names"], zip(cur["values"], cur["sigmas"], cur["prior"])))
+        v, sd, prior = named["avionics_a"]
+        rows.append(("avionics current", f"{v:.2f} +- {sd:.2f} A (profile {prior:.2f} A)"))
+        rms = cur.get("residual_rms_a")
+        if rms is not None:
+            rows.append(("model - measured current, now", f"{rms:.2f} A rms"))
+    pack = fit.get("pack")
+    if pack:
+        rows.append(
+            (
+                "drawable charge per pack",
+                f"{pack['drawable_as']:.0f} +- {pack['drawable_sigma_as']:.0f} As "
+                f"(profile {pack['prior_drawable_as']:.0f} As)",
+            )
+        )
+    return rows
 
 
 def _settle_export(exporter, summary) -> Path | None:  # type: ignore[no-untyped-def]
@@ -122,12 +149,16 @@ def _settle_export(exporter, summary) -> Path | None:  # type: ignore[no-untyped
 
 
 def run(args: argparse.Namespace) -> int:
+    from uav_energy.estimator.monitor import EnergyMonitor
     from uav_energy.logfile.reader import LogReader
     from uav_energy.outputs import check_outputs
     from uav_energy.pipeline import open_log, replay_log
     from uav_energy.sinks.export import PredictionExporter
 
-    check_outputs({"--export": args.export}, [args.log, args.profile, args.mission])
+    check_outputs(
+        {"--export": args.export, "--profile-out": args.profile_out},
+        [args.log, args.profile, args.mission],
+    )
     stop = install_stop_handlers()
     mcap_path, imported_from = open_log(args.log)
     with LogReader(mcap_path) as r:
@@ -138,6 +169,7 @@ def run(args: argparse.Namespace) -> int:
 
         return run_replay_dashboard(mcap_path, config, args)
     progress = Progress(enabled=not args.json)
+    monitor = EnergyMonitor(config)
 
     def show(frac: float) -> None:
         bar = "#" * int(frac * 40)
@@ -160,6 +192,7 @@ def run(args: argparse.Namespace) -> int:
             summary = replay_log(
                 mcap_path,
                 config,
+                monitor=monitor,
                 speed=args.speed,
                 start_s=args.start,
                 end_s=args.end,
@@ -172,6 +205,11 @@ def run(args: argparse.Namespace) -> int:
         progress.done()
     summary.source = str(args.log)
     summary.imported_from = imported_from
+    if args.profile_out is not None and summary.predictions and not summary.problem:
+        from uav_energy.model.params import dumps_profile
+        from uav_energy.outputs import write_text
+
+        write_text(args.profile_out, dumps_profile(monitor.adaptation.vehicle(latest=True)))
     if args.json:
         print(json.dumps(asdict(summary), indent=2, default=str))
     else:

@@ -53,6 +53,10 @@ class MonitorConfig:
     its waypoints when they arrive."""
     return_target: str = "home"
     """"home" or "dlc": where the safe-return check flies to."""
+    adapt: bool | None = None
+    """Learn the vehicle from its measurements (the current model against the measured
+    battery current, the packs from their reports); None = on once a measured current or a
+    pack report arrives, False = trust the profile."""
 
     def __post_init__(self) -> None:
         check_current_mode(self.current_mode)

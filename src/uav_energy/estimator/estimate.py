@@ -7,6 +7,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from uav_energy.estimator.adaptation import ModelFit
 from uav_energy.estimator.prediction import Alert, MotorState, PackWells, Prediction
 from uav_energy.missions.waypoint import Waypoint
 from uav_energy.records import fast_init
@@ -43,6 +44,9 @@ class Estimate:
     wells: PackWells
     new_alerts: tuple[Alert, ...]
     context: MonitorContext
+    model: ModelFit | None = None
+    """The learnt vehicle, when it changed since the last estimate (at most once a
+    ``MODEL_PERIOD_NS``); None otherwise."""
 
     @property
     def time_ns(self) -> int:

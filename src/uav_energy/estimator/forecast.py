@@ -15,7 +15,9 @@ from typing import Any, Protocol
 import numpy as np
 
 from uav_energy.errors import InfeasibleError
+from uav_energy.estimator.adaptation import Adaptation
 from uav_energy.estimator.config import MonitorConfig
+from uav_energy.estimator.pack_fit import PRIOR_DRAWABLE_REL_SIGMA
 from uav_energy.estimator.mission_cost import Cost, FixedPartCache, RouteSpec, price_routes
 from uav_energy.estimator.prediction import Band
 from uav_energy.estimator.route import Route, RouteTracker
@@ -26,6 +28,9 @@ from uav_energy.model.pack import PackBank, PackCells, flight_time_s, run_profil
 from uav_energy.model.params import VehicleParams
 
 NS = 1_000_000_000
+BAND_Z = 1.645
+"""The bands are 90% two-sided (normal quantile 0.95)."""
+UNMODELLED_REL = 0.005
 
 
 class MonitorState(Protocol):
@@ -73,6 +78,12 @@ class MonitorState(Protocol):
     @property
     def cells(self) -> PackCells: ...
 
+    @property
+    def reserve_as(self) -> float: ...
+
+    @property
+    def adaptation(self) -> Adaptation: ...
+
     def external_force_n(self) -> np.ndarray: ...
 
     def dlc_source(self) -> tuple[float, float, float] | None: ...
@@ -112,11 +123,12 @@ class Forecaster:
         self.fixed_costs = FixedPartCache()
 
     def band(self, mon: MonitorState, remaining: float, evidence_s: float) -> Band | None:
-        """The remaining flight time's band: 2 sigma of :func:`relative_uncertainty`."""
+        """The remaining flight time's 90% band (``BAND_Z`` sigma of
+        :func:`relative_uncertainty`)."""
         if evidence_s < mon.config.min_evidence_s or not math.isfinite(remaining):
             return None
-        u2 = min(2.0 * relative_uncertainty(mon), 0.9)
-        return Band(remaining / (1.0 + u2), remaining / (1.0 - u2))
+        u = min(BAND_Z * relative_uncertainty(mon), 0.9)
+        return Band(remaining / (1.0 + u), remaining / (1.0 - u))
 
     def priced_mission(self, mon: MonitorState, now_ns: int) -> Priced:
         """The rest of the mission priced now, or the last price if it is less than a
@@ -217,17 +229,17 @@ class Forecaster:
             return Priced(now_ns, cost, None, None, None, NO_MODEL_CURRENT)
         c = mon.config
         t_fail, bank_end = run_profile_flight(
-            mon.bank, list(cost.segments), mon.charge_a, c.reserve_as
+            mon.bank, list(cost.segments), mon.charge_a, mon.reserve_as
         )
         if t_fail is not None:
             margin = t_fail - cost.time_s
             feasible = False
         else:
-            margin = flight_time_s(bank_end, cost.end_hover_current_a, mon.charge_a, c.reserve_as)
+            margin = flight_time_s(bank_end, cost.end_hover_current_a, mon.charge_a, mon.reserve_as)
             margin = margin if math.isfinite(margin) else 1e9
             feasible = True
         u = relative_uncertainty(mon)
-        spread = 2.0 * u * (cost.time_s + max(margin, 0.0))
+        spread = BAND_Z * u * (cost.time_s + max(margin, 0.0))
         band = (
             Band(margin - spread, margin + spread)
             if mon.elapsed_s(now_ns) >= c.min_evidence_s
@@ -269,14 +281,31 @@ class Forecaster:
 
 
 def relative_uncertainty(mon: MonitorState) -> float:
-    """1-sigma relative uncertainty of the load behind the remaining-time prediction:
-    model-vs-measured bias and its scatter (when the vehicle measures current), the
-    rotor-speed noise carried through di/dv, and the load's own variability, each of
-    the last two shrinking with the number of samples averaged."""
+    """1-sigma relative uncertainty of the remaining flight time: of the charge left and of
+    the load behind it.
+
+    - the charge: from the pack filter's covariance once the vehicle reported its packs,
+      else the profile's drawable charge taken on trust (``PRIOR_DRAWABLE_REL_SIGMA``);
+    - the load: the learnt current model's uncertainty at the operating point when adapting,
+      else the model-vs-measured bias and its scatter (when the vehicle measures current);
+      the rotor-speed noise carried through di/dv, and the load's own variability, each of
+      the last two shrinking with the number of samples averaged;
+    - a floor for what neither filter sees (``UNMODELLED_REL``)."""
     load = max(abs(mon.load.value), 1e-6)
-    parts = []
+    parts = [UNMODELLED_REL**2]
+    ad = mon.adaptation
+    if ad.on:
+        total = ad.pack.total_available()
+        y1 = sum(mon.cells.y1)
+        if total is not None and y1 > 0:
+            parts.append((total[1] / y1) ** 2)
+        else:
+            parts.append(PRIOR_DRAWABLE_REL_SIGMA**2)
+        sigma_i = ad.model_current_sigma_a()
+        if sigma_i is not None:
+            parts.append((sigma_i / load) ** 2)
     ce = mon.current_error
-    if ce.count >= 5:
+    if ce.count >= 5 and not (ad.on and ad.current.updates):
         parts.append(ce.relative_bias() ** 2 + ce.relative_variance() / max(ce.count, 1))
     n = max(mon.load.count, 1)
     if mon.rpm_noise.count > 2 and math.isfinite(mon.rpm_noise.value):
@@ -307,7 +336,7 @@ def dlc_needs(mon: MonitorState, priced: Priced) -> dict[str, Any]:
         return out
     c = mon.config
     b = mon.vehicle.battery
-    usable = sum(max(y1 - c.reserve_as, 0.0) for y1 in mon.cells.y1)
+    usable = sum(max(y1 - mon.reserve_as, 0.0) for y1 in mon.cells.y1)
     deficit = max(cost.charge_as - usable, 0.0)
     if deficit == 0.0:
         out.update(

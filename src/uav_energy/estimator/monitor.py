@@ -20,6 +20,7 @@ from types import MappingProxyType
 import numpy as np
 
 from uav_energy.errors import InfeasibleError
+from uav_energy.estimator.adaptation import Adaptation, ModelFit
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.estimate import Estimate, MonitorContext
 from uav_energy.estimator.forecast import Forecaster
@@ -36,9 +37,12 @@ from uav_energy.estimator.stats import Ema, ErrorStats
 from uav_energy.model import dlc, hover
 from uav_energy.model.load import battery_current_from_rotors_a, charge_current_a
 from uav_energy.model.motor import coefficients, operating_points
+from uav_energy.model.kibam import KibamState
 from uav_energy.model.pack import (
+    Pack,
     PackBank,
     PackCells,
+    PackRole,
     advance_flight,
 )
 from uav_energy.samples import (
@@ -56,6 +60,9 @@ from uav_energy.samples import (
 
 NS = 1_000_000_000
 MAV_TYPE_GCS = 6
+MODEL_PERIOD_NS = NS
+FRESH_ROTORS_NS = NS // 2
+"""A battery current is compared with rotor speeds at most this old."""
 
 
 class EnergyMonitor:
@@ -105,6 +112,21 @@ class EnergyMonitor:
         self._has_local = False
         self._hover_cache: tuple[object, tuple[float, ...], float] | None = None
         self._force_cache: tuple[object, tuple[float, ...], np.ndarray] | None = None
+        self.adaptation = Adaptation(c.vehicle, c.current_mode, count, c.adapt)
+        self._next_rebuild_ns: int | None = None
+        self._pack_counter: dict[int, float] = {}
+        self._consumed_rise_as = 0.0
+        self._battery_status_seen = False
+        self._measured_charge_a = 0.0
+        self._model_sent: tuple[int, int] | None = None
+        self._next_model_ns = 0
+
+    @property
+    def reserve_as(self) -> float:
+        """The reserve in A s: its fraction of what one pack gives (learnt, else the
+        profile's)."""
+        b = self.vehicle.battery
+        return self.config.reserve_fraction * b.splitting_factor * b.capacity_as
 
     @property
     def return_now(self) -> bool:
@@ -292,6 +314,12 @@ class EnergyMonitor:
         self._last_rotor_ns = t
         self.last_seen_ns["rotors"] = t
         self._recompute_load(dt)
+        ad = self.adaptation
+        if ad.pending:
+            speeds, spinning = self._rotors_now()
+            m = self.measured
+            pack_v = m.voltage_v if m is not None and m.voltage_v > 0 else None
+            ad.resolve_current(t, speeds, self.accels, spinning, self._comm_current_a(pack_v))
 
     def _recompute_load(self, dt: float) -> None:
         """Per-motor current = steady part at the sampled speed + the inertial part of the
@@ -320,7 +348,7 @@ class EnergyMonitor:
     def _dlc(self) -> tuple[float, float, float | None]:
         src = self.dlc_source()
         if src is None or self.position is None:
-            return 0.0, 0.0, None
+            return self._measured_charge_a, 0.0, None
         h = dlc.harvest_at(
             self.vehicle.dlc,
             self.position,
@@ -344,20 +372,113 @@ class EnergyMonitor:
         return None if m is None else m.dlc_source_power_w
 
     def _on_battery(self, s: BatterySample) -> None:
+        if s.battery_id >= 0:
+            self._battery_status_seen = True
+        elif self._battery_status_seen:
+            return  # prefer BATTERY_STATUS (per pack) over SYS_STATUS (the vehicle's)
+        pack = max(s.battery_id, 0)
+        self._count_consumed(pack, s.consumed_as)
+        if self.adaptation.on and pack < len(self._cells.y1):
+            self._integrate_to(s.time_ns)  # the report is of the packs at its time
+            if self.adaptation.observe_pack(pack, s.remaining_fraction, s.consumed_as):
+                self._apply_pack(pack)
         if len(self._cells.y1) > 1:
-            if s.battery_id != (self._cells.discharging_index or 0):
+            if pack != (self._cells.discharging_index or 0):
+                self._on_other_pack(pack, s)
                 return  # another pack's report (resting or charging)
-        elif s.battery_id not in (-1, 0):
+        elif pack != 0:
             return
-        if s.battery_id == -1 and self.measured is not None and self.measured.battery_id >= 0:
-            return  # prefer BATTERY_STATUS over SYS_STATUS
         self.measured = s
         self.last_seen_ns["battery"] = s.time_ns
-        if math.isfinite(s.current_a) and "rotors" in self.last_seen_ns:
-            self.current_error.update(self.discharge_a - s.current_a, s.current_a)
-        if math.isfinite(s.consumed_as) and self._measured_consumed0 is None:
+        rotors_at = self._last_rotor_ns
+        if not math.isfinite(s.current_a) or rotors_at is None:
+            return
+        self.current_error.update(self.discharge_a - s.current_a, s.current_a)
+        if abs(s.time_ns - rotors_at) <= FRESH_ROTORS_NS and not self.empty:
+            self._observe_current(s)
+
+    def _on_other_pack(self, pack: int, s: BatterySample) -> None:
+        """The charging pack's own current is the harvest when no DLC source is known (the
+        model cannot price one): what the vehicle measures, not nothing."""
+        if self.dlc_source() is not None or not self.adaptation.on:
+            return
+        if self._cells.roles[pack] is PackRole.CHARGING and math.isfinite(s.current_a):
+            self._integrate_to(s.time_ns)
+            self.charge_a = self._measured_charge_a = max(-s.current_a, 0.0)
+
+    def _observe_current(self, s: BatterySample) -> None:
+        """The measured current against the current model at the rotors of this instant."""
+        pack_v = s.voltage_v if math.isfinite(s.voltage_v) and s.voltage_v > 0 else None
+        comm_a = self._comm_current_a(pack_v)
+        speeds, spinning = self._rotors_now()
+        self.adaptation.hold_current(
+            s.time_ns,
+            s.current_a,
+            self._last_rotor_ns or s.time_ns,
+            speeds,
+            self.accels,
+            spinning,
+            comm_a,
+            pack_v,
+        )
+
+    def _comm_current_a(self, pack_v: float | None) -> float:
+        """The comm load as a battery current, in the configured accounting."""
+        comm = self.route.comm_power_w(self.config)
+        if self.config.current_mode == "paper":
+            return comm / self.vehicle.comm.transceiver_voltage_v
+        return comm / (pack_v or self.vehicle.battery.nominal_voltage_v)
+
+    def _rotors_now(self) -> tuple[list[float], list[bool]]:
+        speeds = [v if v > 0.0 else 0.0 for v in self.speeds]  # NaN (never seen): stopped
+        return speeds, [v > 0.0 for v in speeds]
+
+    def _count_consumed(self, pack: int, consumed_as: float) -> None:
+        """The measured charge drawn: the rises of each pack's own counter, summed (a
+        charging pack's falling counter is charge received, not drawn)."""
+        if not math.isfinite(consumed_as):
+            return
+        if self._measured_consumed0 is None:
             # the vehicle counts since its boot, the model since the first sample: align them
-            self._measured_consumed0 = s.consumed_as - self.consumed_model_as
+            self._measured_consumed0 = self.consumed_model_as
+        last = self._pack_counter.get(pack)
+        if last is not None and consumed_as > last:
+            self._consumed_rise_as += consumed_as - last
+        self._pack_counter[pack] = consumed_as
+
+    def _apply_pack(self, pack: int) -> None:
+        """The packs as the reports tell them: every pack takes the learnt drawable charge
+        (omega kept), the reported pack its charge now; the bound wells scale along."""
+        fit = self.adaptation.pack
+        est = fit.available_as(pack)
+        old = self.bank
+        base = old.packs[0].battery
+        battery = replace(base, capacity_as=float(fit.drawable_as / base.splitting_factor))
+        packs = []
+        for i, p in enumerate(old.packs):
+            scale = battery.capacity_as / p.battery.capacity_as
+            y1 = p.state.available_charge_as * scale
+            y2 = p.state.bound_charge_as * scale
+            if i == pack and est is not None:
+                y1 = min(est[0], battery.splitting_factor * battery.capacity_as)
+            packs.append(Pack(battery, KibamState(y1, y2), p.role))
+        self.bank = PackBank(tuple(packs))
+
+    def _rebuild_if_learnt(self, now_ns: int) -> None:
+        """At most once a mission period: a new vehicle when what was learnt moved."""
+        due = self._next_rebuild_ns
+        if due is not None and now_ns < due:
+            return
+        self._next_rebuild_ns = now_ns + int(self.config.mission_period_s * NS)
+        vehicle = self.adaptation.vehicle_if_moved()
+        if vehicle is None:
+            return
+        self.vehicle = vehicle
+        self.coeffs = coefficients(vehicle.motor)
+        self._hover_cache = self._force_cache = None
+
+    def model_fit(self) -> ModelFit:
+        return self.adaptation.snapshot(self.now_ns or 0)
 
     def _on_position(self, s: PositionSample) -> None:
         pos = s.position_m
@@ -414,6 +535,8 @@ class EnergyMonitor:
         period = int(self.config.prediction_period_s * NS)
         self._next_prediction_ns = (now_ns // period + 1) * period
         self._integrate_to(max(now_ns, self._last_integration_ns or now_ns))
+        if self.adaptation.on:
+            self._rebuild_if_learnt(now_ns)
         p = self.latest = self._predict(now_ns)
         return self._estimate(p)
 
@@ -445,7 +568,18 @@ class EnergyMonitor:
             self.route.hovering(),
             int(self.elapsed_s() * 1000),
         )
-        return Estimate(p, self.motor_state(), self.pack_wells(), new, context)
+        return Estimate(p, self.motor_state(), self.pack_wells(), new, context, self._model_news())
+
+    def _model_news(self) -> ModelFit | None:
+        """A snapshot of the learnt vehicle when it changed, at most once a second."""
+        ad = self.adaptation
+        now = self.now_ns or 0
+        version = (ad.current.version, ad.pack.version)
+        if version == self._model_sent or now < self._next_model_ns:
+            return None
+        self._model_sent = version
+        self._next_model_ns = now + MODEL_PERIOD_NS
+        return ad.snapshot(now)
 
     def _predict(self, now_ns: int) -> Prediction:
         c = self.config
@@ -470,7 +604,9 @@ class EnergyMonitor:
             else:
                 cells = self._cells
                 remaining = cells.flight_time_s(max(load, 0.0), self.charge_a)
-                remaining_res = cells.flight_time_s(max(load, 0.0), self.charge_a, c.reserve_as)
+                remaining_res = cells.flight_time_s(
+                    max(load, 0.0), self.charge_a, self.reserve_as
+                )
             band = self.forecaster.band(self, remaining, evidence)
         data_status = "ok"
         if not have_rotors:
@@ -506,9 +642,9 @@ class EnergyMonitor:
         if self.measured is not None:
             if math.isfinite(self.measured.current_a):
                 measured_i = self.measured.current_a
-            if math.isfinite(self.measured.consumed_as) and self._measured_consumed0 is not None:
-                consumed_measured = self.measured.consumed_as - self._measured_consumed0
-                consumed_err = self.consumed_model_as - consumed_measured
+        if self._measured_consumed0 is not None:
+            consumed_measured = self._measured_consumed0 + self._consumed_rise_as
+            consumed_err = self.consumed_model_as - consumed_measured
         dlc_fields = forecaster.dlc_needs(self, priced)
         mission_age_s = (now_ns - priced.time_ns) / NS if priced.cost is not None else 0.0
         cost = priced.cost

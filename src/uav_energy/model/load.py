@@ -7,6 +7,9 @@ the 11.1 V pack and the paper's sum of phase currents is not what the pack deliv
 - ``"power_balance"``: i_dis = (sum_r e_r i_r + P_U) / V_pack (energy conservation through
   ideal ESCs), with V_pack the measured pack voltage or e_nom.
 
+In both, the avionics current (``VehicleParams.avionics``, 0 in the paper) is added: what
+the rest of the vehicle draws from the pack.
+
 Charging from DLC: the pack accepts i_ch = min(P0, P_ch) / e_nom (constant-current phase).
 """
 
@@ -72,16 +75,17 @@ def battery_current_from_rotors_a(
         volts_s = (
             vehicle.battery.nominal_voltage_v if pack_voltage_v is None else float(pack_voltage_v)
         )  # type: ignore[arg-type]
+        other = vehicle.avionics.current_a
         if mode == "paper":
-            return sum(rotor_currents_a) + comm_power_w / vehicle.comm.transceiver_voltage_v  # type: ignore[return-value]
-        return (sum(rotor_powers_w) + comm_power_w) / volts_s  # type: ignore[arg-type,return-value]
+            return sum(rotor_currents_a) + comm_power_w / vehicle.comm.transceiver_voltage_v + other  # type: ignore[return-value]
+        return (sum(rotor_powers_w) + comm_power_w) / volts_s + other  # type: ignore[arg-type,return-value]
     p_u = np.asarray(comm_power_w, dtype=float)
     if mode == "paper":
         motors = np.sum(np.asarray(rotor_currents_a, dtype=float), axis=-1)
-        return motors + p_u / vehicle.comm.transceiver_voltage_v
+        return motors + p_u / vehicle.comm.transceiver_voltage_v + vehicle.avionics.current_a
     volts = vehicle.battery.nominal_voltage_v if pack_voltage_v is None else pack_voltage_v
     power = np.sum(np.asarray(rotor_powers_w, dtype=float), axis=-1) + p_u
-    return power / np.asarray(volts, dtype=float)
+    return power / np.asarray(volts, dtype=float) + vehicle.avionics.current_a
 
 
 def charge_current_a(vehicle: VehicleParams, harvested_power_w: ArrayLike) -> FloatArray:

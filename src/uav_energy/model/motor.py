@@ -18,7 +18,7 @@ printed value (about 5e5 times too large with Table I).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
@@ -115,6 +115,49 @@ def _rotor_current_scalar(motor: MotorParams, v: float, a: float) -> float:
         + motor.rotor_inertia_kg_m2 * a
     )
     return torque / motor.torque_constant_n_m_a
+
+
+CURRENT_RATIOS = ("friction", "viscous", "drag", "inertia")
+"""The identifiable combinations of eq. current: T_f, D_f, kappa_0 and J over kappa_T."""
+
+
+def current_ratios(motor: MotorParams) -> tuple[float, float, float, float]:
+    """(T_f, D_f, kappa_0, J) / kappa_T: what a measured current can reveal of a motor
+    (eq. current is linear in them; kappa_T alone sets no current)."""
+    k_t = motor.torque_constant_n_m_a
+    return (
+        motor.friction_torque_n_m / k_t,
+        motor.viscous_damping_n_m_s_rad / k_t,
+        motor.drag_coefficient_n_m_s2_rad2 / k_t,
+        motor.rotor_inertia_kg_m2 / k_t,
+    )
+
+
+def with_current_ratios(motor: MotorParams, ratios: Sequence[float]) -> MotorParams:
+    """``motor`` whose T_f, D_f, kappa_0 and J give these :func:`current_ratios` (kappa_T
+    kept). A ratio below 0 is held at 0: a torque that helps the rotor turn is not physical."""
+    k_t = motor.torque_constant_n_m_a
+    f, d, k0, j = (max(float(r), 0.0) * k_t for r in ratios)
+    return replace(
+        motor,
+        friction_torque_n_m=f,
+        viscous_damping_n_m_s_rad=d,
+        drag_coefficient_n_m_s2_rad2=k0,
+        rotor_inertia_kg_m2=j,
+    )
+
+
+def current_regressors(
+    speed_rad_s: float, accel_rad_s2: float, spinning: bool = True
+) -> tuple[float, float, float, float]:
+    """The factors of :func:`current_ratios` in eq. current, as :func:`operating_points`
+    computes it: i = (1, v, v^2, dv/dt) . ratios for a turning rotor, only the inertial
+    part while it is ``spinning`` down to a stop (speed <= 0), nothing at rest."""
+    if not spinning:
+        return (0.0, 0.0, 0.0, 0.0)
+    if not speed_rad_s > 0.0:
+        return (0.0, 0.0, 0.0, accel_rad_s2)
+    return (1.0, speed_rad_s, speed_rad_s * speed_rad_s, accel_rad_s2)
 
 
 def rotor_inertial_current_a(motor: MotorParams, accel_rad_s2: ArrayLike) -> FloatArray:

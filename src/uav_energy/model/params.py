@@ -182,6 +182,19 @@ class CommParams:
 
 
 @dataclass(frozen=True)
+class AvionicsParams:
+    """What the rest of the vehicle draws from the flying pack (not in the paper, which
+    counts only the motors and the radio): the flight controller, companion computer,
+    gimbal, and the ESCs' own losses. A constant current on top of the motors'; the
+    monitor learns it from the measured battery current (on a real PX4 log it is ~29 A)."""
+
+    current_a: float = 0.0
+
+    def __post_init__(self) -> None:
+        _non_negative(self, "current_a")
+
+
+@dataclass(frozen=True)
 class DlcParams:
     """Distributed laser charging (Zhang et al. 2018): curve fit and attenuation."""
 
@@ -212,6 +225,7 @@ class VehicleParams:
     motor: MotorParams = field(default_factory=MotorParams)
     battery: BatteryParams = field(default_factory=BatteryParams)
     comm: CommParams = field(default_factory=CommParams)
+    avionics: AvionicsParams = field(default_factory=AvionicsParams)
     dlc: DlcParams = field(default_factory=DlcParams)
     pack_count: int = 2
     """The experiment flies two packs: one discharges while WPT recharges the other."""
@@ -234,6 +248,7 @@ _GROUPS: dict[str, type] = {
     "motor": MotorParams,
     "battery": BatteryParams,
     "comm": CommParams,
+    "avionics": AvionicsParams,
     "dlc": DlcParams,
 }
 

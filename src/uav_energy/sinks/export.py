@@ -2,7 +2,8 @@
 prediction's source time in Unix ns).
 
 Topics: /energy/prediction (every prediction), /energy/motors and /energy/battery (with each
-prediction), /energy/alerts (when raised). Optionally the input stream goes into the same
+prediction), /energy/alerts (when raised), /energy/model (the learnt vehicle, when it changed, at most
+once a second). Optionally the input stream goes into the same
 file (``copy_input``), so one file holds what was seen and what was said.
 
 The file is written beside its target under a temporary name and renamed when finished
@@ -64,6 +65,49 @@ def schema_for(cls: type, title: str, flatten_bands: bool = False) -> dict[str, 
 
 
 PREDICTION_SCHEMA = schema_for(Prediction, "uav_energy.Prediction", flatten_bands=True)
+for _band in ("remaining_flight_time_band_s", "mission_margin_band_s"):
+    for _end in ("low", "high"):
+        PREDICTION_SCHEMA["properties"][f"{_band}_{_end}"]["description"] = (
+            f"the {_end} end of the 90% band (it covers the truth at 9 of 10 instants)"
+        )
+_NUMS = {"type": "array", "items": {"type": ["number", "null"]}}
+MODEL_SCHEMA: dict[str, Any] = {
+    "$schema": _SCHEMA,
+    "title": "uav_energy.ModelFit",
+    "description": "What the monitor learnt of the vehicle: the current model's ratios "
+    "(T_f, D_f, kappa_0, J over kappa_T) and avionics current, and the drawable charge of "
+    "one pack (omega B), each with its 1-sigma uncertainty and the profile's value.",
+    "type": "object",
+    "properties": {
+        "time_ns": {"type": "integer"},
+        "adapting": {"type": "boolean"},
+        "note": {"type": "string"},
+        "current": {
+            "type": ["object", "null"],
+            "properties": {
+                "names": {"type": "array", "items": {"type": "string"}},
+                "values": _NUMS,
+                "sigmas": _NUMS,
+                "prior": _NUMS,
+                "updates": {"type": "integer"},
+                "outliers": {"type": "integer"},
+                "stale": {"type": "integer"},
+                "residual_rms_a": {"type": ["number", "null"]},
+            },
+        },
+        "pack": {
+            "type": ["object", "null"],
+            "properties": {
+                "drawable_as": {"type": ["number", "null"]},
+                "drawable_sigma_as": {"type": ["number", "null"]},
+                "prior_drawable_as": {"type": ["number", "null"]},
+                "steps": {"type": "integer"},
+                "packs_seen": {"type": "array", "items": {"type": "integer"}},
+            },
+        },
+        "model_current_sigma_a": {"type": ["number", "null"]},
+    },
+}
 MOTORS_SCHEMA = schema_for(MotorState, "uav_energy.MotorState")
 BATTERY_SCHEMA = schema_for(PackWells, "uav_energy.PackWells")
 ALERT_SCHEMA = schema_for(Alert, "uav_energy.Alert")
@@ -157,6 +201,11 @@ class PredictionExporter:
         # the records as they are: their fields are the topics' schemas
         w.write_json_to(motors, estimate.motors, t, publish_time_ns=t)
         w.write_json_to(battery, estimate.wells, t, publish_time_ns=t)
+        if estimate.model is not None:
+            w.write_json(
+                "/energy/model", "uav_energy.ModelFit", MODEL_SCHEMA, estimate.model.as_dict(), t,
+                publish_time_ns=t,
+            )
         for alert in estimate.new_alerts:
             w.write_json(
                 "/energy/alerts",

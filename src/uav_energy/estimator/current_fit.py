@@ -1,0 +1,209 @@
+"""The current model learnt online against the measured battery current (issue 17).
+
+No real vehicle matches its profile. Eq. current is linear in four motor ratios, (T_f,
+D_f, kappa_0, J) / kappa_T (:func:`uav_energy.model.motor.current_ratios`); the battery
+also feeds the avionics, a constant current on top (on a real PX4 log ~29 A). Those five
+numbers are the state of a Kalman filter:
+
+- prior: the profile's values, 30% (ratios) and 15 A (avionics) one sigma;
+- each battery report is one measurement: the measured current against the model current
+  at the rotor speeds of that instant (``model.load``: the paper's accounting is linear in
+  the state, the power balance is linearised around it);
+- a random walk (``WALK_PER_S``) lets the vehicle change slowly (a warming motor, a
+  gimbal switched on) and keeps the filter listening;
+- the update moves the state only along the directions the data excite: a steady hover
+  reveals one sum, not each ratio, and the rest keeps its prior value (and its
+  uncertainty, which grows slowly with the walk, not the value);
+- robust: a sentinel or non-finite current is skipped, a report more than ``GATE_SIGMA``
+  sigmas from the model is an outlier (counted, not used; a run of them is a change of
+  regime and opens the filter again), a current frozen while the rotors change is stale,
+  and a constant sensor offset is what the avionics term absorbs.
+
+The filter knows nothing about the monitor; the monitor hands it regressors and reads
+back a motor and an avionics current (:meth:`CurrentFit.vehicle`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from uav_energy.model.motor import current_ratios, current_regressors, with_current_ratios
+from uav_energy.model.params import AvionicsParams, VehicleParams
+
+PRIOR_RATIO_REL_SIGMA = 0.30
+PRIOR_AVIONICS_SIGMA_A = 15.0
+WALK_PER_S = (2e-3, 2e-3, 2e-3, 2e-3, 0.02)
+"""Random walk per sqrt(second): relative for the ratios, in A for the avionics."""
+NOISE_A = 0.3
+NOISE_REL = 0.03
+"""Measurement noise: the sensor and what the model leaves out, 0.3 A + 3% of the current."""
+GATE_SIGMA = 5.0
+REGIME_CHANGE_AFTER = 10
+"""Consecutive outliers that mean the vehicle changed (a payload dropped): open again."""
+STALE_AFTER = 5
+SENTINEL_A = 1000.0
+NAMES = ("friction", "viscous", "drag", "inertia", "avionics_a")
+
+
+@dataclass(frozen=True)
+class CurrentFitState:
+    """The learnt current model at one instant, for sinks and the summary."""
+
+    values: tuple[float, ...]
+    sigmas: tuple[float, ...]
+    prior: tuple[float, ...]
+    updates: int
+    outliers: int
+    stale: int
+    residual_rms_a: float | None
+    """RMS of the last ~50 innovations (measured - model), None before any."""
+
+    def as_dict(self) -> dict[str, object]:
+        return {
+            "names": list(NAMES),
+            "values": list(self.values),
+            "sigmas": list(self.sigmas),
+            "prior": list(self.prior),
+            "updates": self.updates,
+            "outliers": self.outliers,
+            "stale": self.stale,
+            "residual_rms_a": self.residual_rms_a,
+        }
+
+
+class CurrentFit:
+    """Kalman filter over the motor's current ratios and the avionics current."""
+
+    def __init__(self, vehicle: VehicleParams, mode: str = "paper") -> None:
+        self.base = vehicle
+        self.mode = mode
+        prior = np.array([*current_ratios(vehicle.motor), vehicle.avionics.current_a])
+        self.prior = prior
+        scale = np.abs(prior[:4]) * PRIOR_RATIO_REL_SIGMA
+        self._walk_scale = np.array([*np.abs(prior[:4]), 1.0]) * np.array(WALK_PER_S)
+        self.x = prior.copy()
+        self.P = np.diag(np.r_[scale, PRIOR_AVIONICS_SIGMA_A] ** 2)
+        self.updates = 0
+        self.outliers = 0
+        self.stale = 0
+        self._run_out = 0
+        self._last_t_ns: int | None = None
+        self._last_current: float | None = None
+        self._same = 0
+        self._last_model: float | None = None
+        self._innov2 = 0.0
+        self._innov_w = 0.0
+        self.version = 0
+        """Counts the accepted updates: the monitor rebuilds its vehicle when it changes."""
+
+    # --- the measurement ----------------------------------------------------------------
+    def design(
+        self,
+        speeds: Sequence[float],
+        accels: Sequence[float],
+        spinning: Sequence[bool],
+        pack_v: float | None,
+    ) -> tuple[np.ndarray, float]:
+        """(H, h): the Jacobian of the model current in the state, and the model current
+        without the comm load."""
+        rows = [
+            current_regressors(v, a, on) for v, a, on in zip(speeds, accels, spinning, strict=True)
+        ]
+        phi = np.array(rows, dtype=float)  # (rotors, 4)
+        ratios = self.x[:4]
+        h = np.empty(5)
+        h[4] = 1.0
+        if self.mode == "paper":
+            h[:4] = phi.sum(axis=0)
+            return h, float(h[:4] @ ratios) + self.x[4]
+        m = self.base.motor
+        volts = pack_v if pack_v is not None and pack_v > 0 else self.base.battery.nominal_voltage_v
+        i_r = phi @ ratios
+        v_r = np.array([max(v, 0.0) for v in speeds])
+        power = m.resistance_ohm * i_r**2 + m.back_emf_constant_v_s_rad * v_r * i_r
+        dp = (2.0 * m.resistance_ohm * i_r + m.back_emf_constant_v_s_rad * v_r)[:, None] * phi
+        h[:4] = dp.sum(axis=0) / volts
+        return h, float(power.sum()) / volts + self.x[4]
+
+    def usable(self, t_ns: int, measured_a: float) -> bool:
+        """A new, finite, non-sentinel report (worth the regressors)."""
+        if not math.isfinite(measured_a) or abs(measured_a) >= SENTINEL_A:
+            return False
+        return self._last_t_ns is None or t_ns > self._last_t_ns
+
+    def update(self, t_ns: int, measured_a: float, h: np.ndarray, model: float) -> bool:
+        """One battery report: ``measured_a`` against the ``model`` current of that instant
+        (comm load included) whose Jacobian in the state is ``h``. True when it was used."""
+        if not self.usable(t_ns, measured_a):
+            return False
+        dt = 0.0 if self._last_t_ns is None else (t_ns - self._last_t_ns) / 1e9
+        self._last_t_ns = t_ns
+        if dt > 0:
+            self.P[np.diag_indices(5)] += (self._walk_scale**2) * min(dt, 600.0)
+        if self._is_stale(measured_a, model):
+            self.stale += 1
+            return False
+        nu = measured_a - model
+        r = (NOISE_A + NOISE_REL * abs(measured_a)) ** 2
+        s = float(h @ self.P @ h) + r
+        if nu * nu > GATE_SIGMA**2 * s and self.updates >= 5:
+            self.outliers += 1
+            self._run_out += 1
+            if self._run_out < REGIME_CHANGE_AFTER:
+                return False
+            # the vehicle changed: forget part of what was learnt, then take this one
+            self.P += np.diag(np.r_[np.abs(self.prior[:4]) * 0.1, 5.0] ** 2)
+            s = float(h @ self.P @ h) + r
+        self._run_out = 0
+        k = (self.P @ h) / s
+        self.x = self.x + k * nu
+        self.x[:4] = np.maximum(self.x[:4], 0.0)
+        self.x[4] = max(self.x[4], 0.0)
+        ikh = np.eye(5) - np.outer(k, h)
+        self.P = ikh @ self.P @ ikh.T + r * np.outer(k, k)  # Joseph form: stays symmetric
+        self.updates += 1
+        self.version += 1
+        decay = math.exp(-1.0 / 50.0)
+        self._innov2 = self._innov2 * decay + nu * nu
+        self._innov_w = self._innov_w * decay + 1.0
+        return True
+
+    def _is_stale(self, measured_a: float, model_a: float) -> bool:
+        """The same current again and again while the model's moved by > 1 A: frozen."""
+        if self._last_current is not None and measured_a == self._last_current:
+            self._same += 1
+        else:
+            self._same = 0
+            self._last_model = model_a
+        self._last_current = measured_a
+        if self._same < STALE_AFTER or self._last_model is None:
+            return False
+        return abs(model_a - self._last_model) > 1.0
+
+    # --- what was learnt ----------------------------------------------------------------
+    def vehicle(self) -> VehicleParams:
+        """The base vehicle with the learnt motor ratios and avionics current."""
+        motor = with_current_ratios(self.base.motor, self.x[:4])
+        return replace(
+            self.base, motor=motor, avionics=AvionicsParams(current_a=float(self.x[4]))
+        )
+
+    def load_sigma_a(self, h: np.ndarray) -> float:
+        """1-sigma uncertainty of the model current whose Jacobian is ``h``."""
+        return math.sqrt(max(float(h @ self.P @ h), 0.0))
+
+    def state(self) -> CurrentFitState:
+        rms = math.sqrt(self._innov2 / self._innov_w) if self._innov_w > 0 else None
+        return CurrentFitState(
+            tuple(float(v) for v in self.x),
+            tuple(float(math.sqrt(max(p, 0.0))) for p in np.diag(self.P)),
+            tuple(float(v) for v in self.prior),
+            self.updates,
+            self.outliers,
+            self.stale,
+            rms,
+        )

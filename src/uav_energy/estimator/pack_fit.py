@@ -1,0 +1,182 @@
+"""The packs from the vehicle's own reports: their charge now and what can be drawn.
+
+A vehicle reports, per pack, a remaining % and a consumed charge (its coulomb counter, from
+some zero of its own: since boot, since the pack was plugged in). What each tells of the two
+KiBaM wells:
+
+- the consumed charge Q is what left the pack: y1 + y2 fell by exactly that (dQ), but it
+  says nothing about how full the pack was when the counter started;
+- the remaining % is the fill of what can still be drawn, y1 / (omega B) (the flight
+  controller's 0% is our empty: y1 = 0); read at the instant it steps (a 1% report carries
+  its information where it changes), it is a precise point on that scale;
+- together they give the drawable charge omega B: over a drain the fill falls by
+  dQ / (omega B), so the slope of fill against Q is 1 / (omega B). The rate constant k moves
+  charge between the wells at ~0.03 A here, a tenth of a percent of the flight's current, so
+  within a flight omega and B are not separable: omega stays the profile's (said so), B
+  follows omega B.
+
+A Kalman filter over (b, a_0 .. a_n-1) with fill_i = a_i - b Q_i: b = 1 / (omega B) is
+shared by the packs (one kind of pack), a_i is pack i's fill where its counter reads 0.
+Prior: b from the profile with 20% one sigma, a_i from the pack's first report. The charge
+of pack i now is then y1_i = (a_i - b Q_i) / b; its uncertainty comes from the covariance.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from uav_energy.model.params import BatteryParams
+
+PRIOR_DRAWABLE_REL_SIGMA = 0.20
+STEP_NOISE = 0.001
+"""A remaining % at the report where it stepped: where within the 1% it stepped (rounded or
+truncated) is the same offset at every step and goes into a_i; what is left is timing."""
+GATE_SIGMA = 5.0
+GATE_MIN = 0.03
+"""A step more than 5 sigma and 3% off what the counter says: another pack, or its counter
+was reset (a battery swap, a reboot); the pack is started again from that report."""
+MAX_STEP = 0.011
+"""A change of one 1% step (or less, for a finer report) is a step; a larger one is a jump."""
+FIRST_NOISE = 0.006
+"""The first report is anywhere within its 1% step: a uniform 1% has sigma 0.29%; 0.6%
+leaves room for a flight controller's own smoothing."""
+
+
+@dataclass(frozen=True)
+class PackFitState:
+    drawable_as: float
+    """omega B learnt (the charge one pack gives from full to empty)."""
+    drawable_sigma_as: float
+    prior_drawable_as: float
+    steps: int
+    """Remaining-% steps used."""
+    packs_seen: tuple[int, ...]
+
+    def as_dict(self) -> dict[str, object]:
+        return {
+            "drawable_as": self.drawable_as,
+            "drawable_sigma_as": self.drawable_sigma_as,
+            "prior_drawable_as": self.prior_drawable_as,
+            "steps": self.steps,
+            "packs_seen": list(self.packs_seen),
+        }
+
+
+class PackFit:
+    def __init__(self, battery: BatteryParams, pack_count: int) -> None:
+        drawable = battery.splitting_factor * battery.capacity_as
+        self.prior_drawable_as = drawable
+        b0 = 1.0 / drawable
+        self.n = pack_count
+        self.x = np.zeros(1 + pack_count)
+        self.x[0] = b0
+        self.P = np.zeros((1 + pack_count, 1 + pack_count))
+        self.P[0, 0] = (b0 * PRIOR_DRAWABLE_REL_SIGMA) ** 2
+        self._seen = [False] * pack_count
+        self._last_fill: list[float | None] = [None] * pack_count
+        self.last_q: list[float | None] = [None] * pack_count
+        self.steps = 0
+        self.resets = 0
+        self.version = 0
+
+    def observe(self, pack: int, fill: float, consumed_as: float) -> bool:
+        """One report of pack ``pack``: its remaining fraction and its counter. True when
+        the estimate changed (the first report of a pack, or a step of its remaining %)."""
+        if not (0 <= pack < self.n) or not math.isfinite(consumed_as):
+            return False
+        if not (math.isfinite(fill) and 0.0 <= fill <= 1.0):
+            return False
+        self.last_q[pack] = consumed_as
+        i = 1 + pack
+        if not self._seen[pack]:
+            self._seen[pack] = True
+            self._last_fill[pack] = fill
+            # a_i such that fill = a_i - b Q now; its uncertainty includes b's through Q
+            self.x[i] = fill + self.x[0] * consumed_as
+            self.P[i, :] = self.P[0, :] * consumed_as
+            self.P[:, i] = self.P[:, 0] * consumed_as
+            self.P[i, i] = self.P[0, 0] * consumed_as**2 + FIRST_NOISE**2
+            self.version += 1
+            return True
+        last = self._last_fill[pack]
+        if fill == last:
+            return False
+        self._last_fill[pack] = fill
+        if last is not None and abs(fill - last) <= MAX_STEP:
+            # the fill crossed the boundary between the two values: read it as their middle
+            # (a flight controller may round, truncate or round up: the middle is at most
+            # half a step from any of them, and that offset is the same at every step)
+            fill = 0.5 * (fill + last)
+        h = np.zeros(1 + self.n)
+        h[0] = -consumed_as
+        h[i] = 1.0
+        nu = fill - float(h @ self.x)
+        s = float(h @ self.P @ h) + STEP_NOISE**2
+        if nu * nu > GATE_SIGMA**2 * s and abs(nu) > GATE_MIN:
+            # not this pack any more (swapped, or its counter reset): start it again
+            self.resets += 1
+            self._seen[pack] = False
+            return self.observe(pack, fill, consumed_as)
+        k = (self.P @ h) / s
+        self.x = self.x + k * nu
+        ikh = np.eye(1 + self.n) - np.outer(k, h)
+        self.P = ikh @ self.P @ ikh.T + STEP_NOISE**2 * np.outer(k, k)
+        self.x[0] = max(self.x[0], 1e-9)
+        self.steps += 1
+        self.version += 1
+        return True
+
+    @property
+    def drawable_as(self) -> float:
+        return 1.0 / self.x[0]
+
+    def packs_seen_any(self) -> bool:
+        return any(self._seen)
+
+    def seen(self, pack: int) -> bool:
+        return 0 <= pack < self.n and self._seen[pack]
+
+    def available_as(self, pack: int) -> tuple[float, float] | None:
+        """(y1, 1-sigma) of pack ``pack`` at its last report, None before one."""
+        q = self.last_q[pack] if 0 <= pack < self.n else None
+        if q is None or not self._seen[pack]:
+            return None
+        b, a = self.x[0], self.x[1 + pack]
+        y1 = max((a - b * q) / b, 0.0)
+        g = np.zeros(1 + self.n)
+        g[0] = -a / (b * b)
+        g[1 + pack] = 1.0 / b
+        return y1, math.sqrt(max(float(g @ self.P @ g), 0.0))
+
+    def total_available(self) -> tuple[float, float] | None:
+        """(sum of y1 over the packs seen, 1-sigma with their correlation through b)."""
+        b = self.x[0]
+        g = np.zeros(1 + self.n)
+        total = 0.0
+        any_seen = False
+        for p in range(self.n):
+            q = self.last_q[p]
+            if q is None or not self._seen[p]:
+                continue
+            any_seen = True
+            a = self.x[1 + p]
+            total += max((a - b * q) / b, 0.0)
+            g[0] += -a / (b * b)
+            g[1 + p] = 1.0 / b
+        if not any_seen:
+            return None
+        return total, math.sqrt(max(float(g @ self.P @ g), 0.0))
+
+    def state(self) -> PackFitState:
+        b = self.x[0]
+        sigma = math.sqrt(max(self.P[0, 0], 0.0)) / (b * b)
+        return PackFitState(
+            float(1.0 / b),
+            float(sigma),
+            self.prior_drawable_as,
+            self.steps,
+            tuple(p for p in range(self.n) if self._seen[p]),
+        )
