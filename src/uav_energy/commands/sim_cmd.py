@@ -27,6 +27,7 @@ from uav_energy.commands.common import (
 )
 from uav_energy.errors import InputError
 from uav_energy.outputs import PendingFile, check_outputs
+from uav_energy.sim.perturb import MAX_FRACTION
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -58,7 +59,21 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--record", type=Path, default=None, metavar="FILE.mcap", help="record the emitted stream"
     )
-    p.add_argument("--seed", type=SEED, default=0)
+    p.add_argument(
+        "--seed",
+        type=SEED,
+        default=0,
+        help="seeds every draw: gusts, faults, rpm noise, --perturb (default %(default)s)",
+    )
+    p.add_argument(
+        "--perturb",
+        type=number(0, MAX_FRACTION),
+        default=0.0,
+        metavar="F",
+        help="fly a vehicle whose mass, drag, motor losses and pack are each drawn within "
+        "+-F of the profile's (0 = the profile itself); the drawn profile is recorded in "
+        "/truth/summary",
+    )
     p.add_argument(
         "--packs",
         type=PACKS,
@@ -144,11 +159,12 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.missions import load_mission
     from uav_energy.sim.faults import FaultConfig
     from uav_energy.sim.flight import SimOptions
+    from uav_energy.sim.perturb import perturbed_vehicle
     from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
 
     check_outputs({"--record": args.record}, [args.profile, args.mission])
     stop = install_stop_handlers()
-    vehicle = vehicle_from(args)
+    vehicle = perturbed_vehicle(vehicle_from(args), args.perturb, args.seed)
     mission = load_mission(args.mission)
     try:
         faults = FaultConfig(
@@ -183,6 +199,7 @@ def run(args: argparse.Namespace) -> int:
         signing_key=signing_key_from(args.signing_key) if args.signing_key else None,
         allow_remote=args.allow_remote,
         faults=faults,
+        perturb_fraction=args.perturb,
     )
     sim = SyntheticVehicle(vehicle, mission, options, config)
     progress = Progress(enabled=not args.quiet)

@@ -10,6 +10,7 @@ import math
 from dataclasses import asdict
 from typing import Any
 
+from uav_energy.model.params import PHANTOM2_E300, to_profile_dict
 from uav_energy.sim.flight import TruthSample
 
 _NUM = {"type": ["number", "null"]}
@@ -63,6 +64,16 @@ TRUTH_SCHEMA: dict[str, Any] = {
     "required": ["time_s", "phase", "rotor_speeds_rad_s", "packs"],
 }
 
+
+def _profile_schema() -> dict[str, Any]:
+    """The profile mapping (``to_profile_dict``): one object per group of SI numbers."""
+    props: dict[str, Any] = {"name": {"type": "string"}, "pack_count": {"type": "integer"}}
+    for group, values in to_profile_dict(PHANTOM2_E300).items():
+        if isinstance(values, dict):
+            props[group] = {"type": "object", "properties": {k: _NUM for k in values}}
+    return {"type": "object", "properties": props}
+
+
 TRUTH_SUMMARY_SCHEMA: dict[str, Any] = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
     "title": "uav_energy.TruthSummary",
@@ -76,6 +87,16 @@ TRUTH_SUMMARY_SCHEMA: dict[str, Any] = {
         "vehicle": {"type": "string"},
         "pack_count": {"type": "integer"},
         "current_mode": {"type": "string"},
+        "vehicle_profile": {
+            **_profile_schema(),
+            "description": "the vehicle flown, as the profile keys --profile FILE.toml loads "
+            "(SI; the pack count flown)",
+        },
+        "perturb_fraction": {
+            **_NUM,
+            "description": "the profile's parameters were drawn within +- this (0: as given)",
+        },
+        "seed": {"type": "integer"},
     },
     "required": ["empty_time_s", "start_unix_ns"],
 }

@@ -13,7 +13,7 @@ import math
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +24,7 @@ from uav_energy.mavlink.dialect import mavlink
 from uav_energy.mavlink.mission_server import MissionServer
 from uav_energy.missions.items import MissionItem
 from uav_energy.missions.mission import Mission
-from uav_energy.model.params import VehicleParams
+from uav_energy.model.params import VehicleParams, to_profile_dict
 from uav_energy.sim.faults import FaultConfig, FaultInjector
 from uav_energy.sim.flight import FlightEngine, SimOptions, TruthSample
 from uav_energy.sim.telemetry import DEFAULT_RATES_HZ, MESSAGE_IDS, Schedule, TelemetryEncoder
@@ -50,6 +50,9 @@ class VehicleConfig:
     faults: FaultConfig = field(default_factory=FaultConfig)
     start_unix_s: float | None = None
     truth_rate_hz: float = 10.0
+    perturb_fraction: float = 0.0
+    """Recorded only: the vehicle flown was drawn within +-this of its profile
+    (:mod:`uav_energy.sim.perturb`, seeded by ``seed``); 0 = the profile itself."""
 
     def __post_init__(self) -> None:
         if not (self.speed >= 0 and math.isfinite(self.speed)):
@@ -58,6 +61,10 @@ class VehicleConfig:
             )
         if self.duration_s is not None and not self.duration_s > 0:
             raise InfeasibleError(f"--duration must be > 0 s, got {self.duration_s!r}")
+        if not (math.isfinite(self.perturb_fraction) and 0 <= self.perturb_fraction <= 1):
+            raise InfeasibleError(
+                f"perturb fraction must be in [0, 1], got {self.perturb_fraction!r}"
+            )
 
 
 @dataclass
@@ -75,6 +82,11 @@ class SimSummary:
     faults: dict[str, int]
     link: dict[str, Any]
     record: str | None
+    vehicle_profile: dict[str, Any] = field(default_factory=dict)
+    """The vehicle flown as a profile (:func:`uav_energy.model.params.to_profile_dict`: the
+    TOML keys ``--profile`` loads, SI), with the pack count flown."""
+    perturb_fraction: float = 0.0
+    seed: int = 0
 
 
 PARAMS: dict[str, float] = {
@@ -363,7 +375,15 @@ class SyntheticVehicle:
             faults=asdict(self.faults.stats),
             link=asdict(st),
             record=str(self.config.record) if self.config.record else None,
+            vehicle_profile=self.flown_profile(),
+            perturb_fraction=self.config.perturb_fraction,
+            seed=self.config.seed,
         )
+
+    def flown_profile(self) -> dict[str, Any]:
+        """The vehicle flown, as the profile mapping that reloads it (the pack count flown)."""
+        flown = replace(self.vehicle, pack_count=len(self.engine.bank.packs))
+        return to_profile_dict(flown)
 
     def write_truth_summary(self, summary: SimSummary) -> None:
         if self.writer is None:
@@ -377,6 +397,9 @@ class SyntheticVehicle:
             "vehicle": self.vehicle.name,
             "pack_count": len(self.engine.bank.packs),
             "current_mode": self.engine.options.current_mode,
+            "vehicle_profile": summary.vehicle_profile,
+            "perturb_fraction": summary.perturb_fraction,
+            "seed": summary.seed,
         }
         t_ns = self.unix_ns(summary.sim_time_s)
         self.writer.write_json(
