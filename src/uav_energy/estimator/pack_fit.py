@@ -40,6 +40,11 @@ GATE_MIN = 0.03
 was reset (a battery swap, a reboot); the pack is started again from that report."""
 MAX_STEP = 0.011
 """A change of one 1% step (or less, for a finer report) is a step; a larger one is a jump."""
+CONVENTION_SIGMA = 0.0029
+"""How the flight controller turns its fill into a whole percent (round, truncate, round
+up) is not known: the middle of a step is within half a step of each, a uniform 0.5% has
+sigma 0.29% of the drawable charge, in every pack alike. It is a bias the filter cannot
+see, so the band carries it."""
 FIRST_NOISE = 0.006
 """The first report is anywhere within its 1% step: a uniform 1% has sigma 0.29%; 0.6%
 leaves room for a flight controller's own smoothing."""
@@ -145,6 +150,8 @@ class PackFit:
         if q is None or not self._seen[pack]:
             return None
         b, a = self.x[0], self.x[1 + pack]
+        if self._last_fill[pack] == 0.0:
+            return 0.0, 0.0  # the vehicle says empty: a flight controller's 0% is its end
         y1 = max((a - b * q) / b, 0.0)
         g = np.zeros(1 + self.n)
         g[0] = -a / (b * b)
@@ -163,12 +170,16 @@ class PackFit:
                 continue
             any_seen = True
             a = self.x[1 + p]
+            if self._last_fill[p] == 0.0:
+                continue
             total += max((a - b * q) / b, 0.0)
             g[0] += -a / (b * b)
             g[1 + p] = 1.0 / b
         if not any_seen:
             return None
-        return total, math.sqrt(max(float(g @ self.P @ g), 0.0))
+        seen = sum(self._seen)
+        convention = seen * CONVENTION_SIGMA / b  # the same half step in every pack's reading
+        return total, math.sqrt(max(float(g @ self.P @ g), 0.0) + convention**2)
 
     def state(self) -> PackFitState:
         b = self.x[0]
