@@ -242,6 +242,13 @@ class LogReader:
                 continue
             try:
                 value = json.loads(record.data)
+            except RecursionError:  # the decoder recurses once per level: [[[[ ...
+                raise LogFormatError(
+                    self.path,
+                    offset,
+                    f"a message on {record.topic} in the chunk here is JSON nested too deeply to read",
+                    readable=count,
+                ) from None
             except ValueError as exc:
                 raise LogFormatError(
                     self.path,

@@ -157,6 +157,10 @@ def _parse(text: str, src: str) -> dict[str, Any]:
         raise MissionError(
             src, f"not valid JSON: {err.msg} (column {err.colno})", line=err.lineno
         ) from None
+    except RecursionError:  # the decoder recurses once per level: thousands of [[[[ ...
+        raise MissionError(
+            src, "not a plan: its JSON is nested too deeply to read (a plan is a few levels deep)"
+        ) from None
     if not isinstance(data, dict):
         raise MissionError(
             src, f"not a plan: the top level must be a JSON object, got {type(data).__name__}"

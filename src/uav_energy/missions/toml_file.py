@@ -181,6 +181,11 @@ def loads_toml(text: str, *, source: str = "<string>") -> Mission:
         if m:
             message = f"{message[: m.start()]} (column {m.group(2)})"
         raise MissionError(source, f"not valid TOML: {message}", line=line) from None
+    except RecursionError:  # tomllib recurses once per level: thousands of [[[[ ...
+        raise MissionError(
+            source,
+            "not a mission: its TOML is nested too deeply to read (a mission is a few levels deep)",
+        ) from None
     return mission_from_dict(data, source=source)
 
 

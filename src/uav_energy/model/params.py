@@ -352,6 +352,12 @@ def loads_profile(text: str, *, source: str, base: VehicleParams = PHANTOM2_E300
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ParameterError("profile", f"not valid TOML: {err}", source=source) from None
+    except RecursionError:  # tomllib recurses once per level: thousands of [[[[ ...
+        raise ParameterError(
+            "profile",
+            "not a profile: its TOML is nested too deeply to read (a profile is two levels deep)",
+            source=source,
+        ) from None
     try:
         return with_overrides(base, data)
     except ParameterError as err:
