@@ -4,6 +4,7 @@ coordinate of 1e300 (was numpy overflow warnings, then whatever the overflow cau
 
 from __future__ import annotations
 
+import json
 import warnings
 from pathlib import Path
 
@@ -28,6 +29,16 @@ def _one_line(argv: list[object], code: int = 2) -> str:
     return r.error_lines[0]
 
 
+def _plan(**changes: float) -> dict:
+    """The built-in survey plan cut to three items, with item 1's params changed."""
+    plan = json.loads((MISSIONS / "survey.plan").read_text(encoding="utf-8"))
+    plan["mission"]["items"] = plan["mission"]["items"][:3]
+    index = {"lat": 4, "lon": 5, "alt": 6, "hold": 0}
+    for name, value in changes.items():
+        plan["mission"]["items"][1]["params"][index[name]] = value
+    return plan
+
+
 @pytest.mark.parametrize(
     ("name", "text"),
     [
@@ -50,6 +61,73 @@ def test_a_profile_nested_thousands_deep_is_one_line(tmp_path):
     path.write_text("a = " + "[" * DEEP + "]" * DEEP + "\n", encoding="utf-8")
     line = _one_line(["paper", "--profile", path])
     assert str(path) in line and "nested too deeply" in line
+
+
+@pytest.mark.parametrize(
+    ("changes", "where"),
+    [
+        ({"alt": 1e300}, "item 1, key 'params[6]'"),
+        ({"alt": -1e300}, "item 1, key 'params[6]'"),
+        ({"lat": 1e300}, "item 1, key 'params[4]'"),
+        ({"lon": -1e300}, "item 1, key 'params[5]'"),
+    ],
+)
+def test_a_plan_waypoint_at_1e300_is_refused_naming_the_item_and_field(tmp_path, changes, where):
+    path = tmp_path / "far.plan"
+    path.write_text(json.dumps(_plan(**changes)), encoding="utf-8")
+    line = _one_line(["sim", "--mission", path, "--duration", "1"])
+    assert f"{path}: {where}" in line and "1e+300" in line
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key"),
+    [
+        (
+            "position_m = [160.0, 80.0, 100.0]",
+            "position_m = [1e300, 80.0, 100.0]",
+            "waypoint[0].position_m",
+        ),
+        (
+            "position_m = [160.0, 80.0, 100.0]",
+            "position_m = [160.0, 80.0, 1e300]",
+            "waypoint[0].position_m",
+        ),
+        (
+            "position_m = [160.0, 80.0, 100.0]",
+            "lat_deg = 45.39\nlon_deg = -75.69\nalt_m = 1e300",
+            "waypoint[0].alt_m",
+        ),
+        ("start_m = [100.0, 50.0, 50.0]", "start_m = [1e300, 50.0, 50.0]", "start_m"),
+        ("source_m = [160.0, 80.0, 0.0]", "source_m = [1e300, 80.0, 0.0]", "dlc.source_m"),
+        (
+            "external_force_n = [-5.0, 3.0, -12.74]",
+            "external_force_n = [-5.0, 3.0, -1e300]",
+            "external_force_n",
+        ),
+        (
+            "external_force_n = [-5.0, 3.0, -12.74]",
+            "wind_force_n = [1e300, 0.0, 0.0]",
+            "wind_force_n",
+        ),
+    ],
+)
+def test_a_toml_mission_value_at_1e300_is_refused_naming_the_key(tmp_path, old, new, key):
+    assert old in PAPER_TOML
+    path = tmp_path / "far.toml"
+    path.write_text(PAPER_TOML.replace(old, new), encoding="utf-8")
+    line = _one_line(["sim", "--mission", path, "--duration", "1"])
+    assert f"{path}: key '{key}'" in line and "1e+300" in line
+
+
+def test_a_waypoint_across_the_globe_is_still_a_mission(tmp_path):
+    """The bounds are sane, not tight: the antipode of home (20,000 km) can be given."""
+    from uav_energy.missions import loads_toml
+
+    text = PAPER_TOML.replace(
+        "position_m = [160.0, 80.0, 100.0]", "lat_deg = -45.0\nlon_deg = 104.0\nalt_m = 10000.0"
+    )
+    (wp,) = loads_toml(text, source="far.toml").waypoints
+    assert abs(wp.position_m[1]) > 1e7 and wp.position_m[2] == 10000.0
 
 
 def test_a_log_message_nested_thousands_deep_is_one_line(tmp_path):

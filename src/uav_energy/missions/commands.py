@@ -27,8 +27,9 @@ Commands, for a multicopter that starts airborne at ``start_m`` (kept simple, st
 
 Positional items must use a global frame: relative altitude (GLOBAL_RELATIVE_ALT,
 3 or 6) or AMSL (GLOBAL, 0 or 5: up = z - the origin's AMSL altitude). NaN/inf
-coordinates, latitudes outside [-90, 90], longitudes outside [-180, 180] and negative
-or non-finite hold times raise :class:`MissionError` naming the item.
+coordinates, latitudes outside [-90, 90], longitudes outside [-180, 180], altitudes more
+than 100 km above or below home and negative or non-finite hold times raise
+:class:`MissionError` naming the item.
 """
 
 from __future__ import annotations
@@ -51,7 +52,7 @@ from uav_energy.missions.items import (
     MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
     MissionItem,
 )
-from uav_energy.missions.waypoint import Waypoint
+from uav_energy.missions.waypoint import MAX_ALTITUDE_M, Waypoint
 
 MAV_CMD_NAV_LAST = 95
 """Commands up to this one are navigation commands (common.xml)."""
@@ -200,14 +201,22 @@ class _Reader:
         if not math.isfinite(it.alt_m):
             raise self.fail(it, f"altitude must be finite, got {it.alt_m!r}", "z")
         if it.frame in _RELATIVE_FRAMES:
-            return it.alt_m
-        if it.frame in _AMSL_FRAMES:
-            return it.alt_m - self.origin.alt_amsl_m
-        raise self.fail(
-            it,
-            f"frame {it.frame} is not supported (use GLOBAL_RELATIVE_ALT 3/6 or GLOBAL 0/5)",
-            "frame",
-        )
+            up = it.alt_m
+        elif it.frame in _AMSL_FRAMES:
+            up = it.alt_m - self.origin.alt_amsl_m
+        else:
+            raise self.fail(
+                it,
+                f"frame {it.frame} is not supported (use GLOBAL_RELATIVE_ALT 3/6 or GLOBAL 0/5)",
+                "frame",
+            )
+        if abs(up) > MAX_ALTITUDE_M:
+            raise self.fail(
+                it,
+                f"altitude must be within +/-{MAX_ALTITUDE_M:g} m of home, got {it.alt_m!r}",
+                "z",
+            )
+        return up
 
     def horizontal(self, it: GeoItem) -> tuple[float, float] | None:
         """(east, north) of the item's latitude/longitude; None for 0/0 (= here)."""

@@ -23,7 +23,7 @@ from uav_energy.missions.items import (
     MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
     MissionItem,
 )
-from uav_energy.missions.waypoint import Waypoint, number, vector
+from uav_energy.missions.waypoint import Waypoint, force, number, position
 
 __all__ = ["DEG_E7", "ItemImport", "Mission", "Waypoint", "import_geo_items", "import_items"]
 
@@ -76,10 +76,10 @@ class Mission:
         if not isinstance(self.origin, GeoOrigin):
             raise MissionError(src, f"must be a GeoOrigin, got {self.origin!r}", key="origin")
         set_ = object.__setattr__
-        set_(self, "start_m", vector(src, "start_m", self.start_m))
-        set_(self, "wind_force_n", vector(src, "wind_force_n", self.wind_force_n))
+        set_(self, "start_m", position(src, "start_m", self.start_m))
+        set_(self, "wind_force_n", force(src, "wind_force_n", self.wind_force_n))
         if self.external_force_n is not None:
-            set_(self, "external_force_n", vector(src, "external_force_n", self.external_force_n))
+            set_(self, "external_force_n", force(src, "external_force_n", self.external_force_n))
             if any(f != 0.0 for f in self.wind_force_n):
                 raise MissionError(
                     src,
@@ -89,7 +89,7 @@ class Mission:
         for key in ("comm_power_w", "travel_comm_power_w"):
             set_(self, key, number(src, key, getattr(self, key), minimum=0.0))
         if self.dlc_source_m is not None:
-            set_(self, "dlc_source_m", vector(src, "dlc.source_m", self.dlc_source_m))
+            set_(self, "dlc_source_m", position(src, "dlc.source_m", self.dlc_source_m))
         if self.dlc_source_power_w is not None:
             if self.dlc_source_m is None:
                 raise MissionError(
@@ -203,7 +203,7 @@ def import_geo_items(
     home: bool | None = None,
 ) -> ItemImport:
     """:meth:`Mission.from_items` for float-degree items (.plan files), with what was ignored."""
-    start = template.start_m if start_m is None else vector(source, "start_m", start_m)
+    start = template.start_m if start_m is None else position(source, "start_m", start_m)
     route = read_route(items, origin=template.origin, start_m=start, source=source, home=home)
     try:
         mission = replace(template, start_m=start, waypoints=route.waypoints)

@@ -26,8 +26,8 @@ Every value is SI with its unit in its name; positions are ENU metres from the o
     comm_power_w = 5.0                        # omit = the mission's comm_power_w
 
 An unknown key, a wrong type, a missing key, NaN or infinity, a negative hold time or
-power raise :class:`MissionError` naming the file and the key (``waypoint[2].hold_s``,
-0-based). :func:`dumps_mission` writes a file that :func:`load_toml` reads back equal.
+power, a position or force beyond the bounds of :mod:`.waypoint` raise
+:class:`MissionError` naming the file and the key (``waypoint[2].hold_s``, 0-based). :func:`dumps_mission` writes a file that :func:`load_toml` reads back equal.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ from typing import Any
 from uav_energy.errors import MissionError
 from uav_energy.missions.geo import GeoOrigin, Vector3
 from uav_energy.missions.mission import Mission
-from uav_energy.missions.waypoint import Waypoint, number, vector
+from uav_energy.missions.waypoint import Waypoint, altitude, force, number, position
 
 _TOP_KEYS = (
     "name",
@@ -110,9 +110,9 @@ def _waypoint(src: str, i: int, table: Any, origin: GeoOrigin) -> Waypoint:
             "give either position_m or lat_deg/lon_deg/alt_m, not both",
             key=f"{prefix}.{geo[0]}",
         )
-    position: Vector3
+    where: Vector3
     if "position_m" in table:
-        position = vector(src, f"{prefix}.position_m", table["position_m"])
+        where = position(src, f"{prefix}.position_m", table["position_m"])
     elif geo:
         lat, lon, alt = (
             number(src, f"{prefix}.{k}", _required(src, table, k, f"{prefix}."))
@@ -122,7 +122,8 @@ def _waypoint(src: str, i: int, table: Any, origin: GeoOrigin) -> Waypoint:
             raise MissionError(src, f"must be in [-90, 90], got {lat!r}", key=f"{prefix}.lat_deg")
         if not -180.0 <= lon <= 180.0:
             raise MissionError(src, f"must be in [-180, 180], got {lon!r}", key=f"{prefix}.lon_deg")
-        position = origin.to_local(lat, lon, alt)
+        altitude(src, f"{prefix}.alt_m", alt)
+        where = origin.to_local(lat, lon, alt)
     else:
         raise MissionError(
             src, "missing: position_m or lat_deg/lon_deg/alt_m", key=f"{prefix}.position_m"
@@ -131,7 +132,7 @@ def _waypoint(src: str, i: int, table: Any, origin: GeoOrigin) -> Waypoint:
     comm = table.get("comm_power_w")
     if comm is not None:
         comm = number(src, f"{prefix}.comm_power_w", comm, minimum=0.0)
-    return Waypoint(position, hold, comm, seq=i + 1)
+    return Waypoint(where, hold, comm, seq=i + 1)
 
 
 def mission_from_dict(data: dict[str, Any], *, source: str) -> Mission:
@@ -142,7 +143,7 @@ def mission_from_dict(data: dict[str, Any], *, source: str) -> Mission:
     if not isinstance(name, str) or not name.strip():
         raise MissionError(src, f"must be a non-empty string, got {name!r}", key="name")
     origin = _origin(src, data)
-    start = vector(src, "start_m", _required(src, data, "start_m"))
+    start = position(src, "start_m", _required(src, data, "start_m"))
     tables = _required(src, data, "waypoint")
     if not isinstance(tables, list):
         raise MissionError(src, "must be an array of tables: write [[waypoint]]", key="waypoint")
@@ -152,14 +153,14 @@ def mission_from_dict(data: dict[str, Any], *, source: str) -> Mission:
     kwargs: dict[str, Any] = {}
     for key in ("wind_force_n", "external_force_n"):
         if key in data:
-            kwargs[key] = vector(src, key, data[key])
+            kwargs[key] = force(src, key, data[key])
     for key in ("comm_power_w", "travel_comm_power_w", "rotor_speed_rad_s"):
         if key in data:
             kwargs[key] = number(src, key, data[key])
     if "dlc" in data:
         dlc = _table(src, data, "dlc")
         _known(src, dlc, _DLC_KEYS, "dlc.")
-        kwargs["dlc_source_m"] = vector(
+        kwargs["dlc_source_m"] = position(
             src, "dlc.source_m", _required(src, dlc, "source_m", "dlc.")
         )
         if "source_power_w" in dlc:

@@ -40,6 +40,54 @@ def vector(source: str, key: str, value: Any) -> Vector3:
     return (x, y, z)
 
 
+MAX_HORIZONTAL_M = 2.5e7
+"""East and north within 25,000 km of home: farther than any latitude/longitude can be
+(the antipode is 20,000 km away), short of where the model's squares overflow."""
+MAX_ALTITUDE_M = 1.0e5
+"""Up within 100 km of home, above or below: the edge of space."""
+MAX_FORCE_N = 1.0e6
+"""Each component of a force within 1 MN: a thousand times what lifts a quadrotor."""
+
+
+def altitude(source: str, key: str, value: Any) -> float:
+    """``value`` as an altitude above home within +/- :data:`MAX_ALTITUDE_M`."""
+    up = number(source, key, value)
+    if abs(up) > MAX_ALTITUDE_M:
+        raise MissionError(
+            source,
+            f"altitude must be within +/-{MAX_ALTITUDE_M:g} m of home, got {value!r}",
+            key=key,
+        )
+    return up
+
+
+def position(source: str, key: str, value: Any) -> Vector3:
+    """``value`` as an ENU position (m from home) within the bounds above, else
+    :class:`MissionError`: a coordinate of 1e300 would overflow the model's arithmetic."""
+    east, north, up = vector(source, key, value)
+    if abs(east) > MAX_HORIZONTAL_M or abs(north) > MAX_HORIZONTAL_M:
+        raise MissionError(
+            source,
+            f"east and north must be within +/-{MAX_HORIZONTAL_M:g} m of home, got {value!r}",
+            key=key,
+        )
+    if abs(up) > MAX_ALTITUDE_M:
+        raise MissionError(
+            source, f"up must be within +/-{MAX_ALTITUDE_M:g} m of home, got {value!r}", key=key
+        )
+    return (east, north, up)
+
+
+def force(source: str, key: str, value: Any) -> Vector3:
+    """``value`` as a force (N, ENU), each component within +/- :data:`MAX_FORCE_N`."""
+    f = vector(source, key, value)
+    if any(abs(c) > MAX_FORCE_N for c in f):
+        raise MissionError(
+            source, f"each component must be within +/-{MAX_FORCE_N:g} N, got {value!r}", key=key
+        )
+    return f
+
+
 @dataclass(frozen=True)
 class Waypoint:
     """One place to fly to and what to do there.
@@ -57,7 +105,7 @@ class Waypoint:
 
     def __post_init__(self) -> None:
         src = "waypoint"
-        object.__setattr__(self, "position_m", vector(src, "position_m", self.position_m))
+        object.__setattr__(self, "position_m", position(src, "position_m", self.position_m))
         object.__setattr__(self, "hold_s", number(src, "hold_s", self.hold_s, minimum=0.0))
         if self.comm_power_w is not None:
             p = number(src, "comm_power_w", self.comm_power_w, minimum=0.0)
