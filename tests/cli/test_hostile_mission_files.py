@@ -145,3 +145,55 @@ def test_a_log_message_nested_thousands_deep_is_one_line(tmp_path):
         w.finish()
     line = _one_line(["replay", path, "--headless"])
     assert str(path) in line and "nested too deeply" in line
+
+
+SURVEY = ROOT / "replay_logs" / "survey_drain.mcap"
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key"),
+    [
+        ("hold_s = 20.0\n", "hold_s = 1e300\n", "waypoint[0].hold_s"),
+        (
+            "hold_s = 20.0\ncomm_power_w = 5.0",
+            "hold_s = 20.0\ncomm_power_w = 1e300",
+            "waypoint[0].comm_power_w",
+        ),
+        ("comm_power_w = 5.0  ", "comm_power_w = 1e300  ", "comm_power_w"),
+        ("travel_comm_power_w = 0.0", "travel_comm_power_w = 1e300", "travel_comm_power_w"),
+        (
+            "travel_comm_power_w = 0.0",
+            "travel_comm_power_w = 0.0\nrotor_speed_rad_s = 1e300",
+            "rotor_speed_rad_s",
+        ),
+        (
+            "source_m = [160.0, 80.0, 0.0]",
+            "source_m = [160.0, 80.0, 0.0]\nsource_power_w = 1e300",
+            "dlc.source_power_w",
+        ),
+    ],
+    ids=["hold", "waypoint-comm", "comm", "travel-comm", "rotor-speed", "dlc-power"],
+)
+def test_a_mission_time_power_or_speed_of_1e300_is_refused_naming_the_key(tmp_path, old, new, key):
+    """A replay with such a mission had overflowed (OverflowError traceback for a power,
+    numpy warnings for a rotor speed, a margin of -1e300 s for a hold time)."""
+    assert old in PAPER_TOML
+    path = tmp_path / "big.toml"
+    path.write_text(PAPER_TOML.replace(old, new, 1), encoding="utf-8")
+    line = _one_line(["replay", SURVEY, "--headless", "--end", "5", "--mission", path])
+    assert f"{path}: key '{key}'" in line and "1e+300" in line
+
+
+def test_a_plan_hold_time_of_1e300_is_refused_naming_the_item(tmp_path):
+    path = tmp_path / "long.plan"
+    path.write_text(json.dumps(_plan(hold=1e300)), encoding="utf-8")
+    line = _one_line(["replay", SURVEY, "--headless", "--end", "5", "--mission", path])
+    assert f"{path}: item 1, key 'params[0]'" in line and "1e+300" in line
+
+
+@pytest.mark.parametrize(
+    ("flag", "value"), [("--external-force", "0,0,-1e300"), ("--dlc-source", "1e300,0,0")]
+)
+def test_a_force_or_source_option_of_1e300_is_refused(flag, value):
+    line = _one_line(["replay", SURVEY, "--headless", "--end", "5", flag, value])
+    assert flag in line and "within" in line

@@ -89,7 +89,11 @@ def add_monitor_args(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _vec(flag: str, text: str | None) -> tuple[float, float, float] | None:
+def _vec(
+    flag: str, text: str | None, limits: tuple[float, float, float], unit: str
+) -> tuple[float, float, float] | None:
+    """Three finite numbers, each within +/- its limit (the missions' bounds: 1e300 would
+    overflow the model's arithmetic)."""
     import math
 
     from uav_energy.errors import InputError
@@ -103,11 +107,15 @@ def _vec(flag: str, text: str | None) -> tuple[float, float, float] | None:
         values = ()
     if len(values) != 3 or not all(math.isfinite(v) for v in values):
         raise InputError(f"{flag} {text!r}: give three finite numbers, e.g. {flag} -5,3,-12.74")
+    if any(abs(v) > lim for v, lim in zip(values, limits, strict=True)):
+        within = ", ".join(f"+/-{lim:g}" for lim in limits)
+        raise InputError(f"{flag} {text!r}: each must be within {within} {unit}")
     return values  # type: ignore[return-value]
 
 
 def monitor_config(args: argparse.Namespace, log_mission_name: str | None = None) -> MonitorConfig:
     from uav_energy.missions import builtin_names, load_mission
+    from uav_energy.missions.waypoint import MAX_ALTITUDE_M, MAX_FORCE_N, MAX_HORIZONTAL_M
 
     mission = None
     if args.mission:
@@ -115,8 +123,10 @@ def monitor_config(args: argparse.Namespace, log_mission_name: str | None = None
     elif log_mission_name and log_mission_name in builtin_names():
         mission = load_mission(log_mission_name)  # a simulator log names its built-in mission
     return MonitorConfig(
-        external_force_n=_vec("--external-force", args.external_force),
-        dlc_source_m=_vec("--dlc-source", args.dlc_source),
+        external_force_n=_vec("--external-force", args.external_force, (MAX_FORCE_N,) * 3, "N"),
+        dlc_source_m=_vec(
+            "--dlc-source", args.dlc_source, (MAX_HORIZONTAL_M,) * 2 + (MAX_ALTITUDE_M,), "m"
+        ),
         dlc_source_power_w=args.dlc_power,
         vehicle=vehicle_from(args),
         current_mode=args.current_mode,

@@ -52,7 +52,7 @@ from uav_energy.missions.items import (
     MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
     MissionItem,
 )
-from uav_energy.missions.waypoint import MAX_ALTITUDE_M, Waypoint
+from uav_energy.missions.waypoint import MAX_ALTITUDE_M, MAX_HOLD_S, Waypoint
 
 MAV_CMD_NAV_LAST = 95
 """Commands up to this one are navigation commands (common.xml)."""
@@ -193,8 +193,12 @@ class _Reader:
 
     def hold(self, it: GeoItem) -> float:
         h = it.param1
-        if not (math.isfinite(h) and h >= 0.0):
-            raise self.fail(it, f"hold time must be a finite number >= 0 s, got {h!r}", "param1")
+        if not (math.isfinite(h) and 0.0 <= h <= MAX_HOLD_S):
+            raise self.fail(
+                it,
+                f"hold time must be a finite number >= 0 and <= {MAX_HOLD_S:g} s, got {h!r}",
+                "param1",
+            )
         return h
 
     def altitude(self, it: GeoItem) -> float:

@@ -23,7 +23,14 @@ from uav_energy.missions.items import (
     MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
     MissionItem,
 )
-from uav_energy.missions.waypoint import Waypoint, force, number, position
+from uav_energy.missions.waypoint import (
+    MAX_POWER_W,
+    MAX_ROTOR_SPEED_RAD_S,
+    Waypoint,
+    force,
+    number,
+    position,
+)
 
 __all__ = ["DEG_E7", "ItemImport", "Mission", "Waypoint", "import_geo_items", "import_items"]
 
@@ -87,7 +94,7 @@ class Mission:
                     key="external_force_n",
                 )
         for key in ("comm_power_w", "travel_comm_power_w"):
-            set_(self, key, number(src, key, getattr(self, key), minimum=0.0))
+            set_(self, key, number(src, key, getattr(self, key), minimum=0.0, maximum=MAX_POWER_W))
         if self.dlc_source_m is not None:
             set_(self, "dlc_source_m", position(src, "dlc.source_m", self.dlc_source_m))
         if self.dlc_source_power_w is not None:
@@ -97,10 +104,14 @@ class Mission:
                     "a DLC source power needs a source position (dlc.source_m)",
                     key="dlc.source_power_w",
                 )
-            p = number(src, "dlc.source_power_w", self.dlc_source_power_w, minimum=0.0)
+            p = number(
+                src, "dlc.source_power_w", self.dlc_source_power_w, minimum=0.0, maximum=MAX_POWER_W
+            )
             set_(self, "dlc_source_power_w", p)
         if self.rotor_speed_rad_s is not None:
-            v = number(src, "rotor_speed_rad_s", self.rotor_speed_rad_s)
+            v = number(
+                src, "rotor_speed_rad_s", self.rotor_speed_rad_s, maximum=MAX_ROTOR_SPEED_RAD_S
+            )
             if v <= 0.0:
                 raise MissionError(src, f"must be > 0, got {v!r}", key="rotor_speed_rad_s")
             set_(self, "rotor_speed_rad_s", v)

@@ -41,7 +41,15 @@ from typing import Any
 from uav_energy.errors import MissionError
 from uav_energy.missions.geo import GeoOrigin, Vector3
 from uav_energy.missions.mission import Mission
-from uav_energy.missions.waypoint import Waypoint, altitude, force, number, position
+from uav_energy.missions.waypoint import (
+    MAX_HOLD_S,
+    MAX_POWER_W,
+    Waypoint,
+    altitude,
+    force,
+    number,
+    position,
+)
 
 _TOP_KEYS = (
     "name",
@@ -128,10 +136,12 @@ def _waypoint(src: str, i: int, table: Any, origin: GeoOrigin) -> Waypoint:
         raise MissionError(
             src, "missing: position_m or lat_deg/lon_deg/alt_m", key=f"{prefix}.position_m"
         )
-    hold = number(src, f"{prefix}.hold_s", table.get("hold_s", 0.0), minimum=0.0)
+    hold = number(
+        src, f"{prefix}.hold_s", table.get("hold_s", 0.0), minimum=0.0, maximum=MAX_HOLD_S
+    )
     comm = table.get("comm_power_w")
     if comm is not None:
-        comm = number(src, f"{prefix}.comm_power_w", comm, minimum=0.0)
+        comm = number(src, f"{prefix}.comm_power_w", comm, minimum=0.0, maximum=MAX_POWER_W)
     return Waypoint(where, hold, comm, seq=i + 1)
 
 

@@ -16,8 +16,16 @@ from uav_energy.errors import MissionError
 from uav_energy.missions.geo import Vector3
 
 
-def number(source: str, key: str, value: Any, *, minimum: float | None = None) -> float:
-    """``value`` as a finite float (>= ``minimum`` if given), else :class:`MissionError`."""
+def number(
+    source: str,
+    key: str,
+    value: Any,
+    *,
+    minimum: float | None = None,
+    maximum: float | None = None,
+) -> float:
+    """``value`` as a finite float (>= ``minimum``, <= ``maximum`` if given), else
+    :class:`MissionError`."""
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise MissionError(
             source, f"must be a number, got {type(value).__name__} {value!r}", key=key
@@ -27,7 +35,19 @@ def number(source: str, key: str, value: Any, *, minimum: float | None = None) -
         raise MissionError(source, f"must be a finite number, got {value!r}", key=key)
     if minimum is not None and v < minimum:
         raise MissionError(source, f"must be >= {minimum:g}, got {value!r}", key=key)
+    if maximum is not None and v > maximum:
+        raise MissionError(source, f"must be <= {maximum:g}, got {value!r}", key=key)
     return v
+
+
+MAX_HOLD_S = 1.0e7
+"""A hold time of at most about four months (the CLI's longest duration too)."""
+MAX_POWER_W = 1.0e6
+"""A communication or DLC source power of at most 1 MW: the model multiplies and divides
+by powers, and 1e300 W overflows."""
+MAX_ROTOR_SPEED_RAD_S = 1.0e6
+"""The model takes rotor speeds to the fifth power: 1e6 rad/s (10 million rpm) is far
+beyond any rotor and far from an overflow."""
 
 
 def vector(source: str, key: str, value: Any) -> Vector3:
@@ -106,9 +126,11 @@ class Waypoint:
     def __post_init__(self) -> None:
         src = "waypoint"
         object.__setattr__(self, "position_m", position(src, "position_m", self.position_m))
-        object.__setattr__(self, "hold_s", number(src, "hold_s", self.hold_s, minimum=0.0))
+        object.__setattr__(
+            self, "hold_s", number(src, "hold_s", self.hold_s, minimum=0.0, maximum=MAX_HOLD_S)
+        )
         if self.comm_power_w is not None:
-            p = number(src, "comm_power_w", self.comm_power_w, minimum=0.0)
+            p = number(src, "comm_power_w", self.comm_power_w, minimum=0.0, maximum=MAX_POWER_W)
             object.__setattr__(self, "comm_power_w", p)
         if isinstance(self.seq, bool) or not isinstance(self.seq, int):
             raise MissionError(src, f"must be an integer, got {self.seq!r}", key="seq")
