@@ -9,7 +9,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from uav_energy.errors import UavEnergyError
+from uav_energy.errors import UavEnergyError, one_line
 
 
 def _vehicle(args: argparse.Namespace):
@@ -89,7 +89,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args))
     except UavEnergyError as err:
         hint = f" (hint: {err.hint})" if err.hint else ""
-        print(f"uav-energy: error: {err}{hint}", file=sys.stderr)
+        print(one_line(f"uav-energy: error: {err}{hint}"), file=sys.stderr)
         return err.exit_code
     except KeyboardInterrupt:
         print("uav-energy: interrupted", file=sys.stderr)
@@ -98,5 +98,5 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     except OSError as err:  # the disk full, a device gone: what and where, in one line
         where = f"{err.filename}: " if err.filename else ""
-        print(f"uav-energy: error: {where}{err.strerror or err}", file=sys.stderr)
+        print(one_line(f"uav-energy: error: {where}{err.strerror or err}"), file=sys.stderr)
         return 1

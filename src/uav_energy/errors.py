@@ -7,17 +7,37 @@ exits with :attr:`UavEnergyError.exit_code`; no traceback for a user's bad input
 
 from __future__ import annotations
 
+import unicodedata
+
+_LINE_BREAKING = frozenset({"Cc", "Zl", "Zp"})  # control characters, line/paragraph separators
+
+
+def one_line(text: str) -> str:
+    """``text`` with every control character escaped as Python writes it in a string
+    literal (a newline as ``\\n``, ESC as ``\\x1b``, U+2028 as ``\\u2028``).
+
+    The one place where a message is kept on one line: a file name is quoted as the user
+    gave it, and a name with a newline (or an escape sequence) in it would otherwise split
+    the message or restyle the terminal. Every error the project raises and every error
+    line the CLI prints goes through here."""
+    if text.isprintable():
+        return text
+    return "".join(repr(c)[1:-1] if unicodedata.category(c) in _LINE_BREAKING else c for c in text)
+
 
 class UavEnergyError(Exception):
-    """Base class of every error the project raises on purpose."""
+    """Base class of every error the project raises on purpose.
+
+    Its message and hint are kept on one line (:func:`one_line`), whatever file names
+    they quote."""
 
     exit_code = 1
     hint: str | None = None
 
     def __init__(self, message: str, *, hint: str | None = None) -> None:
-        super().__init__(message)
+        super().__init__(one_line(str(message)))
         if hint is not None:
-            self.hint = hint
+            self.hint = one_line(str(hint))
 
 
 class ParameterError(UavEnergyError, ValueError):

@@ -126,7 +126,10 @@ def nonempty(text: str) -> str:
 
 def refuse(parser_prog: str, message: str) -> NoReturn:
     """One line on stderr, exit code 2: what a bad argument gets."""
-    print(f"uav-energy: error: {message} (hint: see {parser_prog} --help)", file=sys.stderr)
+    from uav_energy.errors import one_line
+
+    line = f"uav-energy: error: {message} (hint: see {parser_prog} --help)"
+    print(one_line(line), file=sys.stderr)
     raise SystemExit(2)
 
 

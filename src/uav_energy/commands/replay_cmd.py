@@ -12,6 +12,7 @@ from pathlib import Path
 from uav_energy.commands.arguments import SECONDS, SECONDS_POSITIVE, SPEED_FACTOR
 from uav_energy.commands.common import Progress, install_stop_handlers, interactive
 from uav_energy.commands.monitor_args import add_monitor_args, monitor_config
+from uav_energy.errors import one_line
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -105,7 +106,7 @@ def print_summary(s, stream=None) -> None:  # type: ignore[no-untyped-def]
     width = max(len(k) for k, _ in rows)
     out = stream if stream is not None else sys.stdout
     for k, v in rows:
-        print(f"{k:<{width}}  {v}", file=out)
+        print(one_line(f"{k:<{width}}  {v}"), file=out)  # a log's name may hold a newline
 
 
 def _model_rows(fit: dict | None) -> list[tuple[str, str]]:  # type: ignore[type-arg]
@@ -215,13 +216,13 @@ def run(args: argparse.Namespace) -> int:
     else:
         print_summary(summary)
     if summary.interrupted:
-        print(f"uav-energy: {summary.problem}", file=sys.stderr)
+        print(one_line(f"uav-energy: {summary.problem}"), file=sys.stderr)
         return 130
     if summary.problem:
         where = f"; the export of what was read is kept as {kept}" if kept else ""
-        print(f"uav-energy: error: {summary.problem}{where}", file=sys.stderr)
+        print(one_line(f"uav-energy: error: {summary.problem}{where}"), file=sys.stderr)
         return 2
     if summary.nothing_done:
-        print(f"uav-energy: error: {summary.nothing_done}", file=sys.stderr)
+        print(one_line(f"uav-energy: error: {summary.nothing_done}"), file=sys.stderr)
         return 1
     return 0

@@ -44,6 +44,7 @@ from uav_energy.dashboard.widgets import (
     PredictionsPanel,
     RotorsPanel,
 )
+from uav_energy.errors import one_line
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.monitor import EnergyMonitor
 from uav_energy.sources.factory import LiveSpec
@@ -272,7 +273,10 @@ def run_app(app: DashboardApp) -> int:
     if app.feed is not None:
         app.feed_done.wait(FEED_JOIN_TIMEOUT_S)
     if app.feed_error is not None:
-        print(f"uav-energy: the dashboard's ingest stopped: {app.feed_error}", file=sys.stderr)
+        print(
+            one_line(f"uav-energy: the dashboard's ingest stopped: {app.feed_error}"),
+            file=sys.stderr,
+        )
         return 1
     return int(code or 0)
 
@@ -331,7 +335,7 @@ def run_live_app(
         app.call_later(_stop_later)
     code = run_app(app)
     for path in feed.exports:
-        print(f"uav-energy: exported predictions to {path}", file=sys.stderr)
+        print(one_line(f"uav-energy: exported predictions to {path}"), file=sys.stderr)
     return code
 
 
