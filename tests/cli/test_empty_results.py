@@ -31,18 +31,21 @@ def test_an_empty_window_is_refused_before_the_replay(extra, words):
 
 
 def test_an_unknown_system_id_names_the_systems_the_log_has():
+    """Before the replay, now: tests/cli/test_unknown_system_refused_up_front.py."""
     r = run_cli(["replay", SURVEY, "--headless", "--sysid", "99"])
-    assert r.code == 1
-    assert r.error_lines[-1] == (
-        "uav-energy: error: no messages from system 99; the log has systems 1"
+    assert r.code == 2
+    assert r.error_lines[-1].startswith(
+        f"uav-energy: error: {SURVEY}: no messages from system 99; the log has systems 1"
     )
 
 
-def test_the_json_summary_says_why_nothing_was_done():
-    r = run_cli(["replay", SURVEY, "--headless", "--json", "--sysid", "7"])
+def test_the_json_summary_says_why_nothing_was_done(tmp_path):
+    out = tmp_path / "predictions.mcap"
+    assert run_cli(["replay", SURVEY, "--headless", "--end", "5", "--export", out]).code == 0
+    r = run_cli(["replay", out, "--headless", "--json"])
     assert r.code == 1
     s = json.loads(r.stdout)
-    assert s["predictions"] == 0 and "no messages from system 7" in s["nothing_done"]
+    assert s["predictions"] == 0 and "the log holds no MAVLink messages" in s["nothing_done"]
 
 
 def test_an_export_of_predictions_is_not_taken_for_a_flight_log(tmp_path):

@@ -45,15 +45,17 @@ def test_a_device_or_a_pipe_is_never_replaced_by_an_output(log, tmp_path):
 
 
 @pytest.mark.parametrize(
-    "extra", [["--sysid", "42"], ["--start", "100.0001", "--end", "100.0002"]], ids=["sysid", "gap"]
+    ("extra", "code"),
+    [(["--sysid", "42"], 2), (["--start", "100.0001", "--end", "100.0002"], 1)],
+    ids=["sysid", "gap"],  # an unknown system is refused before the replay (exit 2)
 )
-def test_a_run_that_predicted_nothing_leaves_an_older_export_as_it_was(log, tmp_path, extra):
+def test_a_run_that_predicted_nothing_leaves_an_older_export_as_it_was(log, tmp_path, extra, code):
     out = tmp_path / "old.mcap"
     out.write_bytes(OLD)
     r = run_cli(["replay", log, "--headless", "--export", out, *extra])
     if r.code == 0:
         pytest.skip("a message fell in the window")
-    assert r.code == 1 and out.read_bytes() == OLD
+    assert r.code == code and out.read_bytes() == OLD
     assert not list(tmp_path.glob("old.partial-*"))
 
 

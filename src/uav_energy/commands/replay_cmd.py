@@ -155,6 +155,7 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.outputs import check_outputs
     from uav_energy.pipeline import open_log, replay_log
     from uav_energy.sinks.export import PredictionExporter
+    from uav_energy.sources.replay import check_system
 
     check_outputs(
         {"--export": args.export, "--profile-out": args.profile_out},
@@ -164,6 +165,7 @@ def run(args: argparse.Namespace) -> int:
     mcap_path, imported_from = open_log(args.log)
     with LogReader(mcap_path) as r:
         mission_name = r.summary().metadata.get("mission")
+        system_known = check_system(args.log, r, args.sysid)  # before any replay
     config = monitor_config(args, mission_name)
     if not args.headless and interactive():
         from uav_energy.dashboard.app import run_replay_dashboard
@@ -173,6 +175,8 @@ def run(args: argparse.Namespace) -> int:
     monitor = EnergyMonitor(config)
 
     def show(frac: float) -> None:
+        if not system_known and not monitor.counters.samples:
+            return  # a --sysid not seen up front: no bar until it is heard from
         bar = "#" * int(frac * 40)
         progress.update(
             f"replay [{bar:<40}] {100 * frac:5.1f}%", frac * 100, plain_every=25, final=frac >= 1
@@ -199,6 +203,7 @@ def run(args: argparse.Namespace) -> int:
                 end_s=args.end,
                 exporter=exporter,
                 progress=show,
+                monitor=monitor,
                 stop=stop,
             )
             kept = _settle_export(exporter, summary)

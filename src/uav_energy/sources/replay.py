@@ -13,7 +13,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-from uav_energy.errors import InputError
+from uav_energy.errors import InputError, LogFormatError
 from uav_energy.logfile import format as fmt
 from uav_energy.logfile.reader import LogReader
 from uav_energy.mavlink.decode import Decoder
@@ -62,6 +62,54 @@ def check_window(path: Path, start_s: float | None, end_s: float | None, duratio
         raise InputError(
             f"--end {end_s:g} s is not after --start {start_s or 0.0:g} s: the window is empty"
         )
+
+
+def _system_of(frame: bytes) -> int | None:
+    """The sender's system id in a wire frame's header (MAVLink 2 or 1)."""
+    if frame[:1] == b"\xfd" and len(frame) > 5:
+        return frame[5]
+    if frame[:1] == b"\xfe" and len(frame) > 3:
+        return frame[3]
+    return None
+
+
+def log_systems(reader: LogReader, wanted: int | None = None) -> frozenset[int] | None:
+    """The system ids the log's raw frames come from, read from their headers alone (a
+    pass over the frames without decoding them: about a twentieth of a replay's time).
+    With ``wanted``, the pass stops at its first frame (the set then holds what was seen
+    up to it). None when it cannot be known so cheaply: a log without the raw channel
+    (its decoded JSON topics would have to be parsed whole) or a damaged one."""
+    if not any(t.topic == RAW_TOPIC and t.message_count for t in reader.summary().topics):
+        return None
+    seen: set[int] = set()
+    try:
+        for _, frame in reader.frames():
+            sid = _system_of(frame)
+            if sid is not None and sid not in seen:
+                seen.add(sid)
+                if sid == wanted:
+                    break
+    except LogFormatError:
+        return None  # the replay reports the damage, after what could be read
+    return frozenset(seen)
+
+
+def check_system(name: str | Path, reader: LogReader, system_id: int | None) -> bool:
+    """Refuse a ``--sysid`` the log holds no frame from, before any replay; True when the
+    log was seen to hold it, False when that cannot be known cheaply (see
+    :func:`log_systems`)."""
+    if system_id is None:
+        return True
+    systems = log_systems(reader, system_id)
+    if systems is None:
+        return False
+    if system_id not in systems:
+        which = ", ".join(str(s) for s in sorted(systems)) or "none"
+        raise InputError(
+            f"{name}: no messages from system {system_id}; the log has systems {which}",
+            hint="give --sysid one of them, or leave it out to follow the first vehicle",
+        )
+    return True
 
 
 class ReplaySource:
