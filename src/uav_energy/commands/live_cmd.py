@@ -11,6 +11,7 @@ from dataclasses import asdict
 from uav_energy.commands.arguments import SECONDS_POSITIVE, nonempty
 from uav_energy.commands.common import Progress, install_stop_handlers, interactive
 from uav_energy.commands.monitor_args import add_monitor_args, monitor_config
+from uav_energy.errors import one_line
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -137,11 +138,7 @@ def run(args: argparse.Namespace) -> int:
             f"energy {last.get('energy_status', 'unknown')}"
         )
     if not summary.frames:
-        print(
-            f"uav-energy: error: nothing arrived on {args.connect} in {summary.wall_time_s:.1f} s "
-            "(hint: check that the vehicle, or `uav-energy sim --connect`, sends to this address)",
-            file=sys.stderr,
-        )
+        print(one_line(f"uav-energy: error: {_nothing_valid(args, summary)}"), file=sys.stderr)
         return 1
     if not summary.predictions:
         print(
@@ -151,6 +148,31 @@ def run(args: argparse.Namespace) -> int:
         )
         return 1
     return 0
+
+
+def _nothing_valid(args: argparse.Namespace, summary) -> str:  # type: ignore[no-untyped-def]
+    """Why no frame came: nothing arrived at all, or what arrived was not MAVLink this link
+    accepts (another protocol or port's traffic, a MAVLink version or signing mismatch)."""
+    link = summary.link
+    reads, size = link.get("datagrams_in", 0), link.get("bytes_in", 0)
+    took = f"on {args.connect} in {summary.wall_time_s:.1f} s"
+    if not reads:
+        return (
+            f"nothing arrived {took} (hint: check that the vehicle, or `uav-energy sim "
+            "--connect`, sends to this address)"
+        )
+    unit = "datagrams" if args.connect.startswith("udp") else "reads"
+    signed = link.get("bad_signature", 0)
+    why = (
+        f"; {signed} were unsigned or wrongly signed frames while --signing-key requires signing"
+        if signed
+        else ""
+    )
+    return (
+        f"{reads} {unit} ({size} bytes) arrived {took}, but none was a valid MAVLink frame{why} "
+        "(hint: check the port and the protocol (a MAVLink sender, not other traffic), "
+        "MAVLink 1 vs 2, and signing: the same --signing-key as the vehicle, or none)"
+    )
 
 
 def live_spec(args: argparse.Namespace, config, key: bytes | None):  # type: ignore[no-untyped-def]

@@ -155,6 +155,9 @@ def guard_stream_timestamps(mav: Any) -> None:
 class LinkStats:
     frames_in: int = 0
     bytes_in: int = 0
+    datagrams_in: int = 0
+    """Reads that returned data: datagrams on UDP, chunks of the stream on TCP or serial.
+    With ``frames_in`` 0, what arrived was not MAVLink this link could accept."""
     frames_out: int = 0
     bytes_out: int = 0
     bad_data: int = 0
@@ -342,6 +345,7 @@ class Link:
             if got is None:
                 break
             data, now = got
+            self.stats.datagrams_in += 1
             self.stats.bytes_in += len(data)
             if self.datagrams and self.mav.signing.secret_key is None:
                 frame = bytes(data) if isinstance(data, bytearray | bytes) else None
