@@ -234,14 +234,21 @@ def validate(
     if fit_fraction is not None:
         t_fit = t_a + fit_fraction * (t_b - t_a)
         fit_window = (t_a, t_fit)
-        calibration = calibrate(
-            [flight.between(t_a, t_fit)],
-            vehicle,
-            truth=chosen,
-            half_window_s=half_window_s,
-            window_s=fit_window,
-        )
-        vehicle = calibration.vehicle
+        try:
+            calibration = calibrate(
+                [flight.between(t_a, t_fit)],
+                vehicle,
+                truth=chosen,
+                half_window_s=half_window_s,
+                window_s=fit_window,
+            )
+        except InputError as err:
+            if chosen != "battery":
+                raise
+            # the monitor learns online from the fit window anyway: validate that
+            notes.append(f"not calibrated ({err}); the monitor learns from the fit window")
+        else:
+            vehicle = calibration.vehicle
         window = (t_fit, t_b)
     else:
         window = (t_a, t_b)
@@ -464,7 +471,9 @@ def result_lines(v: ValidationResult) -> list[str]:
     if v.fit_window_s is not None:
         f0, f1 = v.fit_window_s
         head = (
-            f"validation of {name}: calibrated on {f0:.1f}-{f1:.1f} s, validated on the held-out "
+            f"validation of {name}: "
+            f"{'calibrated' if v.calibration is not None else 'learnt online'} on "
+            f"{f0:.1f}-{f1:.1f} s, validated on the held-out "
             f"{a:.1f}-{b:.1f} s ({b - a:.1f} s)"
         )
     else:

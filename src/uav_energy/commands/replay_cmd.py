@@ -203,7 +203,6 @@ def run(args: argparse.Namespace) -> int:
                 end_s=args.end,
                 exporter=exporter,
                 progress=show,
-                monitor=monitor,
                 stop=stop,
             )
             kept = _settle_export(exporter, summary)
