@@ -137,6 +137,17 @@ class TimeSample:
     boot_ms: int
 
 
+@fast_init
+@dataclass(frozen=True)
+class ParamSample:
+    """PARAM_VALUE: one of the vehicle's parameters (a capacity, a failsafe threshold)."""
+
+    time_ns: int
+    system_id: int
+    name: str
+    value: float
+
+
 Sample = (
     RotorSample
     | BatterySample
@@ -148,4 +159,5 @@ Sample = (
     | MissionProgressSample
     | HeartbeatSample
     | TimeSample
+    | ParamSample
 )

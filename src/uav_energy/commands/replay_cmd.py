@@ -117,7 +117,13 @@ def _model_rows(fit: dict | None) -> list[tuple[str, str]]:  # type: ignore[type
     rows = [("vehicle learnt", fit["note"])]
     cur = fit.get("current")
     if cur:
-        named = dict(zip(cur["names"], zip(cur["values"], cur["sigmas"], cur["prior"])))
+        named = dict(
+            zip(
+                cur["names"],
+                zip(cur["values"], cur["sigmas"], cur["prior"], strict=False),
+                strict=False,
+            )
+        )
         v, sd, prior = named["avionics_a"]
         rows.append(("avionics current", f"{v:.2f} +- {sd:.2f} A (profile {prior:.2f} A)"))
         rms = cur.get("residual_rms_a")

@@ -21,6 +21,8 @@ from uav_energy.estimator.pack_fit import PackFit, PackFitState
 from uav_energy.model.params import VehicleParams
 
 REBUILD_REL = 0.002
+CAPACITY_PARAMS = ("BATT_CAPACITY", "BAT1_CAPACITY", "BAT_CAPACITY")
+"""The first pack's capacity in mAh: ArduPilot, PX4 (newer, older)."""
 TRANSIENT_REL = 0.03
 MAX_GAP_NS = 500_000_000
 
@@ -118,6 +120,13 @@ class Adaptation:
         if self.current.update(t_r, measured, h, model):
             self._h = h
 
+    def observe_param(self, name: str, value: float) -> bool:
+        """A vehicle parameter: the first pack's capacity (mAh; PX4's -1 is unset) is the
+        vehicle's own statement of the drawable charge. True when it was taken."""
+        if not self.on or name not in CAPACITY_PARAMS or not value > 0:
+            return False
+        return self.pack.set_stated(value * 3.6, f"{name} = {value:g} mAh (the vehicle's)")
+
     def observe_pack(self, pack: int, fill: float, consumed_as: float) -> bool:
         return self.on and self.pack.observe(pack, fill, consumed_as)
 
@@ -173,6 +182,8 @@ class Adaptation:
             )
         else:
             parts.append("current model: the profile's (no measured battery current yet)")
+        if self.pack.prior_source != "profile":
+            parts.append(f"drawable charge stated by {self.pack.prior_source}")
         if not self.pack.packs_seen_any():
             parts.append("packs: the profile's full packs (no remaining % reported yet)")
         elif self.pack.steps:

@@ -188,9 +188,7 @@ class CurrentFit:
     def vehicle(self) -> VehicleParams:
         """The base vehicle with the learnt motor ratios and avionics current."""
         motor = with_current_ratios(self.base.motor, self.x[:4])
-        return replace(
-            self.base, motor=motor, avionics=AvionicsParams(current_a=float(self.x[4]))
-        )
+        return replace(self.base, motor=motor, avionics=AvionicsParams(current_a=float(self.x[4])))
 
     def load_sigma_a(self, h: np.ndarray) -> float:
         """1-sigma uncertainty of the model current whose Jacobian is ``h``."""

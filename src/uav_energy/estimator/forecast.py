@@ -17,8 +17,8 @@ import numpy as np
 from uav_energy.errors import InfeasibleError
 from uav_energy.estimator.adaptation import Adaptation
 from uav_energy.estimator.config import MonitorConfig
-from uav_energy.estimator.pack_fit import PRIOR_DRAWABLE_REL_SIGMA
 from uav_energy.estimator.mission_cost import Cost, FixedPartCache, RouteSpec, price_routes
+from uav_energy.estimator.pack_fit import PRIOR_DRAWABLE_REL_SIGMA
 from uav_energy.estimator.prediction import Band
 from uav_energy.estimator.route import Route, RouteTracker
 from uav_energy.estimator.stats import Ema, ErrorStats
@@ -334,7 +334,6 @@ def dlc_needs(mon: MonitorState, priced: Priced) -> dict[str, Any]:
     src = mon.dlc_source()
     if cost is None or mon.position is None or src is None:
         return out
-    c = mon.config
     b = mon.vehicle.battery
     usable = sum(max(y1 - mon.reserve_as, 0.0) for y1 in mon.cells.y1)
     deficit = max(cost.charge_as - usable, 0.0)

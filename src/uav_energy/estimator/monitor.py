@@ -35,9 +35,9 @@ from uav_energy.estimator.prediction import (
 from uav_energy.estimator.route import RouteTracker
 from uav_energy.estimator.stats import Ema, ErrorStats
 from uav_energy.model import dlc, hover
+from uav_energy.model.kibam import KibamState
 from uav_energy.model.load import battery_current_from_rotors_a, charge_current_a
 from uav_energy.model.motor import coefficients, operating_points
-from uav_energy.model.kibam import KibamState
 from uav_energy.model.pack import (
     Pack,
     PackBank,
@@ -52,6 +52,7 @@ from uav_energy.samples import (
     MissionItemSample,
     MissionListSample,
     MissionProgressSample,
+    ParamSample,
     PositionSample,
     RotorSample,
     Sample,
@@ -230,6 +231,11 @@ class EnergyMonitor:
         elif isinstance(sample, HeartbeatSample):
             self.heartbeat = sample
             self.last_seen_ns["heartbeat"] = t
+        elif isinstance(sample, ParamSample) and self.adaptation.observe_param(
+            sample.name, sample.value
+        ):
+            self._integrate_to(t)
+            self._apply_pack(0)
         return self.tick(self.now_ns)
 
     def _integrate_to(self, t_ns: int) -> None:
@@ -604,9 +610,7 @@ class EnergyMonitor:
             else:
                 cells = self._cells
                 remaining = cells.flight_time_s(max(load, 0.0), self.charge_a)
-                remaining_res = cells.flight_time_s(
-                    max(load, 0.0), self.charge_a, self.reserve_as
-                )
+                remaining_res = cells.flight_time_s(max(load, 0.0), self.charge_a, self.reserve_as)
             band = self.forecaster.band(self, remaining, evidence)
         data_status = "ok"
         if not have_rotors:
@@ -639,9 +643,8 @@ class EnergyMonitor:
         available, bound, cap = sum(cells.y1), sum(cells.y2), cells.capacity_as
         measured_i = None
         consumed_measured = consumed_err = None
-        if self.measured is not None:
-            if math.isfinite(self.measured.current_a):
-                measured_i = self.measured.current_a
+        if self.measured is not None and math.isfinite(self.measured.current_a):
+            measured_i = self.measured.current_a
         if self._measured_consumed0 is not None:
             consumed_measured = self._measured_consumed0 + self._consumed_rise_as
             consumed_err = self.consumed_model_as - consumed_measured

@@ -45,6 +45,12 @@ CONVENTION_SIGMA = 0.0029
 up) is not known: the middle of a step is within half a step of each, a uniform 0.5% has
 sigma 0.29% of the drawable charge, in every pack alike. It is a bias the filter cannot
 see, so the band carries it."""
+STATED_REL_SIGMA = 0.10
+"""A capacity parameter is what the user typed: the pack's rating, which a used pack gives
+within ~10%."""
+PLAUSIBLE = 4.0
+"""The drawable charge stays within 1/4 and 4 times the prior: beyond, the reports are not
+what this filter reads them as."""
 FIRST_NOISE = 0.006
 """The first report is anywhere within its 1% step: a uniform 1% has sigma 0.29%; 0.6%
 leaves room for a flight controller's own smoothing."""
@@ -56,6 +62,8 @@ class PackFitState:
     """omega B learnt (the charge one pack gives from full to empty)."""
     drawable_sigma_as: float
     prior_drawable_as: float
+    prior_source: str
+    """Where the prior came from: "profile" or the vehicle's parameter (e.g. BATT_CAPACITY)."""
     steps: int
     """Remaining-% steps used."""
     packs_seen: tuple[int, ...]
@@ -65,6 +73,7 @@ class PackFitState:
             "drawable_as": self.drawable_as,
             "drawable_sigma_as": self.drawable_sigma_as,
             "prior_drawable_as": self.prior_drawable_as,
+            "prior_source": self.prior_source,
             "steps": self.steps,
             "packs_seen": list(self.packs_seen),
         }
@@ -74,6 +83,7 @@ class PackFit:
     def __init__(self, battery: BatteryParams, pack_count: int) -> None:
         drawable = battery.splitting_factor * battery.capacity_as
         self.prior_drawable_as = drawable
+        self.prior_source = "profile"
         b0 = 1.0 / drawable
         self.n = pack_count
         self.x = np.zeros(1 + pack_count)
@@ -85,6 +95,9 @@ class PackFit:
         self.last_q: list[float | None] = [None] * pack_count
         self.steps = 0
         self.resets = 0
+        self.noise = STEP_NOISE
+        self._nis = 1.0
+        self._step_q: list[float | None] = [None] * pack_count
         self.version = 0
 
     def observe(self, pack: int, fill: float, consumed_as: float) -> bool:
@@ -110,6 +123,12 @@ class PackFit:
         if fill == last:
             return False
         self._last_fill[pack] = fill
+        last_q = self._step_q[pack]
+        self._step_q[pack] = consumed_as
+        if last is not None and last_q is not None and (fill - last) * (consumed_as - last_q) > 0:
+            # the fill rose while the counter rose (or the reverse): not a coulomb count but
+            # an estimate from the voltage, as noisy as this jump
+            self.noise = max(self.noise, abs(fill - last))
         if last is not None and abs(fill - last) <= MAX_STEP:
             # the fill crossed the boundary between the two values: read it as their middle
             # (a flight controller may round, truncate or round up: the middle is at most
@@ -119,17 +138,24 @@ class PackFit:
         h[0] = -consumed_as
         h[i] = 1.0
         nu = fill - float(h @ self.x)
-        s = float(h @ self.P @ h) + STEP_NOISE**2
+        r = self.noise**2
+        s = float(h @ self.P @ h) + r
         if nu * nu > GATE_SIGMA**2 * s and abs(nu) > GATE_MIN:
             # not this pack any more (swapped, or its counter reset): start it again
             self.resets += 1
             self._seen[pack] = False
             return self.observe(pack, fill, consumed_as)
+        # the noise the steps show: normalised innovations above 1 mean it is larger
+        self._nis = 0.9 * self._nis + 0.1 * (nu * nu / s)
+        if self._nis > 2.0:
+            self.noise *= math.sqrt(self._nis / 2.0)
+            self._nis = 2.0
         k = (self.P @ h) / s
         self.x = self.x + k * nu
         ikh = np.eye(1 + self.n) - np.outer(k, h)
-        self.P = ikh @ self.P @ ikh.T + STEP_NOISE**2 * np.outer(k, k)
-        self.x[0] = max(self.x[0], 1e-9)
+        self.P = ikh @ self.P @ ikh.T + r * np.outer(k, k)
+        b_prior = 1.0 / self.prior_drawable_as
+        self.x[0] = min(max(self.x[0], b_prior / PLAUSIBLE), b_prior * PLAUSIBLE)
         self.steps += 1
         self.version += 1
         return True
@@ -137,6 +163,26 @@ class PackFit:
     @property
     def drawable_as(self) -> float:
         return 1.0 / self.x[0]
+
+    def set_stated(self, drawable_as: float, source: str) -> bool:
+        """The vehicle's own statement of what a pack gives from 100% to 0% (its capacity
+        parameter), as the prior instead of the profile's, while no step has been read yet
+        (later, the steps know better). True when taken."""
+        if self.steps or not (math.isfinite(drawable_as) and drawable_as > 0):
+            return False
+        b = 1.0 / drawable_as
+        self.x[0] = b
+        self.P[:] = 0.0
+        self.P[0, 0] = (b * STATED_REL_SIGMA) ** 2
+        self.prior_drawable_as = drawable_as
+        self.prior_source = source
+        for p in range(self.n):  # each pack seen again at its last report, on the new scale
+            fill, q = self._last_fill[p], self.last_q[p]
+            if self._seen[p] and fill is not None and q is not None:
+                self._seen[p] = False
+                self.observe(p, fill, q)
+        self.version += 1
+        return True
 
     def packs_seen_any(self) -> bool:
         return any(self._seen)
@@ -188,6 +234,7 @@ class PackFit:
             float(1.0 / b),
             float(sigma),
             self.prior_drawable_as,
+            self.prior_source,
             self.steps,
             tuple(p for p in range(self.n) if self._seen[p]),
         )

@@ -95,7 +95,8 @@ _FRAME_CLASS_TYPE = {
 _INT_FRAME = {0: 5, 3: 6, 10: 11, 5: 5, 6: 6, 11: 11}
 _STRUCTURE = ("FMT", "FMTU", "UNIT", "MULT")
 _USED = {
-    "PARM": "parameters: BATT_CAPACITY (remaining %) and FRAME_CLASS (vehicle type) are used, none is sent",
+    "PARM": "parameters: sent as PARAM_VALUE; BATT_CAPACITY also gives remaining %, "
+    "FRAME_CLASS the vehicle type",
     "EV": "events: ARMED/DISARMED set HEARTBEAT's armed flag",
     "ARM": "arming state: sets HEARTBEAT's armed flag",
     "NKF1": "EKF velocity: used for GLOBAL_POSITION_INT vx, vy, vz",
@@ -445,6 +446,17 @@ class _Converter:
         name, value = rec.fields.get("Name"), rec.fields.get("Value")
         if isinstance(name, str) and isinstance(value, int | float):
             self.params[name] = float(value)
+            if math.isfinite(value) and 0 < len(name) <= 16:
+                # as a ground station's tlog holds them: the monitor reads the capacity
+                self.emit(
+                    "PARAM_VALUE",
+                    t_us,
+                    param_id=name,
+                    param_value=float(value),
+                    param_type=mav_enum("MAV_PARAM_TYPE_REAL32"),
+                    param_count=0,
+                    param_index=65535,
+                )
 
     # --- battery ---
     def _battery(self, rec: DataFlashRecord, t_us: int) -> None:

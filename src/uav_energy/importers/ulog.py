@@ -326,9 +326,27 @@ def _read_topics(
         if n == 0 and log.logged_messages:
             topics["__text__"] = _text_topic(log, report)
             report.read["logged text"] += len(log.logged_messages)
+        if n == 0 and getattr(log, "initial_parameters", None):
+            params = topics["__params__"] = _params_topic(log, structure.start_us, report)
+            report.read["parameters"] += len(params)
     for missing in (t for t in TOPICS if t not in topics):
         report.skip(missing, "not in this log", 0)
     return topics, last_us
+
+
+def _params_topic(log: Any, start_us: int, report: ReportBuilder) -> _Topic:
+    """The log's parameters at its start (BAT1_CAPACITY, ...), sent as PARAM_VALUE."""
+    items = [
+        (str(k), float(v))
+        for k, v in log.initial_parameters.items()
+        if isinstance(v, int | float) and math.isfinite(v) and 0 < len(str(k)) <= 16
+    ]
+    data = {
+        "timestamp": [start_us] * len(items),
+        "name": [k for k, _ in items],
+        "value": [v for _, v in items],
+    }
+    return _Topic("parameters", data, report)
 
 
 def _text_topic(log: Any, report: ReportBuilder) -> _Topic:
@@ -368,6 +386,7 @@ class _Converter:
             "wind_estimate": self._wind,
             "vehicle_status": self._status,
             "__text__": self._text,
+            "__params__": self._param,
         }
         self.early = 0
 
@@ -459,6 +478,17 @@ class _Converter:
         self.rec.emit(name, t_ns, **fields)
 
     # --- topics ---
+    def _param(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
+        self.emit(
+            "PARAM_VALUE",
+            t_ns,
+            param_id=tp.col("name")[i],
+            param_value=tp.col("value")[i],
+            param_type=mav_enum("MAV_PARAM_TYPE_REAL32"),
+            param_count=len(tp),
+            param_index=i,
+        )
+
     def _esc_status(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
         count = clamp_int(tp.col("esc_count")[i], 0, _MAX_ESCS, unknown=0)
         if count == 0:

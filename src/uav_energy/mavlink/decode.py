@@ -25,6 +25,7 @@ from uav_energy.samples import (
     HomeSample,
     MissionItemSample,
     MissionProgressSample,
+    ParamSample,
     PositionSample,
     RotorSample,
     Sample,
@@ -118,6 +119,7 @@ class Decoder:
             "MISSION_ITEM_REACHED": self._mission_reached,
             "HEARTBEAT": self._heartbeat,
             "SYSTEM_TIME": self._system_time,
+            "PARAM_VALUE": self._param_value,
         }
         # message id -> samples from a frame's unpacked values (decode_wire); None: a type
         # the monitor does not use (ATTITUDE...), whose frames give no samples
@@ -443,6 +445,16 @@ class Decoder:
                 int(m.system_status),
             )
         ]
+
+    def _param_value(self, m: Any, t: int) -> list[Sample]:
+        name = m.param_id
+        if isinstance(name, bytes):
+            name = name.decode("ascii", "replace")
+        name = str(name).rstrip("\x00")
+        value = float(m.param_value)
+        if not name or not math.isfinite(value):
+            raise ValueError("a parameter without a name or a value")
+        return [ParamSample(t, m.get_srcSystem(), name, value)]
 
     def _system_time(self, m: Any, t: int) -> list[Sample]:
         return [TimeSample(t, m.get_srcSystem(), int(m.time_unix_usec), int(m.time_boot_ms))]

@@ -203,7 +203,11 @@ class PredictionExporter:
         w.write_json_to(battery, estimate.wells, t, publish_time_ns=t)
         if estimate.model is not None:
             w.write_json(
-                "/energy/model", "uav_energy.ModelFit", MODEL_SCHEMA, estimate.model.as_dict(), t,
+                "/energy/model",
+                "uav_energy.ModelFit",
+                MODEL_SCHEMA,
+                estimate.model.as_dict(),
+                t,
                 publish_time_ns=t,
             )
         for alert in estimate.new_alerts:
