@@ -62,6 +62,14 @@ class VehicleRun:
         return max(abs(e) for e in self.baseline_pct)
 
     @property
+    def mean_abs_pct(self) -> float:
+        return statistics.fmean(abs(e) for e in self.errors_pct)
+
+    @property
+    def baseline_mean_abs_pct(self) -> float:
+        return statistics.fmean(abs(e) for e in self.baseline_pct)
+
+    @property
     def not_worse(self) -> float:
         """Share of instants where |ours| <= |baseline|."""
         pairs = list(zip(self.errors_pct, self.baseline_pct, strict=True))
@@ -156,6 +164,17 @@ def report(runs: list[VehicleRun]) -> dict[str, object]:
             "max": max(r.baseline_worst_pct for r in runs),
         },
         "within_2pct_vehicles": int(sum(w <= 2.0 for w in worst)),
+        "mean_abs_error_pct": {
+            "median": statistics.median(r.mean_abs_pct for r in runs),
+            "max": max(r.mean_abs_pct for r in runs),
+        },
+        "baseline_mean_abs_error_pct": {
+            "median": statistics.median(r.baseline_mean_abs_pct for r in runs),
+            "max": max(r.baseline_mean_abs_pct for r in runs),
+        },
+        "vehicles_better_on_average": int(
+            sum(r.mean_abs_pct < r.baseline_mean_abs_pct for r in runs)
+        ),
         "not_worse_than_baseline_share": min(r.not_worse for r in runs),
         "band_coverage": float(sum(covered) / len(covered)),
         "band_mean_rel_width": statistics.fmean(widths) if widths else None,
@@ -164,6 +183,8 @@ def report(runs: list[VehicleRun]) -> dict[str, object]:
                 "seed": r.seed,
                 "truth_s": r.truth_s,
                 "worst_pct": r.worst_pct,
+                "mean_abs_pct": r.mean_abs_pct,
+                "baseline_mean_abs_pct": r.baseline_mean_abs_pct,
                 "baseline_worst_pct": r.baseline_worst_pct,
                 "not_worse_share": r.not_worse,
                 "coverage": float(sum(r.covered) / len(r.covered)),

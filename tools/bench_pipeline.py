@@ -134,7 +134,11 @@ def read_decode_ours(path: Path) -> tuple[int, float]:
 
 
 def pipeline(
-    path: Path, export: Path | None, prediction_period_s: float = 0.1, end_s: float | None = None
+    path: Path,
+    export: Path | None,
+    prediction_period_s: float = 0.1,
+    end_s: float | None = None,
+    adapt: bool | None = None,
 ) -> tuple[int, int, float]:
     from uav_energy.estimator.config import MonitorConfig
     from uav_energy.missions import load_mission
@@ -145,6 +149,7 @@ def pipeline(
         vehicle=big_vehicle(),
         mission=load_mission("survey"),
         prediction_period_s=prediction_period_s,
+        adapt=adapt,
     )
     t0 = time.perf_counter()
     if export is not None:
@@ -210,6 +215,7 @@ def main() -> int:
     # the split's three runs (our read + decode; the pipeline without predictions and
     # export; with predictions, without export) take part in every round too
     bares, pipes, cpu_bares, cpu_pipes, ours, fews, alls = [], [], [], [], [], [], []
+    offs: list[float] = []
     for i in range(args.repeats):
         print(
             f"  round {i + 1}/{args.repeats}: bare decode, the pipeline, the split", file=sys.stderr
@@ -227,6 +233,7 @@ def main() -> int:
         _, preds_few, t = pipeline(hour, None, prediction_period_s=3600.0)
         fews.append(t)
         alls.append(pipeline(hour, None)[2])
+        offs.append(pipeline(hour, None, adapt=False)[2])
     t_bare, t_pipe = min(bares), min(pipes)
     t_ours, t_few, t_all = min(ours), min(fews), min(alls)
     pairs = sorted(b / p for b, p in zip(bares, pipes, strict=True))
@@ -258,6 +265,12 @@ def main() -> int:
         f"per prediction update: {per_prediction_ms:.3f} ms ({preds} predictions, every 0.1 s of flight)"
     )
     print(f"pipeline without predictions or export / bare: {t_bare / t_few:.2f}")
+    t_off = min(offs)
+    print(
+        f"the cost of learning the vehicle (--adapt on against off, no export): "
+        f"{t_all - t_off:+.2f} s ({100 * (t_all - t_off) / t_off:+.1f}%); without it the "
+        f"ratio would be {t_bare / (t_pipe - (t_all - t_off)):.2f}"
+    )
     # where the time goes, and what the goal leaves for each prediction
     budget_us = (t_bare / 0.8 - t_few) / max(preds - preds_few, 1) * 1e6
     print(

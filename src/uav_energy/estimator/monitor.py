@@ -704,12 +704,13 @@ class EnergyMonitor:
 
     def pack_wells(self) -> PackWells:
         b = self.vehicle.battery
+        cells = self._cells
         return PackWells(
             self.now_ns or 0,
-            tuple(self._cells.y1),
-            tuple(self._cells.y2),
-            tuple(r.value for r in self._cells.roles),
-            b.capacity_as,
+            tuple(cells.y1),
+            tuple(cells.y2),
+            tuple(r.value for r in cells.roles),
+            cells.capacity_as / len(cells.y1),  # as learnt (the profile's until then)
             b.splitting_factor,
         )
 
