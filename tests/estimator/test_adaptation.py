@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -135,3 +136,33 @@ def test_a_counter_reset_starts_the_pack_again_instead_of_bending_the_fit():
     assert abs(fit.drawable_as - learnt) < 1e-9 * learnt
     y1, _ = fit.available_as(0)
     assert abs(y1 - 0.95 * learnt) < 0.01 * learnt
+
+
+def test_profile_out_writes_the_learnt_vehicle_that_sim_and_replay_load(tmp_path):
+    """replay --profile-out: a profile of what was learnt; it loads as a --profile, and the
+    sim flies it."""
+    from tests.cli_guard import main
+    from uav_energy.model.params import load_profile
+
+    root = Path(__file__).resolve().parents[2]
+    log = root / "replay_logs" / "survey_drain.mcap"
+    out = tmp_path / "learnt.toml"
+    assert main(["replay", str(log), "--headless", "--end", "120", "--profile-out", str(out)]) == 0
+    learnt = load_profile(out)
+    assert learnt.name.endswith("-learnt")
+    assert learnt.avionics.current_a >= 0.0
+    drawable = learnt.battery.splitting_factor * learnt.battery.capacity_as
+    assert abs(drawable - 28800.0) < 0.03 * 28800.0  # the matched vehicle's pack
+    sim = ["sim", "--profile", str(out), "--speed", "0", "--duration", "5", "--quiet"]
+    assert main(sim) == 0
+
+
+def test_profile_out_onto_the_log_itself_is_refused(tmp_path):
+    from tests.cli_guard import main
+
+    root = Path(__file__).resolve().parents[2]
+    log = tmp_path / "x.mcap"
+    log.write_bytes((root / "replay_logs" / "paper_experiment.mcap").read_bytes())
+    before = log.read_bytes()
+    assert main(["replay", str(log), "--headless", "--profile-out", str(log)]) == 2
+    assert log.read_bytes() == before

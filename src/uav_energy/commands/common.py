@@ -6,6 +6,7 @@ import argparse
 import signal
 import sys
 import threading
+from pathlib import Path
 from typing import Any
 
 from uav_energy.model.params import PHANTOM2_E300, VehicleParams, load_profile
@@ -67,3 +68,13 @@ class Progress:
         if self.enabled and self.tty:
             self.stream.write("\n")
             self.stream.flush()
+
+
+def write_learnt_profile(path: Path, monitor: Any) -> None:
+    """``--profile-out``: the vehicle the monitor learnt, as a profile ``--profile`` loads
+    (the profile itself, renamed, with ``--adapt off``)."""
+    from uav_energy.model.params import dumps_profile
+    from uav_energy.outputs import write_text
+
+    write_text(path, dumps_profile(monitor.adaptation.vehicle(latest=True)))
+    print(f"wrote the learnt vehicle to {path}", file=sys.stderr)

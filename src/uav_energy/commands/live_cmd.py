@@ -46,6 +46,7 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.estimator.estimate import Estimate
     from uav_energy.estimator.monitor import EnergyMonitor
     from uav_energy.mavlink.connection import signing_key_from
+    from uav_energy.commands.common import write_learnt_profile
     from uav_energy.outputs import check_outputs
     from uav_energy.pipeline import run_live
     from uav_energy.sinks.base import Callback
@@ -53,7 +54,9 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.sinks.publish import PredictionPublisher
     from uav_energy.sources.factory import open_live
 
-    check_outputs({"--export": args.export}, [args.profile, args.mission])
+    check_outputs(
+        {"--export": args.export, "--profile-out": args.profile_out}, [args.profile, args.mission]
+    )
     stop = install_stop_handlers()
     config = monitor_config(args)
     key = signing_key_from(args.signing_key) if args.signing_key else None
@@ -125,6 +128,8 @@ def run(args: argparse.Namespace) -> int:
         source.close()
         if publisher is not None:
             publisher.close()
+    if args.profile_out is not None and summary.predictions:
+        write_learnt_profile(args.profile_out, monitor)
     if args.json:
         print(json.dumps(asdict(summary), indent=2, default=str))
     else:

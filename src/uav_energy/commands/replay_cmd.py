@@ -217,10 +217,9 @@ def run(args: argparse.Namespace) -> int:
     summary.source = str(args.log)
     summary.imported_from = imported_from
     if args.profile_out is not None and summary.predictions and not summary.problem:
-        from uav_energy.model.params import dumps_profile
-        from uav_energy.outputs import write_text
+        from uav_energy.commands.common import write_learnt_profile
 
-        write_text(args.profile_out, dumps_profile(monitor.adaptation.vehicle(latest=True)))
+        write_learnt_profile(args.profile_out, monitor)
     if args.json:
         print(json.dumps(asdict(summary), indent=2, default=str))
     else:
