@@ -43,10 +43,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 
 
 def run(args: argparse.Namespace) -> int:
+    from uav_energy.commands.common import write_learnt_profile
     from uav_energy.estimator.estimate import Estimate
     from uav_energy.estimator.monitor import EnergyMonitor
     from uav_energy.mavlink.connection import signing_key_from
-    from uav_energy.commands.common import write_learnt_profile
     from uav_energy.outputs import check_outputs
     from uav_energy.pipeline import run_live
     from uav_energy.sinks.base import Callback
