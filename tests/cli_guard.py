@@ -1,7 +1,8 @@
 """Every CLI run in the suite goes through here: the files a command is given are hashed
 before and after it, and a changed input fails the test (no command ever modifies one of
-its inputs). In-process runs (:func:`main`, :func:`run_cli`) and whole processes
-(:func:`run_process`) alike.
+its inputs). In-process runs (:func:`main`, :func:`run_cli`) and whole processes alike:
+:func:`run_process` runs one to its end, :class:`GuardedProcess` starts one (a
+``subprocess.Popen``, for a test that signals or kills it) and checks once it has ended.
 
 An input is a file the command reads, as its own parser finds it in the arguments (the log
 or logs, ``--profile``, ``--mission``), plus the files given with ``inputs=``.
@@ -18,6 +19,7 @@ import subprocess
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from uav_energy.cli import main as _cli_main
 
@@ -102,15 +104,49 @@ def run_cli(argv: Sequence[str], *, inputs: Iterable[str | os.PathLike[str]] = (
     return Result(rc, out.getvalue(), err.getvalue())
 
 
+def cli_arguments(cmd: Sequence[str]) -> list[str]:
+    """The arguments the CLI itself is given in a process's command line: what follows
+    ``-m uav_energy``, a ``uav-energy`` script, or ``python -c CODE``."""
+    args = [str(a) for a in cmd]
+    for i in range(len(args) - 1):
+        if args[i] == "-m" and args[i + 1] == "uav_energy":
+            return args[i + 2 :]
+        if args[i] == "-c":
+            return args[i + 2 :]
+    return args[1:]  # a script: not the program itself
+
+
 def run_process(
     cmd: Sequence[str], *, inputs: Iterable[str | os.PathLike[str]] = (), **kwargs: object
 ) -> subprocess.CompletedProcess[str]:
     """``subprocess.run(cmd, ...)`` of a ``uav-energy`` process, with its inputs' hashes
     checked after it."""
     args = [str(a) for a in cmd]
-    hashes = _Hashes(input_files(args[1:], inputs))  # not the interpreter itself
+    hashes = _Hashes(input_files(cli_arguments(args), inputs))
     kwargs.setdefault("capture_output", True)
     kwargs.setdefault("text", True)
     proc = subprocess.run(args, **kwargs)  # type: ignore[call-overload]
     hashes.check(" ".join(args))
     return proc
+
+
+class GuardedProcess(subprocess.Popen):  # type: ignore[type-arg]
+    """``subprocess.Popen(cmd, ...)`` of a ``uav-energy`` process: its input files are
+    hashed before it starts and checked once it has ended, by the first :meth:`wait`
+    that sees it end (``communicate`` and leaving a ``with`` block wait too)."""
+
+    def __init__(
+        self, cmd: Sequence[str], *, inputs: Iterable[str | os.PathLike[str]] = (), **kwargs: Any
+    ) -> None:
+        args = [str(a) for a in cmd]
+        self._hashes = _Hashes(input_files(cli_arguments(args), inputs))
+        self._what = " ".join(args)
+        self._checked = False
+        super().__init__(args, **kwargs)
+
+    def wait(self, timeout: float | None = None) -> int:
+        code = super().wait(timeout)
+        if not self._checked:
+            self._checked = True
+            self._hashes.check(self._what)
+        return code

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.cli_guard import run_cli
+from tests.cli_guard import GuardedProcess, run_cli
 from uav_energy.model import dlc
 from uav_energy.model.params import PHANTOM2_E300
 
@@ -170,7 +170,7 @@ def test_a_log_without_rotor_data_reports_no_model_charge(tmp_path):
 
 @pytest.mark.skipif(not hasattr(signal, "SIGTERM"), reason="POSIX signals")
 def test_sigterm_ends_a_slow_paced_replay_at_once(log):
-    proc = subprocess.Popen(
+    proc = GuardedProcess(
         [sys.executable, "-m", "uav_energy", "replay", str(log), "--headless", "--speed", "0.001"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

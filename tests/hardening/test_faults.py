@@ -13,6 +13,7 @@ import threading
 
 import pytest
 
+from tests.cli_guard import GuardedProcess
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.monitor import EnergyMonitor
 from uav_energy.missions import load_mission
@@ -39,7 +40,7 @@ def fly(*faults: str) -> tuple[list, dict]:
     port = _port()
     source = LiveSource(f"udpin:127.0.0.1:{port}", request_mission=False)
     monitor = EnergyMonitor(MonitorConfig(mission=load_mission("survey")))
-    vehicle = subprocess.Popen(
+    vehicle = GuardedProcess(  # the input-hash guard; the built-in mission is no file
         [
             sys.executable,
             "-m",

@@ -1,6 +1,8 @@
 """SIGINT/SIGTERM during an export finish the MCAP (valid, with its summary) and put it in
 place; after SIGKILL the name given holds nothing half-written, and everything up to the
-last flushed chunk is recoverable from the temporary file beside it (docs/log_format.md)."""
+last flushed chunk is recoverable from the temporary file beside it (docs/log_format.md).
+Each process goes through the input-hash guard (tests/cli_guard.py): the log it replays is
+the same after a signal or a kill."""
 
 from __future__ import annotations
 
@@ -12,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from tests.cli_guard import GuardedProcess
 from uav_energy.errors import LogFormatError
 from uav_energy.logfile.reader import LogReader
 
@@ -19,8 +22,8 @@ ROOT = Path(__file__).resolve().parents[2]
 SURVEY = ROOT / "replay_logs" / "survey_drain.mcap"
 
 
-def _start(out: Path) -> subprocess.Popen[str]:
-    return subprocess.Popen(
+def _start(out: Path) -> GuardedProcess:
+    return GuardedProcess(
         [
             sys.executable,
             "-m",
@@ -45,7 +48,7 @@ def _partial(out: Path) -> Path | None:
     return found[0] if found else None
 
 
-def _wait_for_data(out: Path, proc: subprocess.Popen[str]) -> Path:
+def _wait_for_data(out: Path, proc: GuardedProcess) -> Path:
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline:
         partial = _partial(out)
@@ -93,7 +96,7 @@ def test_after_sigkill_the_flushed_part_of_the_export_is_recoverable(tmp_path):
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_a_signal_stops_the_simulator_with_its_recording_finished(tmp_path, sig):
     rec = tmp_path / "sim.mcap"
-    proc = subprocess.Popen(
+    proc = GuardedProcess(
         [
             sys.executable,
             "-m",

@@ -11,6 +11,7 @@ import time
 
 import pytest
 
+from tests.cli_guard import GuardedProcess
 from tests.logfile import T0_NS, FakeClock, Link
 from uav_energy.errors import LogFormatError
 from uav_energy.logfile import LogReader, LogWriter
@@ -119,7 +120,7 @@ CHILD = textwrap.dedent(
 
 
 def _child(path, mode):
-    proc = subprocess.Popen(
+    proc = GuardedProcess(  # the input-hash guard: the child is handed no input, only its output
         [sys.executable, "-c", CHILD, str(path), mode],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
