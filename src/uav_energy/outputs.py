@@ -5,7 +5,8 @@ Two rules keep a user's data safe:
 1. **Before any work**, :func:`check_outputs` refuses an output that is one of the run's
    inputs (the real file behind symlinks and hard links: same device and inode), two
    outputs that are the same file, a directory given as a file, a folder that does not
-   exist or cannot be written, and a read-only file. One line, exit code 2.
+   exist or in which no file can be made (tried: a file is made and removed), and a
+   read-only file. One line, exit code 2.
 2. **While writing**, a :class:`PendingFile` writes beside the target under a temporary
    name (``flight.partial-<pid>.mcap``: the extension kept, so tools read it as what it
    is) and renames it over the target only when the file is complete. A failure leaves
@@ -19,6 +20,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import tempfile
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
@@ -133,8 +135,30 @@ def _check_folder(where: str, folder: Path) -> None:
         raise OutputError(
             f"{where}: the folder {folder} does not exist", hint="create it, or give another path"
         )
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise OutputError(f"{where}: the folder {folder} is not writable", hint="give another path")
+    refused = _cannot_create_in(folder)
+    if refused is not None:
+        raise OutputError(
+            f"{where}: the folder {folder} is not writable (no file can be made in it: {refused})",
+            hint="give another path",
+        )
+
+
+PROBE_PREFIX = ".uav-energy-probe-"
+
+
+def _cannot_create_in(folder: Path) -> str | None:
+    """Why no file can be made in ``folder`` (None when one can): a file is made there
+    under a fresh name and removed at once. ``os.access`` answers from permission bits and
+    mount flags, which a pseudo-filesystem (/proc for root), a network filesystem mapping
+    root to nobody or a security module can contradict; making a file cannot be fooled."""
+    try:
+        fd, name = tempfile.mkstemp(prefix=PROBE_PREFIX, dir=folder)  # O_EXCL: a new file
+    except OSError as exc:
+        return exc.strerror or type(exc).__name__
+    os.close(fd)
+    with contextlib.suppress(OSError):
+        os.unlink(name)
+    return None
 
 
 class PendingFile:

@@ -99,10 +99,11 @@ def test_export_to_a_missing_folder_or_a_directory_is_one_line_before_any_work(
 
 
 def test_export_where_the_system_refuses_the_file_is_one_line(log):
-    # /proc exists and passes the folder check even as root, but no file can be made there
+    # /proc exists and os.access lets root write there, but no file can be made there: the
+    # guard tries (tests/cli/test_unwritable_folders.py)
     r = run_cli(["replay", log, "--headless", "--export", "/proc/uav-energy-test.mcap"])
     assert r.code == 2 and len(r.error_lines) == 1 and "Traceback" not in r.stderr, r.stderr
-    assert "cannot write the export" in r.error_lines[0]
+    assert "the folder /proc is not writable" in r.error_lines[0]
 
 
 def test_a_read_only_output_is_left_alone(log, tmp_path):
