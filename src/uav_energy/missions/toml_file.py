@@ -26,8 +26,10 @@ Every value is SI with its unit in its name; positions are ENU metres from the o
     comm_power_w = 5.0                        # omit = the mission's comm_power_w
 
 An unknown key, a wrong type, a missing key, NaN or infinity, a negative hold time or
-power, a position or force beyond the bounds of :mod:`.waypoint` raise
-:class:`MissionError` naming the file and the key (``waypoint[2].hold_s``, 0-based). :func:`dumps_mission` writes a file that :func:`load_toml` reads back equal.
+power, a value beyond the bounds of :mod:`.waypoint` (a position, a force, a hold time,
+a power, a rotor speed) raise :class:`MissionError` naming the file and the key
+(``waypoint[2].hold_s``, 0-based). :func:`dumps_mission` writes a file that
+:func:`load_toml` reads back equal.
 """
 
 from __future__ import annotations
