@@ -37,9 +37,14 @@ def test_a_cut_of_the_px4_log_is_too_short(tmp_path, capsys):
 
 
 @pytest.mark.skipif(not PX4_LOG.exists(), reason="the shared real logs are not here")
-def test_a_fit_window_with_too_few_battery_samples_is_too_short(capsys):
-    err = refused(capsys, ["validate", str(PX4_LOG), "--fit-fraction", "0.3", "--truth", "battery"])
-    assert "too short to calibrate with --truth battery" in err
+def test_a_fit_window_with_too_few_battery_samples_is_too_short_to_calibrate(capsys):
+    """validate, judged on the battery current, says so and lets the monitor learn online in
+    the fit window instead (what the monitor learns is the battery current)."""
+    rc = main(["validate", str(PX4_LOG), "--fit-fraction", "0.3", "--truth", "battery"])
+    out = capsys.readouterr().out
+    assert rc == 0
+    assert "too short to calibrate with --truth battery" in out
+    assert "learnt online on" in out
 
 
 def test_a_constant_speed_log_has_nothing_to_fit(tmp_path, capsys):

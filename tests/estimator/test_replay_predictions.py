@@ -74,12 +74,14 @@ def test_band_says_insufficient_data_first_then_shrinks(survey_run):
         for p in early[5:]
     )
 
-    def rel_width(p):
+    def width(p):
         b = p.remaining_flight_time_band_s
-        return (b.high - b.low) / p.remaining_flight_time_s
+        return b.high - b.low
 
+    # the band shrinks as the evidence accumulates (in seconds: what is uncertain is mostly
+    # charge, a part of what is left that grows as what is left shrinks)
     at = {round(p.elapsed_s): p for p in preds}
-    assert rel_width(at[30]) > rel_width(at[120]) > rel_width(at[400])
+    assert width(at[30]) > width(at[120]) > width(at[400])
     for t in (30, 120, 400):
         b = at[t].remaining_flight_time_band_s
         assert b.low <= at[t].remaining_flight_time_s <= b.high

@@ -61,6 +61,7 @@ from uav_energy.samples import (
 
 NS = 1_000_000_000
 MAV_TYPE_GCS = 6
+HARVEST_TAU_S = 300.0
 MODEL_PERIOD_NS = NS
 FRESH_ROTORS_NS = NS // 2
 """A battery current is compared with rotor speeds at most this old."""
@@ -89,6 +90,7 @@ class EnergyMonitor:
         self.harvest_w = 0.0
         self.dlc_distance_m: float | None = None
         self.load = Ema(c.load_tau_s)
+        self.harvest = Ema(HARVEST_TAU_S)
         self.rpm_noise = Ema(5.0)
         self.current_error = ErrorStats()
         self.position: tuple[float, float, float] | None = None
@@ -275,6 +277,7 @@ class EnergyMonitor:
         of exactly this, the current the packs were charged with (a sample after a gap
         weighs its own interval, not the gap)."""
         self.load.update(load_a, dt)
+        self.harvest.update(self.charge_a, dt)
         if self._cells.step_unless_empty(load_a, self.charge_a, dt):
             self.consumed_model_as += load_a * dt  # the common case: no pack emptied
             return
@@ -609,8 +612,11 @@ class EnergyMonitor:
                 remaining = remaining_res = 0.0
             else:
                 cells = self._cells
-                remaining = cells.flight_time_s(max(load, 0.0), self.charge_a)
-                remaining_res = cells.flight_time_s(max(load, 0.0), self.charge_a, self.reserve_as)
+                # the harvest to come: its average over the flight's last minutes (a route
+                # comes and goes from the source), not this instant's distance
+                harvest = self.harvest.value if self.harvest.count else self.charge_a
+                remaining = cells.flight_time_s(max(load, 0.0), harvest)
+                remaining_res = cells.flight_time_s(max(load, 0.0), harvest, self.reserve_as)
             band = self.forecaster.band(self, remaining, evidence)
         data_status = "ok"
         if not have_rotors:

@@ -312,6 +312,7 @@ def _read_topics(
                 report.problem(None, f"{topic}: pyulog could not read it ({type(exc2).__name__})")
     topics: dict[str, _Topic] = {}
     last_us = 0
+    first_log = None
     for n, (_, log, printed) in enumerate(attempts):
         last_us = max(last_us, int(log.last_timestamp))
         for line in dict.fromkeys(printed.splitlines()):
@@ -327,10 +328,14 @@ def _read_topics(
             topics["__text__"] = _text_topic(log, report)
             report.read["logged text"] += len(log.logged_messages)
         if n == 0 and getattr(log, "initial_parameters", None):
-            params = topics["__params__"] = _params_topic(log, structure.start_us, report)
-            report.read["parameters"] += len(params)
+            first_log = log
     for missing in (t for t in TOPICS if t not in topics):
         report.skip(missing, "not in this log", 0)
+    starts = [tp.t_us[0] for name, tp in topics.items() if name in TOPICS and len(tp)]
+    if first_log is not None and starts:
+        # sent with the first converted message: the log's span stays its topics' span
+        params = topics["__params__"] = _params_topic(first_log, min(starts), report)
+        report.read["parameters"] += len(params)
     return topics, last_us
 
 
