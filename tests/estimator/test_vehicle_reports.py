@@ -59,3 +59,13 @@ def test_the_px4_log_starts_from_its_own_charge_not_from_a_full_preset_pack(caps
 def test_with_adapt_off_the_profile_is_trusted_and_said_so(capsys):
     s = _replay_json(PX4_LOG, capsys, "--adapt", "off")
     assert s["model_fit"] is None
+
+
+def test_a_vehicle_that_reports_one_battery_flies_on_one_pack(capsys):
+    s = _replay_json(PX4_LOG, capsys)
+    assert "1 pack: the vehicle reports one battery" in s["model_fit"]["note"]
+    told = _replay_json(PX4_LOG, capsys, "--packs", "2")
+    assert "1 pack" not in told["model_fit"]["note"]  # the user said so: kept
+    root = Path(__file__).resolve().parents[2]
+    two = _replay_json(root / "replay_logs" / "survey_drain.mcap", capsys, "--end", "60")
+    assert "1 pack" not in two["model_fit"]["note"]  # it reports packs 0 and 1

@@ -63,6 +63,8 @@ class Adaptation:
         self._h: np.ndarray | None = None
         self._pending: tuple[int, float, int, np.ndarray, float, float, float | None] | None = None
         self.transients = 0
+        self.notes: list[str] = []
+        """What the monitor concluded of the vehicle beside the filters (its pack count)."""
 
     @property
     def pending(self) -> bool:
@@ -166,12 +168,14 @@ class Adaptation:
             return None
         return self.current.load_sigma_a(self._h)
 
-    def snapshot(self, t_ns: int) -> ModelFit:
+    def snapshot(self, t_ns: int, have_rotors: bool = True) -> ModelFit:
         cur = self.current.state() if self.current.updates else None
         pk = self.pack.state() if self.pack.packs_seen_any() else None
-        return ModelFit(t_ns, self.on, self.note(), cur, pk, self.model_current_sigma_a())
+        return ModelFit(
+            t_ns, self.on, self.note(have_rotors), cur, pk, self.model_current_sigma_a()
+        )
 
-    def note(self) -> str:
+    def note(self, have_rotors: bool = True) -> str:
         if not self.on:
             return "off (--adapt off): the profile is trusted"
         parts = []
@@ -180,6 +184,8 @@ class Adaptation:
                 f"current model from {self.current.updates} battery reports"
                 + (f" ({self.current.outliers} outliers left out)" if self.current.outliers else "")
             )
+        elif not have_rotors:
+            parts.append("current model: not learnt (no rotor speeds to compare the current with)")
         else:
             parts.append("current model: the profile's (no measured battery current yet)")
         if self.pack.prior_source != "profile":
@@ -193,7 +199,7 @@ class Adaptation:
             )
         else:
             parts.append("pack charge from the first report; drawable charge still the profile's")
-        return "; ".join(parts)
+        return "; ".join(parts + self.notes)
 
     def finite(self) -> bool:
         return bool(np.all(np.isfinite(self.current.x)) and math.isfinite(self.pack.drawable_as))

@@ -62,6 +62,7 @@ from uav_energy.samples import (
 NS = 1_000_000_000
 MAV_TYPE_GCS = 6
 HARVEST_TAU_S = 300.0
+PACKS_SETTLE_S = 10.0
 MODEL_PERIOD_NS = NS
 FRESH_ROTORS_NS = NS // 2
 """A battery current is compared with rotor speeds at most this old."""
@@ -121,6 +122,9 @@ class EnergyMonitor:
         self._consumed_rise_as = 0.0
         self._battery_status_seen = False
         self._measured_charge_a = 0.0
+        self._first_pack_report_ns: int | None = None
+        self._pack_count_settled = False
+        self._pack_ids: set[int] = set()
         self._model_sent: tuple[int, int] | None = None
         self._next_model_ns = 0
 
@@ -383,6 +387,9 @@ class EnergyMonitor:
     def _on_battery(self, s: BatterySample) -> None:
         if s.battery_id >= 0:
             self._battery_status_seen = True
+            self._pack_ids.add(s.battery_id)
+            if self._first_pack_report_ns is None:
+                self._first_pack_report_ns = s.time_ns
         elif self._battery_status_seen:
             return  # prefer BATTERY_STATUS (per pack) over SYS_STATUS (the vehicle's)
         pack = max(s.battery_id, 0)
@@ -473,6 +480,27 @@ class EnergyMonitor:
             packs.append(Pack(battery, KibamState(y1, y2), p.role))
         self.bank = PackBank(tuple(packs))
 
+    def _settle_pack_count(self, now_ns: int) -> None:
+        """The packs the vehicle reports, when the profile has more and the user did not
+        say (``--packs``): after ``PACKS_SETTLE_S`` of per-pack reports naming only pack 0,
+        the vehicle flies on one pack (a profile's second pack would double its time)."""
+        first = self._first_pack_report_ns
+        if first is None or self._pack_count_settled or now_ns - first < PACKS_SETTLE_S * NS:
+            return
+        self._pack_count_settled = True
+        cells = self._cells
+        if self.config.pack_count is not None or len(cells.y1) <= 1 or self._pack_ids != {0}:
+            return
+        if cells.discharging_index not in (0, None):
+            return
+        old = self.bank
+        p = old.packs[0]
+        self.bank = PackBank((Pack(p.battery, p.state, PackRole.DISCHARGING),))
+        self.adaptation.notes.append(
+            f"1 pack: the vehicle reports one battery (the profile has {len(old.packs)}; "
+            "give --packs to say otherwise)"
+        )
+
     def _rebuild_if_learnt(self, now_ns: int) -> None:
         """At most once a mission period: a new vehicle when what was learnt moved."""
         due = self._next_rebuild_ns
@@ -487,7 +515,7 @@ class EnergyMonitor:
         self._hover_cache = self._force_cache = None
 
     def model_fit(self) -> ModelFit:
-        return self.adaptation.snapshot(self.now_ns or 0)
+        return self.adaptation.snapshot(self.now_ns or 0, "rotors" in self.last_seen_ns)
 
     def _on_position(self, s: PositionSample) -> None:
         pos = s.position_m
@@ -545,6 +573,7 @@ class EnergyMonitor:
         self._next_prediction_ns = (now_ns // period + 1) * period
         self._integrate_to(max(now_ns, self._last_integration_ns or now_ns))
         if self.adaptation.on:
+            self._settle_pack_count(now_ns)
             self._rebuild_if_learnt(now_ns)
         p = self.latest = self._predict(now_ns)
         return self._estimate(p)
@@ -588,7 +617,7 @@ class EnergyMonitor:
             return None
         self._model_sent = version
         self._next_model_ns = now + MODEL_PERIOD_NS
-        return ad.snapshot(now)
+        return ad.snapshot(now, "rotors" in self.last_seen_ns)
 
     def _predict(self, now_ns: int) -> Prediction:
         c = self.config
