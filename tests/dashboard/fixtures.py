@@ -10,6 +10,9 @@ from pathlib import Path
 from types import MappingProxyType, SimpleNamespace
 
 from uav_energy.dashboard.state import History, LinkInfo, PlaybackInfo, Snapshot
+from uav_energy.estimator.adaptation import ModelFit
+from uav_energy.estimator.current_fit import CurrentFitState
+from uav_energy.estimator.pack_fit import PackFitState
 from uav_energy.estimator.prediction import Alert, Band, MotorState, PackWells, Prediction
 from uav_energy.mavlink.connection import LinkStats
 from uav_energy.missions import load_mission
@@ -111,6 +114,41 @@ LAST_SEEN = {
     "position": NOW - 100_000_000,
     "heartbeat": NOW - 900_000_000,
 }
+MODEL_FIT = ModelFit(
+    time_ns=NOW - 300_000_000,
+    adapting=True,
+    note=(
+        "current model from 1234 battery reports (3 outliers left out); drawable charge "
+        "from 41 remaining-% steps; splitting factor and rate constant kept (one flight "
+        "does not separate them)"
+    ),
+    current=CurrentFitState(
+        values=(4.04, 0.0185, 2.3e-6, 0.00404, 2.6),
+        sigmas=(0.19, 0.0017, 0.2e-6, 0.00121, 0.4),
+        prior=(3.85, 0.0193, 2.17e-6, 0.00404, 2.0),
+        updates=1234,
+        outliers=3,
+        stale=0,
+        residual_rms_a=1.2,
+    ),
+    pack=PackFitState(
+        drawable_as=12_450.0,
+        drawable_sigma_as=150.0,
+        prior_drawable_as=12_600.0,
+        steps=41,
+        packs_seen=(0, 1),
+    ),
+    model_current_sigma_a=0.7,
+)
+"""Fitting well: residual 1.2 A rms of 66 A measured (1.8%), 3 outliers in 1234 reports."""
+WARNING_MODEL_FIT = replace(
+    MODEL_FIT,
+    note="current model from 240 battery reports (31 outliers left out); packs: the "
+    "profile's full packs (no remaining % reported yet)",
+    current=replace(MODEL_FIT.current, updates=240, outliers=31, residual_rms_a=9.5),
+    pack=None,
+)
+"""Fitting badly: residual 9.5 A rms (14% of 66 A), 31 outliers in 240 reports (13%)."""
 LINK = LinkInfo(
     kind="live",
     description="udpin:127.0.0.1:14550",
@@ -140,6 +178,7 @@ def snapshot(prediction: Prediction | None = OK_PREDICTION, **changes: object) -
         hovering=False,
         history=HISTORY,
         link=LINK,
+        model_fit=MODEL_FIT,
     )
     return replace(base, **changes)  # type: ignore[arg-type]
 
@@ -157,6 +196,7 @@ def warning_snapshot() -> Snapshot:
             bound_charge_as=(2_000.0, 9_000.0),
             roles=("idle", "discharging"),
         ),
+        model_fit=WARNING_MODEL_FIT,
     )
 
 

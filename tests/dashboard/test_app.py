@@ -78,8 +78,11 @@ def test_panels_fill_from_a_replay_log():
                 "DLC",
                 "History",
                 "Alerts",
+                "model fit",
             ):
                 assert heading in text
+            assert snap.model_fit is not None and "reports" in text  # the learnt vehicle
+            assert "90% band" in text
             assert "M1" in text and "rpm" in text and "ArduPilot" in text
             assert "survey wp" in text and "y1 y2" in text and "PAUSED" in text
             digits = app.query_one("#remaining", Digits)

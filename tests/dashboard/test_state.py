@@ -48,6 +48,34 @@ def test_buffer_history_is_bounded_and_snapshots_copy_the_monitors_latest_state(
     assert snap.system_id == 1 and snap.autopilot == 3
 
 
+def test_buffer_keeps_the_last_model_fit_across_estimates_without_one():
+    buf = StateBuffer()
+    assert buf.snapshot().model_fit is None
+    mon = EnergyMonitor(MonitorConfig())
+    src = ReplaySource(SURVEY_LOG, end_s=20.0)
+    fits: list[object] = []
+    without = 0
+    for item in src:
+        for s in item.samples:
+            e = mon.update(s)
+            if e is None:
+                continue
+            buf.write(e)
+            if e.model is not None:
+                fits.append(e.model)
+            else:
+                without += 1
+            # the newest one sent, whichever estimate came last
+            assert buf.snapshot().model_fit is (fits[-1] if fits else None)
+    src.close()
+    # sparse (at most once a second, and only when it changed): most estimates carry none
+    assert len(fits) >= 2 and without > 5 * len(fits)
+    fit = buf.snapshot().model_fit
+    assert fit is not None and fit.current is not None and fit.current.updates > 0
+    buf.reset()  # a replay starting over forgets what the previous run learnt
+    assert buf.snapshot().model_fit is None
+
+
 def test_snapshot_is_the_same_object_until_the_state_changes():
     buf = StateBuffer()
     first = buf.snapshot()

@@ -38,6 +38,7 @@ from uav_energy.dashboard.widgets import (
     LinkPanel,
     LiveBar,
     MissionPanel,
+    ModelPanel,
     Panel,
     PlaybackBar,
     PlotsPanel,
@@ -69,12 +70,12 @@ class DashboardApp(App[int]):
     Screen { background: $background; }
     #panels {
         layout: grid;
-        grid-size: 3 3;
-        grid-columns: 5fr 6fr 4fr;
+        grid-size: 4 3;
+        grid-columns: 5fr 1.5fr 4.5fr 4fr;
         grid-rows: 9fr 9fr 10fr;
         grid-gutter: 0 0;
     }
-    #plots { column-span: 2; }
+    #rotors, #mission, #plots { column-span: 2; }
     """
     ENABLE_COMMAND_PALETTE = False
     HELP_KEYS: ClassVar[list[tuple[str, str]]] = [("?", "this help"), ("q", "quit")]
@@ -125,6 +126,7 @@ class DashboardApp(App[int]):
             yield MissionPanel(c, id="mission")
             yield DlcPanel(c, id="dlc")
             yield PlotsPanel(c, id="plots")
+            yield ModelPanel(c, id="model")
             yield AlertsPanel(c, id="alerts")
         yield Footer(compact=True)
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Protocol
 
+from uav_energy.estimator.adaptation import ModelFit
 from uav_energy.estimator.config import DEFAULT_STALE_AFTER_S
 from uav_energy.estimator.prediction import Alert, MotorState, PackWells, Prediction
 from uav_energy.missions.waypoint import Waypoint
@@ -113,6 +114,9 @@ class Snapshot:
     history: History = field(default_factory=History)
     link: LinkInfo = field(default_factory=LinkInfo)
     playback: PlaybackInfo | None = None
+    model_fit: ModelFit | None = None
+    """The latest learnt vehicle the monitor reported (estimates carry one only when it
+    changed, at most once a second; this is the last of them, None before any)."""
 
     def age_s(self, kind: str) -> float | None:
         """Seconds since the last sample of ``kind`` (None: never seen)."""
@@ -173,6 +177,7 @@ class StateBuffer:
         self._waypoints: tuple[Waypoint, ...] = ()
         self._target_index = 0
         self._hovering = False
+        self._model_fit: ModelFit | None = None
 
     # --- worker side -------------------------------------------------------------------------
     def reset(self) -> None:
@@ -204,6 +209,8 @@ class StateBuffer:
             if prediction.remaining_flight_time_s is not None:
                 self._remaining.append(prediction.remaining_flight_time_s)
             self._soc.append(100.0 * prediction.state_of_charge)
+            if estimate.model is not None:  # sparse: the last one stays until a new one
+                self._model_fit = estimate.model
             self._version += 1
 
     def set_now(self, now_ns: int) -> None:
@@ -255,6 +262,7 @@ class StateBuffer:
                 history=History(tuple(self._power), tuple(self._remaining), tuple(self._soc)),
                 link=self._link,
                 playback=self._playback,
+                model_fit=self._model_fit,
             )
             self._cached = snap
             return snap

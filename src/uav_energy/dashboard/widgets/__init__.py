@@ -8,6 +8,7 @@ from uav_energy.dashboard.widgets.help_screen import HelpScreen
 from uav_energy.dashboard.widgets.link_panel import LinkPanel
 from uav_energy.dashboard.widgets.live_bar import LiveBar
 from uav_energy.dashboard.widgets.mission_panel import MissionPanel
+from uav_energy.dashboard.widgets.model_panel import ModelPanel
 from uav_energy.dashboard.widgets.panel import Panel
 from uav_energy.dashboard.widgets.playback_bar import PlaybackBar
 from uav_energy.dashboard.widgets.plots_panel import PlotsPanel
@@ -22,6 +23,7 @@ __all__ = [
     "LinkPanel",
     "LiveBar",
     "MissionPanel",
+    "ModelPanel",
     "Panel",
     "PlaybackBar",
     "PlotsPanel",

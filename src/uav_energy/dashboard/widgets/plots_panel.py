@@ -30,7 +30,7 @@ def _mean(values: Sequence[float]) -> float:
 class PlotsPanel(Panel):
     DEFAULT_CSS = """
     PlotsPanel .plot-row { height: 1fr; min-height: 1; }
-    PlotsPanel .plot-label { width: 22; height: 100%; }
+    PlotsPanel .plot-label { width: 20; height: 100%; }
     PlotsPanel Sparkline { width: 1fr; height: 100%; }
     PlotsPanel #spark-power > .sparkline--max-color { color: $warning; }
     PlotsPanel #spark-power > .sparkline--min-color { color: $warning 40%; }

@@ -1,5 +1,5 @@
 """The monitor's answers, large and coloured: remaining flight time (to empty) in big
-digits with its confidence band, time to the reserve, the mission completion margin and
+digits with its 90% band, time to the reserve, the mission completion margin and
 the safe-return status. Colours follow :mod:`uav_energy.dashboard.levels`."""
 
 from __future__ import annotations
@@ -88,7 +88,7 @@ class PredictionsPanel(Panel):
                 style="bold reverse yellow",
             )
         elif band is not None:
-            t.append("band       ", style="dim")
+            t.append("90% band   ", style="dim")  # the monitor's stated 90% band
             t.append(f"{clock(band.low)} – {clock(band.high)}")
         elif p.remaining_flight_time_s is None and p.data_status == "ok":
             t.append("charging faster than flying", style="cyan")
