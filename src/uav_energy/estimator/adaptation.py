@@ -24,6 +24,7 @@ REBUILD_REL = 0.002
 CAPACITY_PARAMS = ("BATT_CAPACITY", "BAT1_CAPACITY", "BAT_CAPACITY")
 """The first pack's capacity in mAh: ArduPilot, PX4 (newer, older)."""
 TRANSIENT_REL = 0.03
+INERTIAL_REL = 0.01
 MAX_GAP_NS = 500_000_000
 
 
@@ -92,8 +93,21 @@ class Adaptation:
         the fit leans on it (measured on the bundled survey: 1 A of bias in 100 A)."""
         if not self.on or not self.current.usable(t_ns, measured_a):
             return
+        if self._accelerating(accels, spinning, measured_a):
+            self.transients += 1
+            return
         h, model = self.current.design(speeds, accels, spinning, pack_v)
         self._pending = (t_ns, measured_a, rotors_ns, h, model + comm_a, sum(speeds), pack_v)
+
+    def _accelerating(
+        self, accels: Sequence[float], spinning: Sequence[bool], measured_a: float
+    ) -> bool:
+        """The rotors' inertial current (J dv/dt / kappa_T, dv/dt a low-pass that lags the
+        current) is more than ``INERTIAL_REL`` of the current: the report says more about
+        that lag than about the steady model."""
+        j = self.current.x[3]
+        inertial = j * sum(abs(a) for a, on in zip(accels, spinning, strict=True) if on)
+        return inertial > max(INERTIAL_REL * abs(measured_a), 0.2)
 
     def resolve_current(
         self,
@@ -112,7 +126,11 @@ class Adaptation:
         self._pending = None
         t_r, measured, t1, h1, m1, sum1, pack_v = held
         sum2 = sum(speeds)
-        if abs(sum2 - sum1) > TRANSIENT_REL * max(sum1, sum2, 1.0) or t_ns - t1 > MAX_GAP_NS:
+        if (
+            abs(sum2 - sum1) > TRANSIENT_REL * max(sum1, sum2, 1.0)
+            or t_ns - t1 > MAX_GAP_NS
+            or self._accelerating(accels, spinning, measured)
+        ):
             self.transients += 1
             return
         h2, m2 = self.current.design(speeds, accels, spinning, pack_v)

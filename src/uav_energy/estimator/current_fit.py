@@ -41,6 +41,11 @@ WALK_PER_S = (2e-3, 2e-3, 2e-3, 2e-3, 0.02)
 NOISE_A = 0.3
 NOISE_REL = 0.03
 """Measurement noise: the sensor and what the model leaves out, 0.3 A + 3% of the current."""
+INERTIA_KEPT = True
+"""J/kappa_T is not learnt from the battery current: it shows only while the rotors change
+speed, which the monitor sees through a 0.2 s low-pass of dv/dt that lags the current. Learnt
+from it, it fell to 4% of its value on the matched vehicle (the bundled survey) in 200 s;
+the profile's (or a calibration's, which fits dv/dt offline) is kept."""
 GATE_SIGMA = 5.0
 REGIME_CHANGE_AFTER = 10
 """Consecutive outliers that mean the vehicle changed (a payload dropped): open again."""
@@ -119,7 +124,9 @@ class CurrentFit:
         h[4] = 1.0
         if self.mode == "paper":
             h[:4] = phi.sum(axis=0)
-            return h, float(h[:4] @ ratios) + self.x[4]
+            model = float(h[:4] @ ratios) + self.x[4]
+            h[3] = 0.0  # J/kappa_T is kept (INERTIA_KEPT)
+            return h, model
         m = self.base.motor
         volts = pack_v if pack_v is not None and pack_v > 0 else self.base.battery.nominal_voltage_v
         i_r = phi @ ratios
@@ -127,6 +134,7 @@ class CurrentFit:
         power = m.resistance_ohm * i_r**2 + m.back_emf_constant_v_s_rad * v_r * i_r
         dp = (2.0 * m.resistance_ohm * i_r + m.back_emf_constant_v_s_rad * v_r)[:, None] * phi
         h[:4] = dp.sum(axis=0) / volts
+        h[3] = 0.0
         return h, float(power.sum()) / volts + self.x[4]
 
     def usable(self, t_ns: int, measured_a: float) -> bool:
