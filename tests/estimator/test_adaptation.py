@@ -83,8 +83,9 @@ def test_sentinels_outliers_and_a_frozen_sensor_are_left_out():
     np.testing.assert_allclose(fit.x, x)
     # a frozen sensor: the same value while the load moves by 20 A
     for k in range(10):
-        h, model = fit.design([700.0 + 30 * k] * 4, [0.0] * 4, [True] * 4, None)
-        fit.update((300 + k) * NS, 77.0, h, model)
+        speeds = [700.0 + 30 * k] * 4
+        h, model = fit.design(speeds, [0.0] * 4, [True] * 4, None)
+        fit.update((300 + k) * NS, 77.0, h, model, sum(speeds))
     assert fit.stale >= 3
 
 
@@ -166,3 +167,27 @@ def test_profile_out_onto_the_log_itself_is_refused(tmp_path):
     before = log.read_bytes()
     assert main(["replay", str(log), "--headless", "--profile-out", str(log)]) == 2
     assert log.read_bytes() == before
+
+
+def test_a_dead_current_sensor_is_not_a_new_regime_and_nothing_crashes():
+    """A sensor that dies and reads ~0 A while the rotors turn: outliers, never followed
+    (following it had driven the friction to 0, which the motor model refuses)."""
+    truth = _true_vehicle()
+    fit = CurrentFit(PHANTOM2_E300)
+    rng = np.random.default_rng(11)
+    speeds = [tuple(rng.uniform(600, 1000, 4)) for _ in range(400)]
+    _feed(fit, truth, speeds[:200])
+    learnt = fit.x.copy()
+    for k, sp in enumerate(speeds[200:]):
+        h, model = fit.design(list(sp), [0.0] * 4, [True] * 4, None)
+        fit.update((100 + k) * NS, 0.05, h, model, sum(sp))
+    assert fit.outliers + fit.stale >= 190  # each either an outlier or a frozen reading
+    np.testing.assert_allclose(fit.x, learnt, rtol=1e-6)
+    fit.vehicle()  # a valid vehicle
+
+
+def test_a_first_report_far_from_the_model_is_gated_too():
+    fit = CurrentFit(PHANTOM2_E300)
+    h, model = fit.design([900.0] * 4, [0.0] * 4, [True] * 4, None)
+    assert not fit.update(NS, 900.0, h, model, 3600.0)
+    assert fit.outliers == 1

@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from uav_energy.errors import ParameterError
 from uav_energy.estimator.current_fit import CurrentFit, CurrentFitState
 from uav_energy.estimator.pack_fit import PackFit, PackFitState
 from uav_energy.model.params import VehicleParams
@@ -25,7 +26,9 @@ CAPACITY_PARAMS = ("BATT_CAPACITY", "BAT1_CAPACITY", "BAT_CAPACITY")
 """The first pack's capacity in mAh: ArduPilot, PX4 (newer, older)."""
 TRANSIENT_REL = 0.03
 INERTIAL_REL = 0.01
-MAX_GAP_NS = 500_000_000
+MAX_GAP_NS = 2_000_000_000
+"""Rotor samples further apart than this around a report: the load between them is not
+known well enough to interpolate (2 s: rotor data at 1 Hz still teach)."""
 
 
 @dataclass(frozen=True)
@@ -64,6 +67,7 @@ class Adaptation:
         self._h: np.ndarray | None = None
         self._pending: tuple[int, float, int, np.ndarray, float, float, float | None] | None = None
         self.transients = 0
+        self.rejected = 0
         self.notes: list[str] = []
         """What the monitor concluded of the vehicle beside the filters (its pack count)."""
 
@@ -97,6 +101,10 @@ class Adaptation:
             self.transients += 1
             return
         h, model = self.current.design(speeds, accels, spinning, pack_v)
+        if t_ns == rotors_ns:  # the rotors of this very instant: nothing to interpolate
+            if self.current.update(t_ns, measured_a, h, model + comm_a, sum(speeds)):
+                self._h = h
+            return
         self._pending = (t_ns, measured_a, rotors_ns, h, model + comm_a, sum(speeds), pack_v)
 
     def _accelerating(
@@ -137,7 +145,7 @@ class Adaptation:
         w = (t_r - t1) / (t_ns - t1) if t_ns > t1 else 1.0
         h = h1 + w * (h2 - h1)
         model = m1 + w * (m2 + comm_a - m1)
-        if self.current.update(t_r, measured, h, model):
+        if self.current.update(t_r, measured, h, model, sum1 + w * (sum2 - sum1)):
             self._h = h
 
     def observe_param(self, name: str, value: float) -> bool:
@@ -172,8 +180,13 @@ class Adaptation:
 
     def vehicle(self, latest: bool = False) -> VehicleParams:
         """The vehicle as learnt (as last applied; ``latest``: as the filters have it now:
-        what ``--profile-out`` writes)."""
-        v = self.current.vehicle() if self.current.updates else self.base
+        what ``--profile-out`` writes). Values the model cannot take (a parameter pushed
+        out of its range) leave the profile's in place, counted in ``rejected``."""
+        try:
+            v = self.current.vehicle() if self.current.updates else self.base
+        except ParameterError:
+            self.rejected += 1
+            v = self.base
         b = v.battery
         drawable = self.pack.drawable_as if latest else self._applied_drawable
         name = f"{self.base.name}-learnt" if latest else v.name

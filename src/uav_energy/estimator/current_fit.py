@@ -31,7 +31,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from uav_energy.model.motor import current_ratios, current_regressors, with_current_ratios
+from uav_energy.model.load import battery_current_in_ratios
+from uav_energy.model.motor import current_ratios, with_current_ratios
 from uav_energy.model.params import AvionicsParams, VehicleParams
 
 PRIOR_RATIO_REL_SIGMA = 0.30
@@ -50,6 +51,11 @@ GATE_SIGMA = 5.0
 REGIME_CHANGE_AFTER = 10
 """Consecutive outliers that mean the vehicle changed (a payload dropped): open again."""
 STALE_AFTER = 5
+STALE_REL = 0.05
+PLAUSIBLE_SHARE = 0.3
+RATIO_FLOOR = 1e-3
+"""A ratio stays above a thousandth of the profile's (0 is not a motor, and the model's
+parameters must stay positive)."""
 SENTINEL_A = 1000.0
 NAMES = ("friction", "viscous", "drag", "inertia", "avionics_a")
 
@@ -99,7 +105,8 @@ class CurrentFit:
         self._last_t_ns: int | None = None
         self._last_current: float | None = None
         self._same = 0
-        self._last_model: float | None = None
+        self._last_key: float | None = None
+        self._floor = np.abs(prior[:4]) * RATIO_FLOOR
         self._innov2 = 0.0
         self._innov_w = 0.0
         self.version = 0
@@ -113,29 +120,22 @@ class CurrentFit:
         spinning: Sequence[bool],
         pack_v: float | None,
     ) -> tuple[np.ndarray, float]:
-        """(H, h): the Jacobian of the model current in the state, and the model current
-        without the comm load."""
-        rows = [
-            current_regressors(v, a, on) for v, a, on in zip(speeds, accels, spinning, strict=True)
-        ]
-        phi = np.array(rows, dtype=float)  # (rotors, 4)
-        ratios = self.x[:4]
-        h = np.empty(5)
-        h[4] = 1.0
-        if self.mode == "paper":
-            h[:4] = phi.sum(axis=0)
-            model = float(h[:4] @ ratios) + self.x[4]
-            h[3] = 0.0  # J/kappa_T is kept (INERTIA_KEPT)
-            return h, model
-        m = self.base.motor
-        volts = pack_v if pack_v is not None and pack_v > 0 else self.base.battery.nominal_voltage_v
-        i_r = phi @ ratios
-        v_r = np.array([max(v, 0.0) for v in speeds])
-        power = m.resistance_ohm * i_r**2 + m.back_emf_constant_v_s_rad * v_r * i_r
-        dp = (2.0 * m.resistance_ohm * i_r + m.back_emf_constant_v_s_rad * v_r)[:, None] * phi
-        h[:4] = dp.sum(axis=0) / volts
+        """(H, h): the gradient of the model current in the state (J/kappa_T's entry 0: it
+        is kept, ``INERTIA_KEPT``), and the model current without the comm load, from
+        :func:`uav_energy.model.load.battery_current_in_ratios`."""
+        current, grad = battery_current_in_ratios(
+            self.base,
+            self.x[:4].tolist(),
+            float(self.x[4]),
+            speeds,
+            accels,
+            spinning,
+            self.mode,  # type: ignore[arg-type]
+            pack_v,
+        )
+        h = np.array(grad)
         h[3] = 0.0
-        return h, float(power.sum()) / volts + self.x[4]
+        return h, current
 
     def usable(self, t_ns: int, measured_a: float) -> bool:
         """A new, finite, non-sentinel report (worth the regressors)."""
@@ -143,25 +143,29 @@ class CurrentFit:
             return False
         return self._last_t_ns is None or t_ns > self._last_t_ns
 
-    def update(self, t_ns: int, measured_a: float, h: np.ndarray, model: float) -> bool:
+    def update(
+        self, t_ns: int, measured_a: float, h: np.ndarray, model: float, load_key: float = 0.0
+    ) -> bool:
         """One battery report: ``measured_a`` against the ``model`` current of that instant
-        (comm load included) whose Jacobian in the state is ``h``. True when it was used."""
+        (comm load included) whose Jacobian in the state is ``h``; ``load_key`` is what the
+        load depends on (the rotor speeds' sum), for the frozen-sensor check. True when it
+        was used."""
         if not self.usable(t_ns, measured_a):
             return False
         dt = 0.0 if self._last_t_ns is None else (t_ns - self._last_t_ns) / 1e9
         self._last_t_ns = t_ns
         if dt > 0:
             self.P[np.diag_indices(5)] += (self._walk_scale**2) * min(dt, 600.0)
-        if self._is_stale(measured_a, model):
+        if self._is_stale(measured_a, load_key):
             self.stale += 1
             return False
         nu = measured_a - model
         r = (NOISE_A + NOISE_REL * abs(measured_a)) ** 2
         s = float(h @ self.P @ h) + r
-        if nu * nu > GATE_SIGMA**2 * s and self.updates >= 5:
+        if nu * nu > GATE_SIGMA**2 * s:
             self.outliers += 1
             self._run_out += 1
-            if self._run_out < REGIME_CHANGE_AFTER:
+            if self._run_out < REGIME_CHANGE_AFTER or not self._plausible(measured_a, model):
                 return False
             # the vehicle changed: forget part of what was learnt, then take this one
             self.P += np.diag(np.r_[np.abs(self.prior[:4]) * 0.1, 5.0] ** 2)
@@ -169,7 +173,8 @@ class CurrentFit:
         self._run_out = 0
         k = (self.P @ h) / s
         self.x = self.x + k * nu
-        self.x[:4] = np.maximum(self.x[:4], 0.0)
+        # a torque that helps the rotor turn is not physical, nor a current drawn backwards
+        self.x[:4] = np.maximum(self.x[:4], self._floor)
         self.x[4] = max(self.x[4], 0.0)
         ikh = np.eye(5) - np.outer(k, h)
         self.P = ikh @ self.P @ ikh.T + r * np.outer(k, k)  # Joseph form: stays symmetric
@@ -180,17 +185,24 @@ class CurrentFit:
         self._innov_w = self._innov_w * decay + 1.0
         return True
 
-    def _is_stale(self, measured_a: float, model_a: float) -> bool:
-        """The same current again and again while the model's moved by > 1 A: frozen."""
+    def _plausible(self, measured_a: float, model_a: float) -> bool:
+        """A new regime the rotors can explain: a measured current of at least
+        ``PLAUSIBLE_SHARE`` of the model's while they turn (a sensor that died reads ~0 A;
+        following it would teach the model that motors run on nothing)."""
+        return measured_a >= PLAUSIBLE_SHARE * model_a
+
+    def _is_stale(self, measured_a: float, load_key: float) -> bool:
+        """The same current again and again while the rotors (``load_key``: their speeds'
+        sum) moved by more than ``STALE_REL``: a frozen sensor."""
         if self._last_current is not None and measured_a == self._last_current:
             self._same += 1
         else:
             self._same = 0
-            self._last_model = model_a
+            self._last_key = load_key
         self._last_current = measured_a
-        if self._same < STALE_AFTER or self._last_model is None:
+        if self._same < STALE_AFTER or self._last_key is None:
             return False
-        return abs(model_a - self._last_model) > 1.0
+        return abs(load_key - self._last_key) > STALE_REL * max(abs(self._last_key), 1.0)
 
     # --- what was learnt ----------------------------------------------------------------
     def vehicle(self) -> VehicleParams:

@@ -36,7 +36,11 @@ from uav_energy.estimator.route import RouteTracker
 from uav_energy.estimator.stats import Ema, ErrorStats
 from uav_energy.model import dlc, hover
 from uav_energy.model.kibam import KibamState
-from uav_energy.model.load import battery_current_from_rotors_a, charge_current_a
+from uav_energy.model.load import (
+    battery_current_from_rotors_a,
+    charge_current_a,
+    comm_current_a,
+)
 from uav_energy.model.motor import coefficients, operating_points
 from uav_energy.model.pack import (
     Pack,
@@ -85,6 +89,7 @@ class EnergyMonitor:
         self.currents = [0.0] * n
         self.voltages = [0.0] * n
         self._prev_speeds = [0.0] * n
+        self._spinning = [False] * n
         self.measured_esc_currents = [math.nan] * n
         self.discharge_a = 0.0
         self.charge_a = 0.0
@@ -341,7 +346,7 @@ class EnergyMonitor:
         stop-start cycle instead of counting only the start."""
         prev = self._prev_speeds
         speeds = [v if v > 0.0 else 0.0 for v in self.speeds]  # NaN (never seen): stopped
-        spinning = [v > 0.0 or p > 0.0 for v, p in zip(speeds, prev, strict=True)]
+        spinning = self._spinning = [v > 0.0 or p > 0.0 for v, p in zip(speeds, prev, strict=True)]
         currents, volts = operating_points(self.vehicle.motor, speeds, self.accels, spinning)
         self.currents[:] = currents
         self.voltages[:] = volts
@@ -439,15 +444,12 @@ class EnergyMonitor:
         )
 
     def _comm_current_a(self, pack_v: float | None) -> float:
-        """The comm load as a battery current, in the configured accounting."""
-        comm = self.route.comm_power_w(self.config)
-        if self.config.current_mode == "paper":
-            return comm / self.vehicle.comm.transceiver_voltage_v
-        return comm / (pack_v or self.vehicle.battery.nominal_voltage_v)
+        c = self.config
+        return comm_current_a(self.vehicle, self.route.comm_power_w(c), c.current_mode, pack_v)
 
     def _rotors_now(self) -> tuple[list[float], list[bool]]:
-        speeds = [v if v > 0.0 else 0.0 for v in self.speeds]  # NaN (never seen): stopped
-        return speeds, [v > 0.0 for v in speeds]
+        """The speeds and which rotors turn, as :meth:`_recompute_load` last took them."""
+        return self._prev_speeds, self._spinning
 
     def _count_consumed(self, pack: int, consumed_as: float) -> None:
         """The measured charge drawn: the rises of each pack's own counter, summed (a

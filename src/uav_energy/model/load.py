@@ -15,12 +15,13 @@ Charging from DLC: the pack accepts i_ch = min(P0, P_ch) / e_nom (constant-curre
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from uav_energy.model.motor import rotor_current_a, rotor_power_w
+from uav_energy.model.motor import current_regressors, rotor_current_a, rotor_power_w
 from uav_energy.model.params import VehicleParams
 
 CurrentMode = Literal["paper", "power_balance"]
@@ -86,6 +87,57 @@ def battery_current_from_rotors_a(
     volts = vehicle.battery.nominal_voltage_v if pack_voltage_v is None else pack_voltage_v
     power = np.sum(np.asarray(rotor_powers_w, dtype=float), axis=-1) + p_u
     return power / np.asarray(volts, dtype=float) + vehicle.avionics.current_a
+
+
+def comm_current_a(
+    vehicle: VehicleParams,
+    comm_power_w: float,
+    mode: CurrentMode = "paper",
+    pack_voltage_v: float | None = None,
+) -> float:
+    """The comm load P_U as a battery current: P_U / e_tr (the paper's accounting) or
+    P_U / V_pack (the power balance; e_nom when the pack voltage is unknown)."""
+    if mode == "paper":
+        return comm_power_w / vehicle.comm.transceiver_voltage_v
+    volts = pack_voltage_v if pack_voltage_v else vehicle.battery.nominal_voltage_v
+    return comm_power_w / volts
+
+
+def battery_current_in_ratios(
+    vehicle: VehicleParams,
+    ratios: Sequence[float],
+    avionics_a: float,
+    speeds_rad_s: Sequence[float],
+    accels_rad_s2: Sequence[float],
+    spinning: Sequence[bool],
+    mode: CurrentMode = "paper",
+    pack_voltage_v: float | None = None,
+) -> tuple[float, list[float]]:
+    """The battery current (comm load left out) of a motor with these
+    :func:`~uav_energy.model.motor.current_ratios` and this avionics current, and its
+    gradient in (the four ratios, the avionics current): what an online fit of the current
+    model needs. The paper's accounting is linear in them; the power balance
+    (sum_r (R i_r^2 + kappa_E v_r i_r)) / V is differentiated."""
+    rows = [
+        current_regressors(v, a, on)
+        for v, a, on in zip(speeds_rad_s, accels_rad_s2, spinning, strict=True)
+    ]
+    if mode == "paper":
+        grad = [sum(col) for col in zip(*rows, strict=True)] if rows else [0.0] * 4
+        current = sum(g * r for g, r in zip(grad, ratios, strict=True)) + avionics_a
+        return current, [*grad, 1.0]
+    m = vehicle.motor
+    volts = pack_voltage_v if pack_voltage_v else vehicle.battery.nominal_voltage_v
+    power = 0.0
+    grad = [0.0] * 4
+    for phi, v in zip(rows, speeds_rad_s, strict=True):
+        i_r = sum(f * r for f, r in zip(phi, ratios, strict=True))
+        back = m.back_emf_constant_v_s_rad * max(v, 0.0)
+        power += m.resistance_ohm * i_r * i_r + back * i_r
+        slope = 2.0 * m.resistance_ohm * i_r + back
+        for k in range(4):
+            grad[k] += slope * phi[k]
+    return power / volts + avionics_a, [g / volts for g in grad] + [1.0]
 
 
 def charge_current_a(vehicle: VehicleParams, harvested_power_w: ArrayLike) -> FloatArray:
