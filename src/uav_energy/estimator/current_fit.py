@@ -35,8 +35,11 @@ from uav_energy.model.load import battery_current_in_ratios
 from uav_energy.model.motor import current_ratios, with_current_ratios
 from uav_energy.model.params import AvionicsParams, VehicleParams
 
-PRIOR_RATIO_REL_SIGMA = 0.30
-PRIOR_AVIONICS_SIGMA_A = 15.0
+PRIOR_SCALE_REL_SIGMA = 0.25
+"""The profile's motor current is off by a common factor, most likely: one sigma 25%..."""
+PRIOR_RATIO_REL_SIGMA = 0.10
+"""...and each ratio on its own by less (its shape: 10%)."""
+PRIOR_AVIONICS_SIGMA_A = 5.0
 WALK_PER_S = (2e-3, 2e-3, 2e-3, 2e-3, 0.02)
 """Random walk per sqrt(second): relative for the ratios, in A for the avionics."""
 NOISE_A = 0.3
@@ -94,10 +97,11 @@ class CurrentFit:
         self.mode = mode
         prior = np.array([*current_ratios(vehicle.motor), vehicle.avionics.current_a])
         self.prior = prior
-        scale = np.abs(prior[:4]) * PRIOR_RATIO_REL_SIGMA
+        own = np.abs(prior[:4]) * PRIOR_RATIO_REL_SIGMA
+        common = np.r_[prior[:4], 0.0] * PRIOR_SCALE_REL_SIGMA
         self._walk_scale = np.array([*np.abs(prior[:4]), 1.0]) * np.array(WALK_PER_S)
         self.x = prior.copy()
-        self.P = np.diag(np.r_[scale, PRIOR_AVIONICS_SIGMA_A] ** 2)
+        self.P = np.diag(np.r_[own, PRIOR_AVIONICS_SIGMA_A] ** 2) + np.outer(common, common)
         self.updates = 0
         self.outliers = 0
         self.stale = 0

@@ -18,7 +18,6 @@ from uav_energy.errors import InfeasibleError
 from uav_energy.estimator.adaptation import Adaptation
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.mission_cost import Cost, FixedPartCache, RouteSpec, price_routes
-from uav_energy.estimator.pack_fit import PRIOR_DRAWABLE_REL_SIGMA
 from uav_energy.estimator.prediction import Band
 from uav_energy.estimator.route import Route, RouteTracker
 from uav_energy.estimator.stats import Ema, ErrorStats
@@ -31,6 +30,9 @@ NS = 1_000_000_000
 BAND_Z = 1.645
 """The bands are 90% two-sided (normal quantile 0.95)."""
 UNMODELLED_REL = 0.005
+DRIFT_CURRENT_REL = 0.03
+"""Without a learnt current model, the model current is taken as uncertain by 3% while the
+packs go unreported."""
 
 
 class MonitorState(Protocol):
@@ -280,6 +282,30 @@ class Forecaster:
         return dlc_needs(mon, priced)
 
 
+def _charge_variance(mon: MonitorState, load_a: float) -> float:
+    """Variance (As^2) of the charge left: the reported packs' from the pack filter; a pack
+    never reported is the profile's (or the learnt) full pack, uncertain by the drawable
+    charge's relative sigma; and what the model current drew since the flying pack's last
+    report (its uncertainty grows with the time without one: after a dropout the band
+    widens)."""
+    ad = mon.adaptation
+    fit = ad.pack
+    state = fit.state()
+    rel_b = state.drawable_sigma_as / state.drawable_as if state.drawable_as > 0 else 0.0
+    total = fit.total_available()
+    var = 0.0 if total is None else total[1] ** 2
+    cells = mon.cells
+    for i, _y1 in enumerate(cells.y1):
+        if not fit.seen(i):
+            var += (rel_b * state.drawable_as) ** 2
+    last = mon.last_seen_ns.get("battery")
+    now = max(mon.last_seen_ns.values(), default=None)
+    if last is not None and now is not None and now > last:
+        sigma_i = ad.model_current_sigma_a() or DRIFT_CURRENT_REL * abs(load_a)
+        var += (sigma_i * (now - last) / NS) ** 2
+    return var
+
+
 def relative_uncertainty(mon: MonitorState) -> float:
     """1-sigma relative uncertainty of the remaining flight time: of the charge left and of
     the load behind it.
@@ -295,12 +321,9 @@ def relative_uncertainty(mon: MonitorState) -> float:
     parts = [UNMODELLED_REL**2]
     ad = mon.adaptation
     if ad.on:
-        total = ad.pack.total_available()
         y1 = sum(mon.cells.y1)
-        if total is not None and y1 > 0:
-            parts.append((total[1] / y1) ** 2)
-        else:
-            parts.append(PRIOR_DRAWABLE_REL_SIGMA**2)
+        if y1 > 0:
+            parts.append(_charge_variance(mon, load) / (y1 * y1))
         sigma_i = ad.model_current_sigma_a()
         if sigma_i is not None:
             parts.append((sigma_i / load) ** 2)

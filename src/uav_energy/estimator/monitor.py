@@ -67,6 +67,10 @@ NS = 1_000_000_000
 MAV_TYPE_GCS = 6
 HARVEST_TAU_S = 300.0
 PACKS_SETTLE_S = 10.0
+MAX_PLAUSIBLE_A = 500.0
+COUNTER_SLACK_AS = 36.0
+"""A counter's rise within this of what the current explains is a rise (10 mAh: resolution
+and timing)."""
 MODEL_PERIOD_NS = NS
 FRESH_ROTORS_NS = NS // 2
 """A battery current is compared with rotor speeds at most this old."""
@@ -123,7 +127,7 @@ class EnergyMonitor:
         self._force_cache: tuple[object, tuple[float, ...], np.ndarray] | None = None
         self.adaptation = Adaptation(c.vehicle, c.current_mode, count, c.adapt)
         self._next_rebuild_ns: int | None = None
-        self._pack_counter: dict[int, float] = {}
+        self._pack_counter: dict[int, tuple[float, int]] = {}
         self._consumed_rise_as = 0.0
         self._battery_status_seen = False
         self._measured_charge_a = 0.0
@@ -398,10 +402,15 @@ class EnergyMonitor:
         elif self._battery_status_seen:
             return  # prefer BATTERY_STATUS (per pack) over SYS_STATUS (the vehicle's)
         pack = max(s.battery_id, 0)
-        self._count_consumed(pack, s.consumed_as)
+        self._count_consumed(pack, s)
         if self.adaptation.on and pack < len(self._cells.y1):
             self._integrate_to(s.time_ns)  # the report is of the packs at its time
-            if self.adaptation.observe_pack(pack, s.remaining_fraction, s.consumed_as):
+            counter = s.consumed_as
+            if not math.isfinite(counter) and len(self._cells.y1) == 1:
+                # no coulomb counter: the model's own drawn charge stands in for it, so
+                # the remaining % still places the pack
+                counter = self.consumed_model_as
+            if self.adaptation.observe_pack(pack, s.remaining_fraction, counter):
                 self._apply_pack(pack)
         if len(self._cells.y1) > 1:
             if pack != (self._cells.discharging_index or 0):
@@ -414,6 +423,9 @@ class EnergyMonitor:
         rotors_at = self._last_rotor_ns
         if not math.isfinite(s.current_a) or rotors_at is None:
             return
+        if not self._cells.has_charging and self.charge_a > 0:
+            # the flying pack is also the one charged: it measures the net current
+            s = replace(s, current_a=s.current_a + self.charge_a)
         self.current_error.update(self.discharge_a - s.current_a, s.current_a)
         if abs(s.time_ns - rotors_at) <= FRESH_ROTORS_NS and not self.empty:
             self._observe_current(s)
@@ -451,18 +463,27 @@ class EnergyMonitor:
         """The speeds and which rotors turn, as :meth:`_recompute_load` last took them."""
         return self._prev_speeds, self._spinning
 
-    def _count_consumed(self, pack: int, consumed_as: float) -> None:
+    def _count_consumed(self, pack: int, s: BatterySample) -> None:
         """The measured charge drawn: the rises of each pack's own counter, summed (a
-        charging pack's falling counter is charge received, not drawn)."""
-        if not math.isfinite(consumed_as):
+        charging pack's falling counter is charge received, not drawn). A rise more than
+        the pack's current can explain since its last report is a counter that jumped (a
+        reset, another pack's count): it starts the pack's count again, uncounted."""
+        q = s.consumed_as
+        if not math.isfinite(q):
             return
         if self._measured_consumed0 is None:
             # the vehicle counts since its boot, the model since the first sample: align them
             self._measured_consumed0 = self.consumed_model_as
         last = self._pack_counter.get(pack)
-        if last is not None and consumed_as > last:
-            self._consumed_rise_as += consumed_as - last
-        self._pack_counter[pack] = consumed_as
+        self._pack_counter[pack] = (q, s.time_ns)
+        if last is None or q <= last[0]:
+            return
+        dt = max((s.time_ns - last[1]) / NS, 0.0)
+        amps = abs(s.current_a) if math.isfinite(s.current_a) else MAX_PLAUSIBLE_A
+        if q - last[0] <= 2.0 * max(amps, 1.0) * dt + COUNTER_SLACK_AS:
+            self._consumed_rise_as += q - last[0]
+        else:
+            self.counters.note(f"battery {pack}: consumed charge jumped: counted from there")
 
     def _apply_pack(self, pack: int) -> None:
         """The packs as the reports tell them: every pack takes the learnt drawable charge
@@ -479,8 +500,16 @@ class EnergyMonitor:
             y2 = p.state.bound_charge_as * scale
             if i == pack and est is not None:
                 y1 = min(est[0], battery.splitting_factor * battery.capacity_as)
+                if fit.placed_now:
+                    # placed by a first report: the bound well at rest with it (a pack on
+                    # the shelf is in equilibrium, h1 = h2)
+                    w = battery.splitting_factor
+                    y2 = y1 * (1.0 - w) / w
             packs.append(Pack(battery, KibamState(y1, y2), p.role))
         self.bank = PackBank(tuple(packs))
+        flying = self._cells.discharging_index
+        if self.empty and flying is not None and self._cells.y1[flying] > 0.0:
+            self.empty = False  # the vehicle says the pack has charge: it was not empty
 
     def _settle_pack_count(self, now_ns: int) -> None:
         """The packs the vehicle reports, when the profile has more and the user did not

@@ -48,6 +48,8 @@ see, so the band carries it."""
 STATED_REL_SIGMA = 0.10
 """A capacity parameter is what the user typed: the pack's rating, which a used pack gives
 within ~10%."""
+NOISE_DECAY = 0.97
+"""What a noisy stretch taught of the noise fades over ~30 steps."""
 PLAUSIBLE = 4.0
 """The drawable charge stays within 1/4 and 4 times the prior: beyond, the reports are not
 what this filter reads them as."""
@@ -96,6 +98,8 @@ class PackFit:
         self.steps = 0
         self.resets = 0
         self.noise = STEP_NOISE
+        self.placed_now = False
+        """The last report placed its pack (a first report, or one after a jump)."""
         self._nis = 1.0
         self._step_q: list[float | None] = [None] * pack_count
         self.version = 0
@@ -108,10 +112,13 @@ class PackFit:
         if not (math.isfinite(fill) and 0.0 <= fill <= 1.0):
             return False
         self.last_q[pack] = consumed_as
+        self.placed_now = False
         i = 1 + pack
         if not self._seen[pack]:
             self._seen[pack] = True
+            self.placed_now = True
             self._last_fill[pack] = fill
+            self._step_q[pack] = consumed_as
             # a_i such that fill = a_i - b Q now; its uncertainty includes b's through Q
             self.x[i] = fill + self.x[0] * consumed_as
             self.P[i, :] = self.P[0, :] * consumed_as
@@ -156,6 +163,7 @@ class PackFit:
         self.P = ikh @ self.P @ ikh.T + r * np.outer(k, k)
         b_prior = 1.0 / self.prior_drawable_as
         self.x[0] = min(max(self.x[0], b_prior / PLAUSIBLE), b_prior * PLAUSIBLE)
+        self.noise = max(STEP_NOISE, self.noise * NOISE_DECAY)
         self.steps += 1
         self.version += 1
         return True
@@ -196,8 +204,6 @@ class PackFit:
         if q is None or not self._seen[pack]:
             return None
         b, a = self.x[0], self.x[1 + pack]
-        if self._last_fill[pack] == 0.0:
-            return 0.0, 0.0  # the vehicle says empty: a flight controller's 0% is its end
         y1 = max((a - b * q) / b, 0.0)
         g = np.zeros(1 + self.n)
         g[0] = -a / (b * b)
@@ -216,8 +222,6 @@ class PackFit:
                 continue
             any_seen = True
             a = self.x[1 + p]
-            if self._last_fill[p] == 0.0:
-                continue
             total += max((a - b * q) / b, 0.0)
             g[0] += -a / (b * b)
             g[1 + p] = 1.0 / b

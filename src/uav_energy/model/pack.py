@@ -300,6 +300,11 @@ class PackCells:
         return self._d
 
     @property
+    def has_charging(self) -> bool:
+        """A pack takes the harvest (else the flying pack does: it sees the net current)."""
+        return self._has_charging
+
+    @property
     def roles(self) -> tuple[PackRole, ...]:
         return tuple(self._roles)
 
