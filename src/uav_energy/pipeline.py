@@ -76,10 +76,10 @@ class RunSummary:
     nothing_done: str | None = None
     """Why the run produced no prediction at all (the command then exits non-zero)."""
     interrupted: bool = False
+    """Stopped by a signal (Ctrl-C, SIGTERM) before the end of the log."""
     model_fit: dict[str, Any] | None = None
     """What the monitor learnt of the vehicle (the last /energy/model), None with --adapt
     off."""
-    """Stopped by a signal (Ctrl-C, SIGTERM) before the end of the log."""
 
 
 def is_mcap(path: Path) -> bool:

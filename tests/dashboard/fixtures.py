@@ -135,6 +135,7 @@ MODEL_FIT = ModelFit(
         drawable_as=12_450.0,
         drawable_sigma_as=150.0,
         prior_drawable_as=12_600.0,
+        prior_source="profile",
         steps=41,
         packs_seen=(0, 1),
     ),

@@ -69,3 +69,21 @@ def test_a_vehicle_that_reports_one_battery_flies_on_one_pack(capsys):
     root = Path(__file__).resolve().parents[2]
     two = _replay_json(root / "replay_logs" / "survey_drain.mcap", capsys, "--end", "60")
     assert "1 pack" not in two["model_fit"]["note"]  # it reports packs 0 and 1
+
+
+def test_a_battery_heard_late_brings_the_profiles_pack_back():
+    from uav_energy.estimator.config import MonitorConfig
+    from uav_energy.estimator.monitor import EnergyMonitor
+    from uav_energy.samples import BatterySample, RotorSample
+
+    ns = 1_000_000_000
+    mon = EnergyMonitor(MonitorConfig())
+    for k in range(200):  # 20 s of one battery
+        t = k * ns // 10
+        mon.update(RotorSample(t, 1, 0, (900.0,) * 4, (float("nan"),) * 4))
+        mon.update(BatterySample(t, 1, 0, 12.0, 100.0, 100.0 * k / 10, float("nan"), 0.9))
+    assert len(mon.cells.y1) == 1
+    t = 200 * ns // 10
+    mon.update(BatterySample(t, 1, 1, 12.0, 0.0, 0.0, float("nan"), 1.0))
+    assert len(mon.cells.y1) == 2
+    assert "1 pack" not in mon.model_fit().note

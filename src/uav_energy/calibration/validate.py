@@ -278,7 +278,11 @@ def validate(
         "adaptation learns the battery's)"
     )
     mon = _monitor(flight, vehicle, mode, soc, adapt)
-    (ct, c_motors, c_battery), (pt, pr), problem = _replay(flight, mon, pole_pairs)
+    # held out means held out: the monitor learns in the fit window only
+    freeze_at = fit_window[1] if fit_window is not None and adapt is None else None
+    if freeze_at is not None:
+        notes.append(f"the monitor learns until {freeze_at:.1f} s, then keeps what it learnt")
+    (ct, c_motors, c_battery), (pt, pr), problem = _replay(flight, mon, pole_pairs, freeze_at)
     # the quantity the measurement sees: the motors' sum (ESC truth) or the battery current
     ci = c_motors if chosen == "esc" else c_battery
     if problem:
@@ -380,7 +384,7 @@ def validate(
 
 
 def _replay(
-    flight: FlightData, mon: EnergyMonitor, pole_pairs: int
+    flight: FlightData, mon: EnergyMonitor, pole_pairs: int, freeze_at_s: float | None = None
 ) -> tuple[tuple[FloatArray, FloatArray, FloatArray], tuple[FloatArray, FloatArray], str | None]:
     """Drive the monitor through the log as replay does; keep the model's motor-current sum
     and battery current after every rotor sample, and the remaining time it predicts."""
@@ -396,6 +400,8 @@ def _replay(
     try:
         for item in src:
             for s in item.samples:
+                if freeze_at_s is not None and (s.time_ns - flight.start_ns) / 1e9 > freeze_at_s:
+                    mon.adaptation.frozen = True
                 e = mon.update(s)
                 if isinstance(s, RotorSample) and s.first_index == 0:
                     t = (s.time_ns - flight.start_ns) / 1e9

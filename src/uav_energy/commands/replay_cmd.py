@@ -135,7 +135,7 @@ def _model_rows(fit: dict | None) -> list[tuple[str, str]]:  # type: ignore[type
             (
                 "drawable charge per pack",
                 f"{pack['drawable_as']:.0f} +- {pack['drawable_sigma_as']:.0f} As "
-                f"(profile {pack['prior_drawable_as']:.0f} As)",
+                f"(prior {pack['prior_drawable_as']:.0f} As: {pack['prior_source']})",
             )
         )
     return rows

@@ -68,6 +68,8 @@ class Adaptation:
         self._pending: tuple[int, float, int, np.ndarray, float, float, float | None] | None = None
         self.transients = 0
         self.rejected = 0
+        self.frozen = False
+        """Learn no more: the vehicle as learnt so far stays (validate's held-out part)."""
         self.notes: list[str] = []
         """What the monitor concluded of the vehicle beside the filters (its pack count)."""
 
@@ -95,7 +97,7 @@ class Adaptation:
         (:meth:`resolve_current`), the rotors interpolated in between. Compared with the
         rotors of an earlier instant instead, every change of load shows as a residual and
         the fit leans on it (measured on the bundled survey: 1 A of bias in 100 A)."""
-        if not self.on or not self.current.usable(t_ns, measured_a):
+        if not self.on or self.frozen or not self.current.usable(t_ns, measured_a):
             return
         if self._accelerating(accels, spinning, measured_a):
             self.transients += 1
@@ -151,12 +153,12 @@ class Adaptation:
     def observe_param(self, name: str, value: float) -> bool:
         """A vehicle parameter: the first pack's capacity (mAh; PX4's -1 is unset) is the
         vehicle's own statement of the drawable charge. True when it was taken."""
-        if not self.on or name not in CAPACITY_PARAMS or not value > 0:
+        if not self.on or self.frozen or name not in CAPACITY_PARAMS or not value > 0:
             return False
         return self.pack.set_stated(value * 3.6, f"{name} = {value:g} mAh (the vehicle's)")
 
     def observe_pack(self, pack: int, fill: float, consumed_as: float) -> bool:
-        return self.on and self.pack.observe(pack, fill, consumed_as)
+        return self.on and not self.frozen and self.pack.observe(pack, fill, consumed_as)
 
     def vehicle_if_moved(self) -> VehicleParams | None:
         """A new vehicle when what was learnt moved by more than ``REBUILD_REL`` since the

@@ -267,6 +267,8 @@ def price_routes(
             + sum(h * i for h, i in zip(hold_list, fixed.hold_current_a, strict=True))
         )
         time_s = head_time + fixed.tail_leg_time_s + holds_total
+        # the avionics draw all along (in the currents already; their power here)
+        energy += vehicle.avionics.current_a * vehicle.battery.nominal_voltage_v * time_s
         out.append(
             Cost(time_s, energy, charge, segments + fixed.tail_segments, fixed.hold_current_a[-1])
         )

@@ -134,6 +134,8 @@ class EnergyMonitor:
         self._first_pack_report_ns: int | None = None
         self._pack_count_settled = False
         self._pack_ids: set[int] = set()
+        self._dropped_packs: tuple[Pack, ...] = ()
+        self._pack_note = ""
         self._model_sent: tuple[int, int] | None = None
         self._next_model_ns = 0
 
@@ -397,6 +399,9 @@ class EnergyMonitor:
         if s.battery_id >= 0:
             self._battery_status_seen = True
             self._pack_ids.add(s.battery_id)
+            if self._dropped_packs and s.battery_id >= len(self._cells.y1):
+                self._integrate_to(s.time_ns)
+                self._restore_packs()
             if self._first_pack_report_ns is None:
                 self._first_pack_report_ns = s.time_ns
         elif self._battery_status_seen:
@@ -526,11 +531,22 @@ class EnergyMonitor:
             return
         old = self.bank
         p = old.packs[0]
+        self._dropped_packs = old.packs[1:]
         self.bank = PackBank((Pack(p.battery, p.state, PackRole.DISCHARGING),))
-        self.adaptation.notes.append(
+        self._pack_note = (
             f"1 pack: the vehicle reports one battery (the profile has {len(old.packs)}; "
             "give --packs to say otherwise)"
         )
+        self.adaptation.notes.append(self._pack_note)
+
+    def _restore_packs(self) -> None:
+        """A battery the vehicle had not reported speaks after all: the profile's packs are
+        back (the dropped ones as they were)."""
+        packs = (*self.bank.packs, *self._dropped_packs)
+        self._dropped_packs = ()
+        self.bank = PackBank(packs)
+        if self._pack_note in self.adaptation.notes:
+            self.adaptation.notes.remove(self._pack_note)
 
     def _rebuild_if_learnt(self, now_ns: int) -> None:
         """At most once a mission period: a new vehicle when what was learnt moved."""

@@ -176,14 +176,15 @@ class ModelPanel(Panel):
             )
             pct = _pct(pk.drawable_as, pk.prior_drawable_as)
             share = "" if pct is None else f" · {pct:.0f}%"
+            # of the prior: the profile's, or the vehicle's own capacity parameter
+            of = " of profile" if pk.prior_source == "profile" else " of its param"
+            short = " of prof" if pk.prior_source == "profile" else " of param"
             lines.append(
                 choose(
                     width,
-                    Text.assemble(
-                        ("per pack ", "dim"), value, (share, "bold"), (" of profile", "dim")
-                    ),
-                    Text.assemble(("pack ", "dim"), value, (share, "bold"), (" of profile", "dim")),
-                    Text.assemble(("pack ", "dim"), value, (share, "bold"), (" of prof", "dim")),
+                    Text.assemble(("per pack ", "dim"), value, (share, "bold"), (of, "dim")),
+                    Text.assemble(("pack ", "dim"), value, (share, "bold"), (of, "dim")),
+                    Text.assemble(("pack ", "dim"), value, (share, "bold"), (short, "dim")),
                     Text.assemble(("pack ", "dim"), value, (share, "bold")),
                 )
             )
