@@ -51,7 +51,8 @@ LOGS = (
         "survey_drain.mcap",
         "survey",
         None,
-        "the bundled 48-waypoint survey, 2 packs, flown until both are empty (+5 s)",
+        "the bundled 48-waypoint survey, 2 packs, flown until both are empty; the vehicle "
+        "then comes down (hits the ground at 14.3 m/s 3.9 s later) and disarms (+5 s)",
     ),
 )
 

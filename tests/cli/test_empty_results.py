@@ -17,9 +17,9 @@ SURVEY = ROOT / "replay_logs" / "survey_drain.mcap"
 @pytest.mark.parametrize(
     ("extra", "words"),
     [
-        (["--start", "10000"], ["--start 10000 s is past the end", "the log ends at 603.6 s"]),
+        (["--start", "10000"], ["--start 10000 s is past the end", "the log ends at 607.5 s"]),
         (["--start", "300", "--end", "100"], ["--end 100 s is not after --start 300 s"]),
-        (["--start", "603.7"], ["past the end"]),
+        (["--start", "607.6"], ["past the end"]),
     ],
 )
 def test_an_empty_window_is_refused_before_the_replay(extra, words):

@@ -20,10 +20,12 @@ from uav_energy.sinks.export import PredictionExporter
 ROOT = Path(__file__).resolve().parents[2]
 
 GOLDEN = {
-    # taken on the code of issue 15 (data_status and energy_status in every prediction)
+    # issue 17.5: the vehicle now comes down and disarms after the empty instant (598.64 s)
+    # and the log ends 5 s after the disarm (607.5 s, was 603.6 s): every message before
+    # 598.7 s is as on the code of issue 15 (data_status and energy_status in every prediction)
     "survey_drain.mcap": (
         "survey",
-        ("5399c241ec0904362df8da8c2a137cd61e6900149f2695f64a30414f6e0ccc10", 18116),
+        ("866752c2c9a68ba8dafc35a61088fa7a95967f3a05e92cc085b683429361d313", 18233),
     ),
     "paper_experiment.mcap": (
         "paper",

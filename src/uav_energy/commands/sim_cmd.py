@@ -54,7 +54,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         type=SECONDS_POSITIVE,
         default=None,
         metavar="S",
-        help="stop after S sim seconds (default: 5 s after the pack is empty)",
+        help="stop after S sim seconds (default: 5 s after the vehicle, its packs empty, has "
+        "come down and disarmed)",
     )
     p.add_argument(
         "--record", type=Path, default=None, metavar="FILE.mcap", help="record the emitted stream"
@@ -240,6 +241,8 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(asdict(summary), indent=2))
     else:
         empty = "not reached" if summary.empty_time_s is None else f"{summary.empty_time_s:.2f} s"
+        if summary.disarm_time_s is not None:
+            empty += f", down and disarmed at {summary.disarm_time_s:.2f} s"
         print(
             f"sim: {summary.sim_time_s:.1f} s simulated in {summary.wall_time_s:.1f} s; "
             f"pack empty at {empty}; {summary.frames_sent} frames sent, "

@@ -14,7 +14,11 @@ current is evaluated at the sub-step midpoint (speed and dv/dt = (command - v)/t
 
 An unpowered rotor (command 0) draws no current, whatever it still spins at (it coasts).
 When the discharging pack's available well empties, the fullest other pack takes over; when
-none can, the vehicle is empty: its rotors stop and the flight time is recorded.
+none can, the vehicle is empty (``empty_time_s``: the flight time) and it ends as a real one
+does: it can no longer hold its thrust. Its rotors coast down and it comes down where it was
+(:mod:`uav_energy.model.descent`: the descent is computed once, at the empty instant), lands
+and disarms (``disarm_time_s``). The mission is not followed any further (no waypoint is
+reached, no new mission is taken), and the packs only rest or take the DLC harvest.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ import numpy as np
 from uav_energy.errors import InfeasibleError
 from uav_energy.missions.mission import Mission, Waypoint
 from uav_energy.model import dlc, hover, kibam, motion, voltage
+from uav_energy.model.descent import DescentState, UnpoweredDescent
 from uav_energy.model.load import CurrentMode, battery_current_from_rotors_a, charge_current_a
 from uav_energy.model.motor import (
     Variant,
@@ -82,7 +87,8 @@ class TruthSample:
 
     time_s: float
     phase: str
-    """"leg", "hover", "loiter" (mission done) or "empty"."""
+    """"leg", "hover", "loiter" (mission done) or "empty" (no pack can power the flight:
+    descending, then on the ground)."""
     stage: int
     target_index: int
     """Index into the mission's waypoints of the waypoint flown to or held."""
@@ -108,6 +114,8 @@ class TruthSample:
     consumed_charge_as: float
     consumed_energy_j: float
     empty_time_s: float | None
+    armed: bool = True
+    """False once the vehicle, on an empty pack, is on the ground with its rotors stopped."""
 
 
 @dataclass(frozen=True)
@@ -144,7 +152,7 @@ class _Segment:
 @dataclass
 class Event:
     time_s: float
-    kind: str  # "reached" | "current" | "swap" | "empty" | "mission_replaced"
+    kind: str  # "reached" | "current" | "swap" | "empty" | "disarmed" | "mission_replaced"
     index: int = -1
 
 
@@ -182,6 +190,13 @@ class FlightEngine:
         self._acc = _Accum()
         self._pending: Mission | None = None
         self.empty_time_s: float | None = None
+        self.descent: UnpoweredDescent | None = None
+        """From the empty instant on: the rotors coasting down and the vehicle coming down."""
+        self.disarm_time_s: float | None = None
+        """When the vehicle, on the ground with its rotors stopped, disarms (known at empty)."""
+        self._descent_state: DescentState | None = None
+        self._descent_xy = (0.0, 0.0)
+        self._disarmed = False
         self._check_feasible(mission)
         self._queue: deque[_Segment] = deque(self._segments_for(mission))
         self._current: _Segment | None = None
@@ -245,6 +260,8 @@ class FlightEngine:
     def replace_mission(self, mission: Mission) -> None:
         """Fly ``mission`` from where the vehicle is once the current leg ends (at once if
         hovering or loitering); raises InfeasibleError (keeping the old one) if it cannot."""
+        if self.empty_time_s is not None:
+            raise InfeasibleError("the pack is empty: the vehicle cannot fly a mission")
         probe = Mission(**{**mission.__dict__, "start_m": tuple(self.position.tolist())})
         self._check_feasible(probe)
         self._pending = mission
@@ -317,6 +334,9 @@ class FlightEngine:
             raise InfeasibleError(f"time step must be finite and >= 0, got {dt!r}")
         end = self.t + dt
         while self.t < end - 1e-12:
+            if self.descent is not None:
+                self._integrate_unpowered(self._unpowered_step(end))
+                continue
             seg = self._current
             assert seg is not None
             until_switch = seg.next_switch_after(seg.elapsed_s) - seg.elapsed_s
@@ -325,7 +345,7 @@ class FlightEngine:
                 self._finish_segment()
                 continue
             self._integrate(seg, h)
-            if seg.elapsed_s >= seg.duration_s - 1e-12:
+            if self.descent is None and seg.elapsed_s >= seg.duration_s - 1e-12:
                 self._finish_segment()
 
     def _max_step(self, seg: _Segment) -> float:
@@ -341,29 +361,98 @@ class FlightEngine:
     def _integrate(self, seg: _Segment, h: float) -> None:
         cmd, _, _, _, _ = self._commands(seg, seg.elapsed_s + 0.5 * h)
         current = self._evaluate(seg.elapsed_s + 0.5 * h, h, cmd)
+        self.bank, events = advance_flight(self.bank, current["discharge"], current["charge"], h)
+        powered_s = h
+        for ev in events:
+            if ev.kind == "empty":
+                powered_s = ev.offset_s
+                self.empty_time_s = self.t + ev.offset_s
+                self._acc.events.append(Event(self.empty_time_s, "empty"))
+            else:
+                self._acc.events.append(Event(self.t + ev.offset_s, "swap", ev.pack_index))
+        self._account(current, powered_s)
         if self.empty_time_s is not None:
-            self.bank = self.bank.step(0.0, current["charge"], h)
-        else:
-            self.bank, events = advance_flight(
-                self.bank, current["discharge"], current["charge"], h
-            )
-            powered_s = h
-            for ev in events:
-                if ev.kind == "empty":
-                    powered_s = ev.offset_s
-                    self.empty_time_s = self.t + ev.offset_s
-                    self._acc.events.append(Event(self.empty_time_s, "empty"))
-                else:
-                    self._acc.events.append(Event(self.t + ev.offset_s, "swap", ev.pack_index))
-            self._account(current, powered_s)
-            if self.empty_time_s is not None:
-                self._evaluate(seg.elapsed_s + 0.5 * h, h, np.zeros(4))
-        self._advance_rotors(cmd if self.empty_time_s is None else np.zeros(4), h)
+            self._start_descent(seg, cmd, powered_s)
+            seg.elapsed_s += powered_s
+            self.t += h
+            self._follow_descent()
+            return
+        self._advance_rotors(cmd, h)
         seg.elapsed_s += h
         self.t += h
-        if seg.timeline is not None and self.empty_time_s is None:
+        if seg.timeline is not None:
             t_leg = min(seg.elapsed_s, seg.duration_s)
             self.position = np.asarray(seg.timeline.state(t_leg).position_m)
+
+    # --- the end of the flight ----------------------------------------------------------
+    def _start_descent(self, seg: _Segment, cmd: np.ndarray, powered_s: float) -> None:
+        """The pack emptied ``powered_s`` into the step: from the vehicle's height, vertical
+        speed and rotor speeds at that instant, the rest of its flight is a descent."""
+        t_seg = seg.elapsed_s + powered_s
+        position, climb = self.position, 0.0
+        if seg.timeline is not None:
+            st = seg.timeline.state(min(t_seg, seg.duration_s))
+            position, climb = np.asarray(st.position_m), float(st.velocity_m_s[2])
+        tau = self.options.motor_lag_s
+        speeds = cmd if tau == 0.0 else cmd + (self.rotor_speeds - cmd) * math.exp(-powered_s / tau)
+        self.descent = UnpoweredDescent(
+            self.vehicle.airframe, self.vehicle.motor, float(position[2]), climb, speeds.tolist()
+        )
+        self._descent_xy = (float(position[0]), float(position[1]))
+        assert self.empty_time_s is not None
+        self.disarm_time_s = self.empty_time_s + self.descent.disarm_time_s
+
+    def _unpowered_step(self, end: float) -> float:
+        """Up to ``end``, split where the vehicle disarms and, while it comes down under a
+        DLC source, at the physics step (the harvest changes with the height)."""
+        assert self.disarm_time_s is not None
+        h = end - self.t
+        if self.t < self.disarm_time_s - 1e-12:
+            h = min(h, self.disarm_time_s - self.t)
+            if self.mission.dlc_source_m is not None:
+                h = min(h, self.options.physics_dt_s)
+        return h
+
+    def _integrate_unpowered(self, h: float) -> None:
+        """Nothing is drawn: the packs rest, or take the DLC harvest at the position."""
+        _, _, p0 = self._dlc()
+        self.bank = self.bank.step(0.0, float(charge_current_a(self.vehicle, p0)), h)
+        self.t += h
+        self._follow_descent()
+
+    def _follow_descent(self) -> None:
+        """Position and rotors from the descent at the engine's time; the disarm event."""
+        assert self.descent is not None and self.empty_time_s is not None
+        assert self.disarm_time_s is not None
+        st = self._descent_state = self.descent.state(self.t - self.empty_time_s)
+        x, y = self._descent_xy
+        self.position = np.array([x, y, st.height_m])
+        self.rotor_speeds = np.asarray(st.rotor_speeds_rad_s, dtype=float)
+        self._evaluate_unpowered(st)
+        if not self._disarmed and self.t >= self.disarm_time_s - 1e-12:
+            self._disarmed = True
+            self._acc.events.append(Event(self.disarm_time_s, "disarmed"))
+
+    def _evaluate_unpowered(self, st: DescentState) -> None:
+        d, ps, p0 = self._dlc()
+        zeros = np.zeros(4)
+        self._last = _Evaluation(
+            np.asarray(st.rotor_accels_rad_s2, dtype=float),
+            zeros,
+            zeros,
+            zeros,
+            0.0,
+            0.0,
+            float(charge_current_a(self.vehicle, p0)),
+            float(p0),
+            float(d),
+            float(ps),
+        )
+
+    @property
+    def armed(self) -> bool:
+        """Armed until, on an empty pack, the vehicle is on the ground and its rotors stopped."""
+        return not self._disarmed
 
     def _advance_rotors(self, cmd: np.ndarray, h: float) -> None:
         tau = self.options.motor_lag_s
@@ -394,7 +483,7 @@ class FlightEngine:
         m = self.vehicle.motor
         i_r = np.where(powered, rotor_current_a(m, v_mid, a_mid), 0.0)
         e_r = np.where(powered, rotor_voltage_v(m, v_mid, a_mid), 0.0)
-        comm = 0.0 if self.empty_time_s is not None else seg.comm_power_w
+        comm = seg.comm_power_w
         idx = self.bank.index_of(PackRole.DISCHARGING)
         pack_v = (
             voltage.terminal_voltage_v(self.vehicle.battery, self.bank.packs[idx].state)
@@ -447,8 +536,10 @@ class FlightEngine:
         _cmd, stage, pos, pitch, roll = self._commands(seg, seg.elapsed_s)
         if seg.timeline is None or self.empty_time_s is not None:
             pos = self.position
-        vel = (0.0, 0.0, 0.0)
-        if seg.timeline is not None and self.empty_time_s is None:
+        vel: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        if self._descent_state is not None:
+            vel = (0.0, 0.0, self._descent_state.vertical_speed_m_s)  # level, straight down
+        elif seg.timeline is not None:
             vel = seg.timeline.state(seg.elapsed_s).velocity_m_s
         last = self._last
         assert last is not None  # evaluated in __init__
@@ -503,6 +594,7 @@ class FlightEngine:
             consumed_charge_as=self._acc.consumed_charge_as,
             consumed_energy_j=self._acc.consumed_energy_j,
             empty_time_s=self.empty_time_s,
+            armed=self.armed,
         )
 
 

@@ -4,6 +4,8 @@ Rates are per message name in Hz (0 = off) and can be changed at run time by a g
 station with MAV_CMD_SET_MESSAGE_INTERVAL, as on a real autopilot.
 
 Conventions on the wire:
+- HEARTBEAT: armed until, on an empty pack, the vehicle is on the ground with its rotors
+  stopped; from the empty instant on, MAV_STATE_EMERGENCY in LAND mode (it comes down).
 - ESC_TELEMETRY_1_TO_4: rpm is mechanical rpm x ``pole_pairs`` (1 = mechanical, as
   ArduPilot sends; 7 = the eRPM of a 14-pole motor, saturating at 65535), current is the
   model's motor current i_r, voltage the pack voltage the ESC sees, totalcurrent its
@@ -128,7 +130,7 @@ class TelemetryEncoder:
         if name == "HEARTBEAT":
             return [
                 encode.heartbeat(
-                    armed=s.phase != "empty",
+                    armed=s.armed,
                     active=s.phase != "empty",
                     emergency=s.phase == "empty",
                 )

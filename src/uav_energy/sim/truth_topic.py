@@ -60,6 +60,7 @@ TRUTH_SCHEMA: dict[str, Any] = {
         "consumed_charge_as": _NUM,
         "consumed_energy_j": _NUM,
         "empty_time_s": _NUM,
+        "armed": {"type": "boolean"},
     },
     "required": ["time_s", "phase", "rotor_speeds_rad_s", "packs"],
 }
@@ -97,6 +98,10 @@ TRUTH_SUMMARY_SCHEMA: dict[str, Any] = {
             "description": "the profile's parameters were drawn within +- this (0: as given)",
         },
         "seed": {"type": "integer"},
+        "disarm_time_s": {
+            **_NUM,
+            "description": "on an empty pack: when the vehicle was down with its rotors stopped",
+        },
     },
     "required": ["empty_time_s", "start_unix_ns"],
 }

@@ -37,7 +37,8 @@ class VehicleConfig:
     speed: float = 1.0
     duration_s: float | None = None
     tail_s: float = 5.0
-    """With no duration: keep talking this long after the pack is empty, then stop."""
+    """With no duration: keep talking this long after the vehicle, on an empty pack, has
+    come down and disarmed, then stop."""
     record: Path | None = None
     system_id: int = 1
     component_id: int = 1
@@ -87,6 +88,16 @@ class SimSummary:
     TOML keys ``--profile`` loads, SI), with the pack count flown."""
     perturb_fraction: float = 0.0
     seed: int = 0
+    disarm_time_s: float | None = None
+    """On an empty pack: when the vehicle was on the ground with its rotors stopped."""
+
+
+EMPTY_TEXT = "battery empty: cannot hold thrust, descending"
+
+
+def disarm_text(impact_speed_m_s: float) -> str:
+    """The STATUSTEXT at disarm, on the ground (at most 50 bytes)."""
+    return f"on the ground (hit at {impact_speed_m_s:.1f} m/s): disarmed"
 
 
 PARAMS: dict[str, float] = {
@@ -185,7 +196,11 @@ class SyntheticVehicle:
             elif ev.kind == "swap":
                 self._send(encode.statustext(f"pack {ev.index + 1} now powers the flight", 5))
             elif ev.kind == "empty":
-                self._send(encode.statustext("battery empty: available charge exhausted", 1))
+                self._send(encode.statustext(EMPTY_TEXT, mavlink.MAV_SEVERITY_CRITICAL))
+            elif ev.kind == "disarmed":
+                descent = self.engine.descent
+                speed = 0.0 if descent is None else descent.impact_speed_m_s
+                self._send(encode.statustext(disarm_text(speed), mavlink.MAV_SEVERITY_CRITICAL))
 
     def _record_truth(self, s: TruthSample, force: bool = False) -> None:
         if self.writer is None or self.config.truth_rate_hz <= 0:
@@ -305,8 +320,8 @@ class SyntheticVehicle:
     def _end_time(self) -> float:
         if self.config.duration_s is not None:
             return self.config.duration_s
-        empty = self.engine.empty_time_s
-        return math.inf if empty is None else empty + self.config.tail_s
+        disarm = self.engine.disarm_time_s
+        return math.inf if disarm is None else disarm + self.config.tail_s
 
     def run(
         self,
@@ -314,7 +329,8 @@ class SyntheticVehicle:
         progress: Callable[[TruthSample], None] | None = None,
         progress_every_s: float = 1.0,
     ) -> SimSummary:
-        """Fly until the duration ends (or the pack is empty plus the tail), or ``stop`` is set."""
+        """Fly until the duration ends (or the vehicle is down on an empty pack plus the
+        tail), or ``stop`` is set."""
         c = self.config
         wall0 = time.monotonic()
         events_since_poll = 0
@@ -378,6 +394,7 @@ class SyntheticVehicle:
             vehicle_profile=self.flown_profile(),
             perturb_fraction=self.config.perturb_fraction,
             seed=self.config.seed,
+            disarm_time_s=self.engine.disarm_time_s,
         )
 
     def flown_profile(self) -> dict[str, Any]:
@@ -400,6 +417,7 @@ class SyntheticVehicle:
             "vehicle_profile": summary.vehicle_profile,
             "perturb_fraction": summary.perturb_fraction,
             "seed": summary.seed,
+            "disarm_time_s": summary.disarm_time_s,
         }
         t_ns = self.unix_ns(summary.sim_time_s)
         self.writer.write_json(
