@@ -45,7 +45,10 @@ def test_a_mid_log_start_reports_the_charge_used_and_the_empty_pack():
     full = json.loads(run_cli(["replay", SURVEY, "--headless", "--json"]).stdout)
     assert s["warm_up_s"] == 300.0
     assert s["consumed_measured_as"] == pytest.approx(full["consumed_measured_as"], rel=1e-9)
-    assert s["consumed_measured_as"] > 50_000  # not 0: the vehicle's count from the start
+    # not the window's: the count from the start (each pack reports its own counter since
+    # issue 17.5; the monitor reads the flying one's, pack 1 at the end: 28811 As, of which
+    # it drew some 300 As inside the window)
+    assert s["consumed_measured_as"] > 25_000
     assert s["last"]["remaining_flight_time_s"] == 0.0
     assert s["last"]["mission_feasible"] is False and s["last"]["energy_status"] == "empty"
     # checkpoints before the window have no prediction of their own

@@ -21,11 +21,13 @@ ROOT = Path(__file__).resolve().parents[2]
 
 GOLDEN = {
     # issue 17.5: the vehicle now comes down and disarms after the empty instant (598.64 s)
-    # and the log ends 5 s after the disarm (607.5 s, was 603.6 s): every message before
-    # 598.7 s is as on the code of issue 15 (data_status and energy_status in every prediction)
+    # and the log ends 5 s after the disarm (607.5 s, was 603.6 s); each pack's BATTERY_STATUS
+    # carries its own coulomb counter, so from the monitor's hand-over to pack 2 (294.1 s on)
+    # consumed_measured_as and consumed_error_as are that pack's. Every other field of every
+    # message before 598.7 s is as on the code of issue 15 (data_status and energy_status)
     "survey_drain.mcap": (
         "survey",
-        ("866752c2c9a68ba8dafc35a61088fa7a95967f3a05e92cc085b683429361d313", 18233),
+        ("1093ac7929396a47c06c1160a0b726a49d27b2960d81946d31b4ed55a7f96c3e", 18233),
     ),
     "paper_experiment.mcap": (
         "paper",

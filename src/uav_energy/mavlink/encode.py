@@ -61,6 +61,13 @@ def current_ca(current_a: float | None) -> int:
     return 0 if ca == -1 else ca
 
 
+def measured_count(value: float) -> int:
+    """A pack's consumed mAh or hJ for BATTERY_STATUS (int32): -1 means "not provided", so a
+    pack that took in 1 mAh (or hJ) more than it gave goes out as 0 (as :func:`current_ca`)."""
+    count = _clamp_int(value, -(2**31), 2**31 - 1)
+    return 0 if count == -1 else count
+
+
 def sys_status(
     *, voltage_v: float, current_a: float | None, remaining_pct: float
 ) -> mavlink.MAVLink_message:
@@ -108,8 +115,8 @@ def battery_status(
         INT16_MAX,
         cells,
         current_ca(current_a),
-        _clamp_int(consumed_mah, -(2**31), 2**31 - 1),
-        _clamp_int(consumed_energy_j / 100.0, -(2**31), 2**31 - 1),
+        measured_count(consumed_mah),
+        measured_count(consumed_energy_j / 100.0),
         _clamp_int(remaining_pct, 0, 100),
         _clamp_int(time_remaining_s, 0, 2**31 - 1),
         state,

@@ -79,6 +79,11 @@ class PackTruth:
     voltage_v: float
     current_a: float
     """Signed: positive = charging."""
+    consumed_charge_as: float
+    """The pack's own coulomb counter, as its BMS keeps it: the net charge drawn from it
+    since the start (discharge minus the charge it received), from its KiBaM wells."""
+    consumed_energy_j: float
+    """The net energy drawn from it since the start, at its terminal voltage."""
 
 
 @dataclass(frozen=True)
@@ -161,6 +166,7 @@ class _Accum:
     consumed_charge_as: float = 0.0
     consumed_energy_j: float = 0.0
     events: list[Event] = field(default_factory=list)
+    pack_energy_j: list[float] = field(default_factory=list)
 
 
 class FlightEngine:
@@ -184,10 +190,11 @@ class FlightEngine:
             for i, soc in enumerate(self.options.initial_state_of_charge[:count]):
                 packs[i] = _replace(packs[i], state=kibam.KibamState.full(vehicle.battery, soc))
             self.bank = PackBank(tuple(packs))
+        self._pack_charge0_as = tuple(p.state.total_charge_as for p in self.bank.packs)
         self.mission = mission
         self.t = 0.0
         self.position = np.asarray(mission.start_m, dtype=float)
-        self._acc = _Accum()
+        self._acc = _Accum(pack_energy_j=[0.0] * count)
         self._pending: Mission | None = None
         self.empty_time_s: float | None = None
         self.descent: UnpoweredDescent | None = None
@@ -361,7 +368,9 @@ class FlightEngine:
     def _integrate(self, seg: _Segment, h: float) -> None:
         cmd, _, _, _, _ = self._commands(seg, seg.elapsed_s + 0.5 * h)
         current = self._evaluate(seg.elapsed_s + 0.5 * h, h, cmd)
+        before = self.bank
         self.bank, events = advance_flight(self.bank, current["discharge"], current["charge"], h)
+        self._count_packs(before)
         powered_s = h
         for ev in events:
             if ev.kind == "empty":
@@ -416,7 +425,9 @@ class FlightEngine:
     def _integrate_unpowered(self, h: float) -> None:
         """Nothing is drawn: the packs rest, or take the DLC harvest at the position."""
         _, _, p0 = self._dlc()
+        before = self.bank
         self.bank = self.bank.step(0.0, float(charge_current_a(self.vehicle, p0)), h)
+        self._count_packs(before)
         self.t += h
         self._follow_descent()
 
@@ -460,6 +471,15 @@ class FlightEngine:
             self.rotor_speeds = cmd.copy()
         else:
             self.rotor_speeds = cmd + (self.rotor_speeds - cmd) * math.exp(-h / tau)
+
+    def _count_packs(self, before: PackBank) -> None:
+        """Each pack's energy counter over a step: the net charge it gave (its wells' total
+        before minus after: a KiBaM's total changes by its external current alone) at its
+        terminal voltage at the start of the step."""
+        for i, (b, a) in enumerate(zip(before.packs, self.bank.packs, strict=True)):
+            drawn = b.state.total_charge_as - a.state.total_charge_as
+            if drawn != 0.0:
+                self._acc.pack_energy_j[i] += drawn * voltage.terminal_voltage_v(b.battery, b.state)
 
     def _account(self, current: dict[str, float], dt: float) -> None:
         self._acc.consumed_charge_as += current["discharge"] * dt
@@ -554,6 +574,8 @@ class FlightEngine:
                     p.role.value,
                     voltage.terminal_voltage_v(p.battery, p.state),
                     signed,
+                    self._pack_charge0_as[i] - p.state.total_charge_as,
+                    self._acc.pack_energy_j[i],
                 )
             )
         active = self.bank.index_of(PackRole.DISCHARGING)

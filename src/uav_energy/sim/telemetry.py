@@ -10,10 +10,15 @@ Conventions on the wire:
   ArduPilot sends; 7 = the eRPM of a 14-pole motor, saturating at 65535), current is the
   model's motor current i_r, voltage the pack voltage the ESC sees, totalcurrent its
   integral in mAh; ``rpm_noise_rad_s`` adds seeded Gaussian measurement noise.
-- BATTERY_STATUS / SYS_STATUS: the discharging pack; remaining % is the fill of the
-  available well y1 / (omega B) (the pack is empty when y1 = 0, even with bound charge);
-  current is the battery discharge current; consumed charge and energy since start;
-  time_remaining 0 (= not provided: predicting it is the monitor's job).
+- SYS_STATUS: the discharging pack; remaining % is the fill of the available well
+  y1 / (omega B) (the pack is empty when y1 = 0, even with bound charge); current is the
+  battery discharge current.
+- BATTERY_STATUS: one per pack (battery_id = its index), each as its own BMS reports it:
+  its voltage, its signed current (positive discharging), its remaining % as above, and its
+  own coulomb counter: the net charge drawn from that pack since start (discharge minus
+  the charge it received, so a pack being charged counts down) in mAh, and its net energy
+  drawn. A multi-pack flight's consumed charge is the sum over its packs; no pack reports
+  the flight's. time_remaining 0 (= not provided: predicting it is the monitor's job).
 """
 
 from __future__ import annotations
@@ -145,17 +150,15 @@ class TelemetryEncoder:
             ]
         if name == "BATTERY_STATUS":
             n = cell_count(b)
-            active_index = max(s.active_pack, 0)
             out = []
             for i, p in enumerate(s.packs):
-                flying = i == active_index  # consumed charge/energy are the flight's, on its pack
                 out.append(
                     encode.battery_status(
                         battery_id=i,
                         cell_voltages_v=[p.voltage_v / n] * n,
                         current_a=-p.current_a,
-                        consumed_mah=s.consumed_charge_as / 3.6 if flying else 0.0,
-                        consumed_energy_j=s.consumed_energy_j if flying else 0.0,
+                        consumed_mah=p.consumed_charge_as / 3.6,
+                        consumed_energy_j=p.consumed_energy_j,
                         remaining_pct=self.fill_pct(p),
                         charging=p.current_a > 0,
                     )

@@ -53,6 +53,11 @@ TRUTH_SCHEMA: dict[str, Any] = {
                     "role": {"type": "string"},
                     "voltage_v": _NUM,
                     "current_a": _NUM,
+                    "consumed_charge_as": {
+                        **_NUM,
+                        "description": "the pack's own counter: net charge drawn since start",
+                    },
+                    "consumed_energy_j": _NUM,
                 },
             },
         },
