@@ -25,6 +25,7 @@ from uav_energy.gc_policy import fewer_collections
 from uav_energy.ingest import READ_BATCH, InputCopy, ReadAhead, RunCounts, live_batches, run
 from uav_energy.logfile import format as fmt
 from uav_energy.mavlink.decode import Decoder
+from uav_energy.sim.truth_topic import recorded_truth
 from uav_energy.sinks.base import Sink
 from uav_energy.sinks.export import PredictionExporter
 from uav_energy.sources.factory import ReplaySpec, open_replay
@@ -58,6 +59,10 @@ class RunSummary:
     current_error_mean_a: float | None = None
     current_error_max_abs_a: float | None = None
     truth_empty_time_s: float | None = None
+    """Seconds since the log's start: the log's metadata (the bundled logs), else the
+    /truth/summary of a log the simulator recorded; None for a real vehicle's log."""
+    truth_profile: dict[str, Any] | None = None
+    """The vehicle the simulator flew, as profile keys (/truth/summary vehicle_profile)."""
     monitor_empty_time_s: float | None = None
     predicted_end_at: dict[str, float | None] = field(default_factory=dict)
     """Predicted total flight time (s since start) at 20/50/80 % of the log."""
@@ -135,6 +140,12 @@ def replay_log(
     summary = RunSummary(source=str(path), imported_from=imported)
     summary.truth_empty_time_s = _seconds_or_none(src.summary.metadata.get("truth_empty_time_s"))
     t0 = src.summary.start_log_time_ns or 0
+    truth = recorded_truth(mcap_path, src.summary)
+    if truth is not None:
+        summary.truth_profile = truth.vehicle_profile
+        if summary.truth_empty_time_s is None and truth.empty_time_s is not None:
+            boot_s = 0.0 if truth.start_unix_ns is None else (truth.start_unix_ns - t0) / 1e9
+            summary.truth_empty_time_s = truth.empty_time_s + boot_s
     t1 = src.summary.end_log_time_ns or t0
     span = max(t1 - t0, 1)
     summary.log_duration_s = span / 1e9

@@ -1,17 +1,24 @@
 """The simulator's truth as an MCAP topic (/truth/state, /truth/summary), with jsonschemas.
 
 Recorded beside the MAVLink stream so that tests and the accuracy tools can compare what
-the monitor predicted with what actually happened, to floating-point precision.
+the monitor predicted with what actually happened, to floating-point precision; read back
+by :func:`recorded_truth` from any log the simulator recorded.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict
+import os
+from dataclasses import asdict, dataclass
 from typing import Any
 
+from uav_energy.errors import LogFormatError
+from uav_energy.logfile.reader import LogReader, LogSummary
 from uav_energy.model.params import PHANTOM2_E300, to_profile_dict
 from uav_energy.sim.flight import TruthSample
+
+TRUTH_STATE_TOPIC = "/truth/state"
+TRUTH_SUMMARY_TOPIC = "/truth/summary"
 
 _NUM = {"type": ["number", "null"]}
 _VEC = {"type": "array", "items": _NUM}
@@ -124,3 +131,46 @@ def _clean(x: Any) -> Any:
 
 def truth_payload(s: TruthSample) -> dict[str, Any]:
     return _clean(asdict(s))
+
+
+@dataclass(frozen=True)
+class RecordedTruth:
+    """What a simulator's log says happened (its last /truth/summary message)."""
+
+    empty_time_s: float | None
+    """Sim seconds since boot when y1 of the last pack reached 0; None if it never did."""
+    start_unix_ns: int | None
+    """Unix ns of the sim's boot (sim time 0), to put the times on the log's clock."""
+    vehicle_profile: dict[str, Any] | None
+    """The vehicle flown as profile keys (:func:`uav_energy.model.params.with_overrides`
+    loads it), when the simulator recorded it."""
+
+
+def _finite_or_none(value: object) -> float | None:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return None
+    return float(value) if math.isfinite(value) else None
+
+
+def recorded_truth(path: str | os.PathLike[str], summary: LogSummary) -> RecordedTruth | None:
+    """The truth of a log the simulator recorded, from its /truth/summary topic; None for
+    any other log (no such topic, or nothing readable on it). A damaged log gives what was
+    read before the damage (the replay itself reports the damage)."""
+    if not any(t.topic == TRUTH_SUMMARY_TOPIC and t.message_count for t in summary.topics):
+        return None
+    last: Any = None
+    try:
+        with LogReader(path) as reader:
+            for _, _, value in reader.json_messages(TRUTH_SUMMARY_TOPIC):
+                last = value
+    except LogFormatError:
+        pass
+    if not isinstance(last, dict):
+        return None
+    start = last.get("start_unix_ns")
+    profile = last.get("vehicle_profile")
+    return RecordedTruth(
+        _finite_or_none(last.get("empty_time_s")),
+        start if isinstance(start, int) and not isinstance(start, bool) else None,
+        profile if isinstance(profile, dict) else None,
+    )

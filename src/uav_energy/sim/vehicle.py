@@ -28,7 +28,13 @@ from uav_energy.model.params import VehicleParams, to_profile_dict
 from uav_energy.sim.faults import FaultConfig, FaultInjector
 from uav_energy.sim.flight import FlightEngine, SimOptions, TruthSample
 from uav_energy.sim.telemetry import DEFAULT_RATES_HZ, MESSAGE_IDS, Schedule, TelemetryEncoder
-from uav_energy.sim.truth_topic import TRUTH_SCHEMA, TRUTH_SUMMARY_SCHEMA, truth_payload
+from uav_energy.sim.truth_topic import (
+    TRUTH_SCHEMA,
+    TRUTH_STATE_TOPIC,
+    TRUTH_SUMMARY_SCHEMA,
+    TRUTH_SUMMARY_TOPIC,
+    truth_payload,
+)
 
 
 @dataclass(frozen=True)
@@ -209,7 +215,7 @@ class SyntheticVehicle:
             self._next_truth_s = s.time_s + 1.0 / self.config.truth_rate_hz
             t_ns = self.unix_ns(s.time_s)
             self.writer.write_json(
-                "/truth/state",
+                TRUTH_STATE_TOPIC,
                 "uav_energy.TruthState",
                 TRUTH_SCHEMA,
                 truth_payload(s),
@@ -421,7 +427,7 @@ class SyntheticVehicle:
         }
         t_ns = self.unix_ns(summary.sim_time_s)
         self.writer.write_json(
-            "/truth/summary",
+            TRUTH_SUMMARY_TOPIC,
             "uav_energy.TruthSummary",
             TRUTH_SUMMARY_SCHEMA,
             payload,
