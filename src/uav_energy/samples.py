@@ -148,6 +148,11 @@ class ParamSample:
     value: float
 
 
+CAPACITY_PARAMS = ("BATT_CAPACITY", "BAT1_CAPACITY", "BAT_CAPACITY")
+"""A vehicle's first-pack capacity parameter in mAh: ArduPilot, PX4 (newer, older; -1 is
+unset). A live link asks for them; the monitor reads them as the pack's drawable charge."""
+
+
 Sample = (
     RotorSample
     | BatterySample

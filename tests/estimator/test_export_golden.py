@@ -20,18 +20,18 @@ from uav_energy.sinks.export import PredictionExporter
 ROOT = Path(__file__).resolve().parents[2]
 
 GOLDEN = {
-    # issue 17.5: the vehicle now comes down and disarms after the empty instant (598.64 s)
-    # and the log ends 5 s after the disarm (607.5 s, was 603.6 s); each pack's BATTERY_STATUS
-    # carries its own coulomb counter, so from the monitor's hand-over to pack 2 (294.1 s on)
-    # consumed_measured_as and consumed_error_as are that pack's. Every other field of every
-    # message before 598.7 s is as on the code of issue 15 (data_status and energy_status)
+    # issue 17: the monitor learns the vehicle (the current model against the measured
+    # battery current, each pack from its own reports, /energy/model messages, the 90% band
+    # from the filters' covariances), on logs regenerated for issue 17.5 (the vehicle comes
+    # down and disarms after empty; each pack reports its own coulomb counter; the truth's
+    # vehicle profile holds the new [avionics] group). Taken on the merge of both.
     "survey_drain.mcap": (
         "survey",
-        ("1093ac7929396a47c06c1160a0b726a49d27b2960d81946d31b4ed55a7f96c3e", 18233),
+        ("2fcbc0e8eb1fef11f1c89bbfed4c9dc934251ac415915b1331115cf97d5a3f56", 18773),
     ),
     "paper_experiment.mcap": (
         "paper",
-        ("d39207a15ec469db019c9d9d611312a2252fc69b2684ecaa3128539efb344a0f", 1803),
+        ("61ab94aee5c157e0c937dcc6ce1e0f306ee8780e32bfb34b221d7e88e687398e", 1860),
     ),
 }
 

@@ -20,10 +20,9 @@ from uav_energy.errors import ParameterError
 from uav_energy.estimator.current_fit import CurrentFit, CurrentFitState
 from uav_energy.estimator.pack_fit import PackFit, PackFitState
 from uav_energy.model.params import VehicleParams
+from uav_energy.samples import CAPACITY_PARAMS
 
 REBUILD_REL = 0.002
-CAPACITY_PARAMS = ("BATT_CAPACITY", "BAT1_CAPACITY", "BAT_CAPACITY")
-"""The first pack's capacity in mAh: ArduPilot, PX4 (newer, older)."""
 TRANSIENT_REL = 0.03
 INERTIAL_REL = 0.01
 MAX_GAP_NS = 2_000_000_000

@@ -127,7 +127,7 @@ class EnergyMonitor:
         self._force_cache: tuple[object, tuple[float, ...], np.ndarray] | None = None
         self.adaptation = Adaptation(c.vehicle, c.current_mode, count, c.adapt)
         self._next_rebuild_ns: int | None = None
-        self._pack_counter: dict[int, tuple[float, int]] = {}
+        self._pack_counter: dict[int, tuple[float, int, float]] = {}
         self._consumed_rise_as = 0.0
         self._battery_status_seen = False
         self._measured_charge_a = 0.0
@@ -480,15 +480,16 @@ class EnergyMonitor:
             # the vehicle counts since its boot, the model since the first sample: align them
             self._measured_consumed0 = self.consumed_model_as
         last = self._pack_counter.get(pack)
-        self._pack_counter[pack] = (q, s.time_ns)
+        amps_now = abs(s.current_a) if math.isfinite(s.current_a) else MAX_PLAUSIBLE_A
+        self._pack_counter[pack] = (q, s.time_ns, amps_now)
         if last is None or q <= last[0]:
             return
         dt = max((s.time_ns - last[1]) / NS, 0.0)
-        amps = abs(s.current_a) if math.isfinite(s.current_a) else MAX_PLAUSIBLE_A
+        amps = max(amps_now, last[2])  # the current at either end of the interval
         if q - last[0] <= 2.0 * max(amps, 1.0) * dt + COUNTER_SLACK_AS:
             self._consumed_rise_as += q - last[0]
         else:
-            self.counters.note(f"battery {pack}: consumed charge jumped: counted from there")
+            self.counters.note(f"battery {pack}: counter jumped")
 
     def _apply_pack(self, pack: int) -> None:
         """The packs as the reports tell them: every pack takes the learnt drawable charge

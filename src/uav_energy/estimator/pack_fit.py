@@ -204,6 +204,10 @@ class PackFit:
         if q is None or not self._seen[pack]:
             return None
         b, a = self.x[0], self.x[1 + pack]
+        if self._last_fill[pack] == 0.0:
+            # the vehicle says empty: its 0% is its end (a later report with charge
+            # places the pack again, and the monitor then clears its empty)
+            return 0.0, 0.0
         y1 = max((a - b * q) / b, 0.0)
         g = np.zeros(1 + self.n)
         g[0] = -a / (b * b)

@@ -165,7 +165,9 @@ class SyntheticVehicle:
         self._params = dict(
             PARAMS,
             SYSID_THISMAV=float(c.system_id),
-            BATT_CAPACITY=vehicle.battery.capacity_as / 3.6,
+            # mAh from 100% to 0% of its remaining %, which is the available well's fill:
+            # omega B (what a flight controller's capacity means: what it counts down)
+            BATT_CAPACITY=vehicle.battery.splitting_factor * vehicle.battery.capacity_as / 3.6,
         )
         self.last_sample: TruthSample = self.engine.sample()
 

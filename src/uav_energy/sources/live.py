@@ -19,6 +19,7 @@ from uav_energy.mavlink.connection import Link
 from uav_energy.mavlink.decode import Decoder
 from uav_energy.mavlink.dialect import mavlink
 from uav_energy.mavlink.mission_client import MissionClient
+from uav_energy.samples import CAPACITY_PARAMS
 from uav_energy.sources.clock import VehicleClock
 from uav_energy.sources.replay import ReplayItem
 
@@ -122,6 +123,7 @@ class LiveSource:
                 component_id=GCS_COMPONENT_ID,
             )
             self.client.start_download(now_s)
+            self._request_params()
             return
         self.client.tick(now_s)
         # The items themselves reach the monitor as the MISSION_ITEM_INT frames pass through
@@ -130,6 +132,17 @@ class LiveSource:
             self.stats.mission_downloads += 1
         elif self.client.done and self.client.error:
             self.stats.mission_error = self.client.error
+
+    def _request_params(self) -> None:
+        """Ask the vehicle for its pack capacity (a log holds its parameters; a live link
+        must ask, so that both start the monitor from the same statement)."""
+        assert self.system_id is not None
+        for name in CAPACITY_PARAMS:
+            self._send(
+                mavlink.MAVLink_param_request_read_message(
+                    self.system_id, self.vehicle_component, name.encode("ascii"), -1
+                )
+            )
 
     def seconds_since_last_frame(self) -> float | None:
         if self.stats.last_frame_wall_s is None:
