@@ -40,7 +40,7 @@ PRIOR_SCALE_REL_SIGMA = 0.25
 PRIOR_RATIO_REL_SIGMA = 0.10
 """...and each ratio on its own by less (its shape: 10%)."""
 PRIOR_AVIONICS_SIGMA_A = 5.0
-WALK_PER_S = (2e-3, 2e-3, 2e-3, 2e-3, 0.02)
+WALK_PER_S = (5e-4, 5e-4, 5e-4, 5e-4, 0.01)
 """Random walk per sqrt(second): relative for the ratios, in A for the avionics."""
 NOISE_A = 0.3
 NOISE_REL = 0.03

@@ -29,7 +29,7 @@ from uav_energy.model.params import VehicleParams
 NS = 1_000_000_000
 BAND_Z = 1.645
 """The bands are 90% two-sided (normal quantile 0.95)."""
-UNMODELLED_REL = 0.005
+UNMODELLED_REL = 0.002
 DRIFT_CURRENT_REL = 0.03
 """Without a learnt current model, the model current is taken as uncertain by 3% while the
 packs go unreported."""
