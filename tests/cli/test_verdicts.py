@@ -47,11 +47,13 @@ def test_an_empty_pack_is_not_ok_in_the_summary_nor_in_the_export(tmp_path):
             if p["remaining_flight_time_s"] is not None and p["remaining_flight_time_s"] < 11:
                 assert p["energy_status"] in ("critical", "empty"), p
     # the survey cannot be finished with the reserve (it drains the packs): unknown until
-    # there is data, then warning, critical from "return now" (510.1 s), empty at 594.4 s
+    # there is data, then warning, critical from "return now", empty at the end. The truth:
+    # empty at 598.6 s; the return needs 20 s x 1.2 + 60 s = 84 s, so "return now" is due
+    # when 84 s are left in truth, at 514.6 s
     assert list(seen) == ["unknown", "warning", "critical", "empty"]
     assert seen["warning"] < 6.0
-    assert seen["critical"] == pytest.approx(510.1, abs=0.2)
-    assert seen["empty"] == pytest.approx(594.4, abs=0.2)
+    assert seen["critical"] == pytest.approx(514.6, abs=3.0)
+    assert seen["empty"] == pytest.approx(598.6, abs=2.0)
 
 
 def test_the_export_schema_has_both_statuses():

@@ -137,6 +137,7 @@ MODEL_FIT = ModelFit(
         prior_drawable_as=12_600.0,
         prior_source="profile",
         steps=41,
+        rounding=None,
         packs_seen=(0, 1),
     ),
     model_current_sigma_a=0.7,

@@ -53,7 +53,13 @@ NOISE_DECAY = 0.97
 PLAUSIBLE = 4.0
 """The drawable charge stays within 1/4 and 4 times the prior: beyond, the reports are not
 what this filter reads them as."""
+KNOWN_CONVENTION_SIGMA = 0.0005
+FRESH_COUNTER = 0.001
+"""A counter within 0.1% of the drawable charge of 0 at a pack's first report: it counts
+from that pack's start (the rounding can be read from its first step)."""
 FIRST_NOISE = 0.006
+FIRST_NOISE_FRESH_FULL = 0.003
+"""A fresh pack reading 100% is full within half a step."""
 """The first report is anywhere within its 1% step: a uniform 1% has sigma 0.29%; 0.6%
 leaves room for a flight controller's own smoothing."""
 
@@ -68,6 +74,8 @@ class PackFitState:
     """Where the prior came from: "profile" or the vehicle's parameter (e.g. BATT_CAPACITY)."""
     steps: int
     """Remaining-% steps used."""
+    rounding: str | None
+    """How the vehicle rounds its remaining % (learnt from a fresh full pack), or None."""
     packs_seen: tuple[int, ...]
 
     def as_dict(self) -> dict[str, object]:
@@ -77,6 +85,7 @@ class PackFitState:
             "prior_drawable_as": self.prior_drawable_as,
             "prior_source": self.prior_source,
             "steps": self.steps,
+            "rounding": self.rounding,
             "packs_seen": list(self.packs_seen),
         }
 
@@ -102,6 +111,11 @@ class PackFit:
         """The last report placed its pack (a first report, or one after a jump)."""
         self._nis = 1.0
         self._step_q: list[float | None] = [None] * pack_count
+        self._full_from_q: list[float | None] = [None] * pack_count
+        self._q_same: list[float | None] = [None] * pack_count
+        self.rounding: str | None = None
+        """How the vehicle rounds its remaining %, once a fresh full pack showed it."""
+        self._boundary_shift = 0.0
         self.version = 0
 
     def observe(self, pack: int, fill: float, consumed_as: float) -> bool:
@@ -119,15 +133,19 @@ class PackFit:
             self.placed_now = True
             self._last_fill[pack] = fill
             self._step_q[pack] = consumed_as
+            fresh = fill == 1.0 and abs(consumed_as) * self.x[0] < FRESH_COUNTER
+            self._full_from_q[pack] = consumed_as if fresh else None
             # a_i such that fill = a_i - b Q now; its uncertainty includes b's through Q
             self.x[i] = fill + self.x[0] * consumed_as
             self.P[i, :] = self.P[0, :] * consumed_as
             self.P[:, i] = self.P[:, 0] * consumed_as
-            self.P[i, i] = self.P[0, 0] * consumed_as**2 + FIRST_NOISE**2
+            first = FIRST_NOISE_FRESH_FULL if fresh else FIRST_NOISE
+            self.P[i, i] = self.P[0, 0] * consumed_as**2 + first**2
             self.version += 1
             return True
         last = self._last_fill[pack]
         if fill == last:
+            self._q_same[pack] = consumed_as  # the last report still at this value
             return False
         self._last_fill[pack] = fill
         last_q = self._step_q[pack]
@@ -137,10 +155,19 @@ class PackFit:
             # an estimate from the voltage, as noisy as this jump
             self.noise = max(self.noise, abs(fill - last))
         if last is not None and abs(fill - last) <= MAX_STEP:
+            full_q = self._full_from_q[pack]
+            if self.rounding is None and full_q is not None and last == 1.0 and fill < 1.0:
+                # the boundary lies between the last report at 100% and this one
+                before = self._q_same[pack]
+                crossed = consumed_as if before is None else 0.5 * (before + consumed_as)
+                self._learn_rounding(crossed - full_q, last - fill)
             # the fill crossed the boundary between the two values: read it as their middle
             # (a flight controller may round, truncate or round up: the middle is at most
-            # half a step from any of them, and that offset is the same at every step)
-            fill = 0.5 * (fill + last)
+            # half a step from any of them, and that offset is the same at every step),
+            # moved to where the learnt rounding puts the boundary
+            fill = 0.5 * (fill + last) + self._boundary_shift * abs(fill - last)
+        self._full_from_q[pack] = None
+        self._q_same[pack] = None
         h = np.zeros(1 + self.n)
         h[0] = -consumed_as
         h[i] = 1.0
@@ -192,6 +219,25 @@ class PackFit:
         self.version += 1
         return True
 
+    def _learn_rounding(self, drawn_as: float, step: float) -> None:
+        """A pack that read 100% on a fresh counter stepped down after ``drawn_as``: that
+        is where 100% and 99% meet, which says how the vehicle turns its fill into a whole
+        percent: at once (it truncates: the boundary is the upper value), after half a step
+        (it rounds: the middle) or after a whole step (it rounds up: the lower value)."""
+        used = drawn_as * self.x[0] / step  # in steps
+        if used < 0.25:
+            self.rounding, self._boundary_shift = "truncates", 0.5
+        elif used < 0.75:
+            self.rounding, self._boundary_shift = "rounds", 0.0
+        elif used < 1.5:
+            self.rounding, self._boundary_shift = "rounds up", -0.5
+        # else: the pack was not full when it said 100%: nothing learnt
+
+    @property
+    def convention_sigma(self) -> float:
+        """Sigma of where a step's boundary lies, as a fraction of the drawable charge."""
+        return CONVENTION_SIGMA if self.rounding is None else KNOWN_CONVENTION_SIGMA
+
     def packs_seen_any(self) -> bool:
         return any(self._seen)
 
@@ -232,7 +278,7 @@ class PackFit:
         if not any_seen:
             return None
         seen = sum(self._seen)
-        convention = seen * CONVENTION_SIGMA / b  # the same half step in every pack's reading
+        convention = seen * self.convention_sigma / b  # the same offset in every pack
         return total, math.sqrt(max(float(g @ self.P @ g), 0.0) + convention**2)
 
     def state(self) -> PackFitState:
@@ -244,5 +290,6 @@ class PackFit:
             self.prior_drawable_as,
             self.prior_source,
             self.steps,
+            self.rounding,
             tuple(p for p in range(self.n) if self._seen[p]),
         )
