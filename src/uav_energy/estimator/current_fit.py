@@ -54,6 +54,11 @@ GATE_SIGMA = 5.0
 REGIME_CHANGE_AFTER = 10
 """Consecutive outliers that mean the vehicle changed (a payload dropped): open again."""
 STALE_AFTER = 5
+REOPEN_AVIONICS_A = 10.0
+BIAS_DECAY = 0.9
+BIAS_LIMIT = 1.0
+"""The mean normalised residual over ~10 reports beyond 1: the model is off, not noisy."""
+"""What a new regime may have added (a payload, a heater): the avionics sigma it reopens."""
 STALE_REL = 0.05
 PLAUSIBLE_SHARE = 0.3
 RATIO_FLOOR = 1e-3
@@ -103,6 +108,8 @@ class CurrentFit:
         self.x = prior.copy()
         self.P = np.diag(np.r_[own, PRIOR_AVIONICS_SIGMA_A] ** 2) + np.outer(common, common)
         self.updates = 0
+        self.shifts = 0
+        self._bias = 0.0
         self.outliers = 0
         self.stale = 0
         self._run_out = 0
@@ -172,9 +179,17 @@ class CurrentFit:
             if self._run_out < REGIME_CHANGE_AFTER or not self._plausible(measured_a, model):
                 return False
             # the vehicle changed: forget part of what was learnt, then take this one
-            self.P += np.diag(np.r_[np.abs(self.prior[:4]) * 0.1, 5.0] ** 2)
+            self.P += np.diag(np.r_[np.abs(self.prior[:4]) * 0.1, REOPEN_AVIONICS_A] ** 2)
             s = float(h @ self.P @ h) + r
         self._run_out = 0
+        # residuals that keep one sign are a shift the walk is too slow for (a payload
+        # switched on within the gate): open the avionics term again
+        self._bias = BIAS_DECAY * self._bias + (1.0 - BIAS_DECAY) * nu / math.sqrt(s)
+        if abs(self._bias) > BIAS_LIMIT:
+            self.shifts += 1
+            self._bias = 0.0
+            self.P[4, 4] += (REOPEN_AVIONICS_A / 2.0) ** 2
+            s = float(h @ self.P @ h) + r
         k = (self.P @ h) / s
         self.x = self.x + k * nu
         # a torque that helps the rotor turn is not physical, nor a current drawn backwards
