@@ -27,11 +27,11 @@ GOLDEN = {
     # vehicle profile holds the new [avionics] group). Taken on the merge of both.
     "survey_drain.mcap": (
         "survey",
-        ("2fcbc0e8eb1fef11f1c89bbfed4c9dc934251ac415915b1331115cf97d5a3f56", 18773),
+        ("a4ea527520e852a9da6bea191f95d2809b23ea67317277dcc7c5e44d71a6deb2", 18773),
     ),
     "paper_experiment.mcap": (
         "paper",
-        ("61ab94aee5c157e0c937dcc6ce1e0f306ee8780e32bfb34b221d7e88e687398e", 1860),
+        ("b6bbb4925eb5476e46bfbaff3913e46972c08e1052646f3395ae9004189d9b90", 1860),
     ),
 }
 
