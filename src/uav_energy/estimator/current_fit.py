@@ -226,7 +226,7 @@ class CurrentFit:
     # --- what was learnt ----------------------------------------------------------------
     def vehicle(self) -> VehicleParams:
         """The base vehicle with the learnt motor ratios and avionics current."""
-        motor = with_current_ratios(self.base.motor, self.x[:4])
+        motor = with_current_ratios(self.base.motor, self.x[:4].tolist())
         return replace(self.base, motor=motor, avionics=AvionicsParams(current_a=float(self.x[4])))
 
     def load_sigma_a(self, h: np.ndarray) -> float:

@@ -114,9 +114,9 @@ class ModelPanel(Panel):
                 t.append(line[len(head) :], style="dim")
             else:
                 t.append(line, style="dim")
-        for line in body[: max(height - 1, 0)]:
+        for row in body[: max(height - 1, 0)]:
             t.append("\n")
-            t.append_text(line)
+            t.append_text(row)
         return t
 
     def _body(self, fit: ModelFit, measured_a: float | None, width: int) -> list[Text]:
