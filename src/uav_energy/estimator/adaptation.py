@@ -66,6 +66,7 @@ class Adaptation:
         self._h: np.ndarray | None = None
         self._pending: tuple[int, float, int, np.ndarray, float, float, float | None] | None = None
         self.transients = 0
+        self._sigma_cache: tuple[int, float] | None = None
         self.rejected = 0
         self.frozen = False
         """Learn no more: the vehicle as learnt so far stays (validate's held-out part)."""
@@ -196,9 +197,14 @@ class Adaptation:
         )
 
     def model_current_sigma_a(self) -> float | None:
+        """1-sigma of the model current at the last operating point a report was used at
+        (computed once per update: a monitor asks at every prediction)."""
         if self._h is None or not self.current.updates:
             return None
-        return self.current.load_sigma_a(self._h)
+        version = self.current.version
+        if self._sigma_cache is None or self._sigma_cache[0] != version:
+            self._sigma_cache = (version, self.current.load_sigma_a(self._h))
+        return self._sigma_cache[1]
 
     def snapshot(self, t_ns: int, have_rotors: bool = True) -> ModelFit:
         cur = self.current.state() if self.current.updates else None

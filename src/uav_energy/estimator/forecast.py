@@ -290,14 +290,11 @@ def _charge_variance(mon: MonitorState, load_a: float) -> float:
     widens)."""
     ad = mon.adaptation
     fit = ad.pack
-    state = fit.state()
-    rel_b = state.drawable_sigma_as / state.drawable_as if state.drawable_as > 0 else 0.0
     total = fit.total_available()
     var = 0.0 if total is None else total[1] ** 2
-    cells = mon.cells
-    for i, _y1 in enumerate(cells.y1):
-        if not fit.seen(i):
-            var += (rel_b * state.drawable_as) ** 2
+    unseen = sum(1 for i in range(len(mon.cells.y1)) if not fit.seen(i))
+    if unseen:
+        var += unseen * (fit.relative_sigma() * fit.drawable_as) ** 2
     last = mon.last_seen_ns.get("battery")
     now = max(mon.last_seen_ns.values(), default=None)
     if last is not None and now is not None and now > last:

@@ -117,6 +117,7 @@ class PackFit:
         """How the vehicle rounds its remaining %, once a fresh full pack showed it."""
         self._boundary_shift = 0.0
         self.version = 0
+        self._total_cache: tuple[int, tuple[float, float] | None] | None = None
 
     def observe(self, pack: int, fill: float, consumed_as: float) -> bool:
         """One report of pack ``pack``: its remaining fraction and its counter. True when
@@ -261,6 +262,21 @@ class PackFit:
         return y1, math.sqrt(max(float(g @ self.P @ g), 0.0))
 
     def total_available(self) -> tuple[float, float] | None:
+        """(sum of y1 over the packs seen, 1-sigma with their correlation through b), as of
+        the last change (computed once per change: a monitor asks at every prediction)."""
+        cached = self._total_cache
+        if cached is not None and cached[0] == self.version:
+            return cached[1]
+        value = self._total_available()
+        self._total_cache = (self.version, value)
+        return value
+
+    def relative_sigma(self) -> float:
+        """The drawable charge's relative 1-sigma."""
+        b = self.x[0]
+        return math.sqrt(max(self.P[0, 0], 0.0)) / b if b > 0 else 0.0
+
+    def _total_available(self) -> tuple[float, float] | None:
         """(sum of y1 over the packs seen, 1-sigma with their correlation through b)."""
         b = self.x[0]
         g = np.zeros(1 + self.n)
