@@ -114,7 +114,7 @@ def write_synthetic_log(
     rpm_message: str = "ESC_TELEMETRY_1_TO_4",
 ) -> Path:
     """A log of ESC (or RPM) and BATTERY_STATUS messages with a given rpm(t)."""
-    from uav_energy.mavlink.logs import FrameRecorder
+    from uav_energy.mavlink.recorder import FrameRecorder
 
     t0 = int(START_UNIX_S * 1e9)
     with LogWriter(path, source="tests/calibration", clock=lambda: 0) as writer:

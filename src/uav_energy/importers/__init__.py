@@ -33,7 +33,7 @@ from uav_energy.importers.report import (
     report_json_schema,
 )
 from uav_energy.logfile import LogWriter
-from uav_energy.mavlink.logs import FrameRecorder
+from uav_energy.mavlink.recorder import FrameRecorder
 from uav_energy.outputs import PendingFile, check_outputs
 
 ULOG_MAGIC = b"ULog\x01\x12\x35"

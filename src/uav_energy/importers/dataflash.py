@@ -31,18 +31,11 @@ from typing import Any
 
 from uav_energy.errors import InputError
 from uav_energy.importers.report import Progress, ReportBuilder
-from uav_energy.mavlink.logs import (
-    DataFlashDamage,
-    DataFlashLog,
-    DataFlashRecord,
-    FrameRecorder,
-    battery_cells_mv,
-    clamp_int,
-    deg_e7,
-    heading_cdeg,
-    mav_enum,
-)
+from uav_energy.mavlink.dataflash_reader import DataFlashDamage, DataFlashLog, DataFlashRecord
+from uav_energy.mavlink.dialect import mav_enum
 from uav_energy.mavlink.mission_protocol import item_to_message
+from uav_energy.mavlink.recorder import FrameRecorder
+from uav_energy.mavlink.units import battery_cells_mv, clamp_int, deg_e7, heading_cdeg
 from uav_energy.missions.items import (
     MAV_FRAME_GLOBAL_INT,
     MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,

@@ -16,7 +16,8 @@ from pathlib import Path
 
 from uav_energy.errors import InputError
 from uav_energy.importers.report import Progress, ReportBuilder
-from uav_energy.mavlink.logs import FrameRecorder, TlogDamage, read_tlog
+from uav_energy.mavlink.recorder import FrameRecorder
+from uav_energy.mavlink.tlog_reader import TlogDamage, read_tlog
 
 _MAX_LOG_TIME_NS = 2**64 - 1
 

@@ -37,15 +37,10 @@ from typing import IO, Any
 
 from uav_energy.errors import InputError
 from uav_energy.importers.report import Progress, ReportBuilder
-from uav_energy.mavlink.logs import (
-    FrameRecorder,
-    battery_cells_mv,
-    clamp_int,
-    deg_e7,
-    heading_cdeg,
-    mav_enum,
-)
+from uav_energy.mavlink.dialect import mav_enum
 from uav_energy.mavlink.mission_protocol import item_to_message
+from uav_energy.mavlink.recorder import FrameRecorder
+from uav_energy.mavlink.units import battery_cells_mv, clamp_int, deg_e7, heading_cdeg
 from uav_energy.missions.geo import GeoOrigin
 from uav_energy.missions.items import (
     MAV_CMD_NAV_LAND,

@@ -23,6 +23,8 @@ os.environ["MAVLINK20"] = "1"  # before pymavlink.mavutil is imported anywhere
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from pymavlink.generator.mavcrc import x25crc
 
+from uav_energy.errors import InputError
+
 DIALECT = "ardupilotmega"
 
 _FORMATS = {
@@ -164,4 +166,13 @@ MAVLink_time_estimate_to_target_message = define_message(
     "Time to safe return, landing, next and last mission item, s (-1 = unknown) (common.xml)",
 )
 
-__all__ = ["DIALECT", "crc_extra", "define_message", "mavlink"]
+
+def mav_enum(name: str) -> int:
+    """The value of a MAVLink enum entry of the dialect, e.g. ``MAV_TYPE_QUADROTOR``."""
+    value = getattr(mavlink, name, None)
+    if not isinstance(value, int):
+        raise InputError(f"{name} is not a MAVLink enum entry of the dialect")
+    return value
+
+
+__all__ = ["DIALECT", "crc_extra", "define_message", "mav_enum", "mavlink"]
