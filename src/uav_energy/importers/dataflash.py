@@ -31,20 +31,18 @@ from typing import Any
 
 from uav_energy.errors import InputError
 from uav_energy.importers.report import Progress, ReportBuilder
+from uav_energy.mavlink import encode
 from uav_energy.mavlink.dataflash_reader import DataFlashDamage, DataFlashLog, DataFlashRecord
 from uav_energy.mavlink.dialect import mav_enum
 from uav_energy.mavlink.mission_protocol import item_to_message
 from uav_energy.mavlink.recorder import FrameRecorder
-from uav_energy.mavlink.units import battery_cells_mv, clamp_int, deg_e7, heading_cdeg
+from uav_energy.mavlink.units import UINT16_MAX, clamp_int, deg_e7
 from uav_energy.missions.items import (
     MAV_FRAME_GLOBAL_INT,
     MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
     MissionItem,
 )
 
-UINT16_MAX = 65535
-INT16_MAX = 32767
-INT32 = (-(2**31), 2**31 - 1)
 GPS_EPOCH_UNIX_S = 315_964_800  # 1980-01-06T00:00:00Z
 SECONDS_PER_WEEK = 604_800
 # UTC dates from which GPS time was one more second ahead of UTC (IERS Bulletin C); 18 s
@@ -275,17 +273,19 @@ class _Converter:
             self.report.problem(rec.offset, f"{rec.name} with an implausible TimeUS {t_us}")
             self.held = None
 
-    def emit(self, name: str, t_us: int, **fields: Any) -> None:
+    def emit(self, msg: Any, t_us: int) -> None:
+        """Log ``msg`` at ``t_us``; one outside the Unix-ns range is a skip in the report."""
         t_ns = self.unix_ns(t_us)
         if t_ns is None:
             self.report.skip(
-                name, "time outside the Unix-ns range with this time base: not written"
+                msg.get_type(), "time outside the Unix-ns range with this time base: not written"
             )
             return
-        self.rec.emit(name, t_ns, **fields)
+        self.rec.emit_message(msg, t_ns)
         self.report.saw_time(t_ns)
 
-    def emit_message(self, msg: Any, t_us: int) -> None:
+    def emit_item(self, msg: Any, t_us: int) -> None:
+        """Log a mission item at ``t_us``; one outside the Unix-ns range is dropped unreported."""
         t_ns = self.unix_ns(t_us)
         if t_ns is not None:
             self.rec.emit_message(msg, t_ns)
@@ -395,20 +395,16 @@ class _Converter:
             self.next_tick_us += HEARTBEAT_PERIOD_US
 
     def _heartbeat(self, t_us: int) -> None:
-        base = mav_enum("MAV_MODE_FLAG_CUSTOM_MODE_ENABLED")
-        if self.armed:
-            base |= mav_enum("MAV_MODE_FLAG_SAFETY_ARMED")
         frame_class = int(self.params.get("FRAME_CLASS", 1))
         mav_type = mav_enum(f"MAV_TYPE_{_FRAME_CLASS_TYPE.get(frame_class, 'QUADROTOR')}")
         self.emit(
-            "HEARTBEAT",
+            encode.vehicle_heartbeat(
+                mav_type=mav_type,
+                autopilot=mav_enum("MAV_AUTOPILOT_ARDUPILOTMEGA"),
+                custom_mode=self.mode or 0,
+                armed=self.armed,
+            ),
             t_us,
-            type=mav_type,
-            autopilot=mav_enum("MAV_AUTOPILOT_ARDUPILOTMEGA"),
-            base_mode=base,
-            custom_mode=self.mode or 0,
-            system_status=mav_enum("MAV_STATE_ACTIVE" if self.armed else "MAV_STATE_STANDBY"),
-            mavlink_version=3,
         )
 
     def _mode(self, rec: DataFlashRecord, t_us: int) -> None:
@@ -441,15 +437,7 @@ class _Converter:
             self.params[name] = float(value)
             if math.isfinite(value) and 0 < len(name) <= 16:
                 # as a ground station's tlog holds them: the monitor reads the capacity
-                self.emit(
-                    "PARAM_VALUE",
-                    t_us,
-                    param_id=name,
-                    param_value=float(value),
-                    param_type=mav_enum("MAV_PARAM_TYPE_REAL32"),
-                    param_count=0,
-                    param_index=65535,
-                )
+                self.emit(encode.param_value(name, float(value), 65535, 0), t_us)
 
     # --- battery ---
     def _battery(self, rec: DataFlashRecord, t_us: int) -> None:
@@ -467,44 +455,34 @@ class _Converter:
         capacity = self.params.get(
             "BATT_CAPACITY" if battery == 0 else f"BATT{battery + 1}_CAPACITY", 0.0
         )
-        remaining = -1
+        remaining = None
         if capacity > 0 and math.isfinite(used_mah):
-            remaining = clamp_int(100.0 * (1.0 - used_mah / capacity), 0, 100)
-        current_ca = clamp_int(amps * 100.0, -INT16_MAX, INT16_MAX, unknown=-1)
+            remaining = 100.0 * (1.0 - used_mah / capacity)
         self.emit(
-            "BATTERY_STATUS",
+            encode.battery_status(
+                battery_id=battery,
+                pack_voltage_v=volts,
+                current_a=amps,
+                consumed_mah=used_mah,
+                consumed_energy_j=energy_wh * 3600.0,  # EnrgTot is Wh
+                remaining_pct=remaining,
+                charge_state=mav_enum("MAV_BATTERY_CHARGE_STATE_UNDEFINED"),
+                temperature_c=temp_c,
+                as_logged=True,
+            ),
             t_us,
-            id=battery,
-            battery_function=mav_enum("MAV_BATTERY_FUNCTION_ALL"),
-            type=mav_enum("MAV_BATTERY_TYPE_LIPO"),
-            temperature=INT16_MAX
-            if not temp_c or math.isnan(temp_c)
-            else clamp_int(temp_c * 100.0, -INT16_MAX, INT16_MAX - 1),
-            voltages=battery_cells_mv(volts),
-            current_battery=current_ca,
-            current_consumed=clamp_int(used_mah, *INT32, unknown=-1),
-            energy_consumed=clamp_int(energy_wh * 36.0, *INT32, unknown=-1),
-            battery_remaining=remaining,
-            time_remaining=0,
-            charge_state=mav_enum("MAV_BATTERY_CHARGE_STATE_UNDEFINED"),
         )
         if battery == 0:
             self.emit(
-                "SYS_STATUS",
+                encode.sys_status(
+                    voltage_v=volts,
+                    current_a=amps,
+                    remaining_pct=remaining,
+                    sensors=(0, 0, 0),
+                    load=0,
+                    as_logged=True,
+                ),
                 t_us,
-                onboard_control_sensors_present=0,
-                onboard_control_sensors_enabled=0,
-                onboard_control_sensors_health=0,
-                load=0,
-                voltage_battery=clamp_int(volts * 1000.0, 0, UINT16_MAX - 1, unknown=UINT16_MAX),
-                current_battery=current_ca,
-                battery_remaining=remaining,
-                drop_rate_comm=0,
-                errors_comm=0,
-                errors_count1=0,
-                errors_count2=0,
-                errors_count3=0,
-                errors_count4=0,
             )
 
     # --- position ---
@@ -532,19 +510,17 @@ class _Converter:
         rel_m: float,
         vel: tuple[float, float, float] | None,
     ) -> None:
-        vx, vy, vz = vel or (0.0, 0.0, 0.0)
         self.emit(
-            "GLOBAL_POSITION_INT",
+            encode.global_position_int(
+                time_boot_ms=t_us // 1000,
+                lat_deg=lat,
+                lon_deg=lon,
+                alt_amsl_m=alt_m,
+                rel_alt_m=rel_m,
+                vel_ned_m_s=vel or (0.0, 0.0, 0.0),
+                heading_deg=self.yaw_deg,
+            ),
             t_us,
-            time_boot_ms=(t_us // 1000) & 0xFFFFFFFF,
-            lat=deg_e7(lat),
-            lon=deg_e7(lon),
-            alt=clamp_int(alt_m * 1000.0, *INT32, unknown=0),
-            relative_alt=clamp_int(rel_m * 1000.0, *INT32, unknown=0),
-            vx=clamp_int(vx * 100.0, -INT16_MAX, INT16_MAX, unknown=0),
-            vy=clamp_int(vy * 100.0, -INT16_MAX, INT16_MAX, unknown=0),
-            vz=clamp_int(vz * 100.0, -INT16_MAX, INT16_MAX, unknown=0),
-            hdg=heading_cdeg(self.yaw_deg),
         )
 
     def _ekf_velocity(self, rec: DataFlashRecord, t_us: int) -> None:
@@ -572,34 +548,26 @@ class _Converter:
             self.gps_velocity_ned = (speed * math.cos(c), speed * math.sin(c), vz)
         alt = float(f.get("Alt", math.nan))
         self.emit(
-            "GPS_RAW_INT",
+            encode.gps_raw_int(
+                time_usec=t_us,
+                fix_type=f.get("Status", 0),
+                lat_deg=f.get("Lat", math.nan),
+                lon_deg=f.get("Lng", math.nan),
+                alt_amsl_m=alt,
+                hdop=f.get("HDop", math.nan),
+                vdop=gpa.get("VDop", math.nan),
+                speed_m_s=speed,
+                course_deg=course,
+                satellites=f.get("NSats", math.nan),
+                h_acc_m=gpa.get("HAcc", math.nan),
+                v_acc_m=gpa.get("VAcc", math.nan),
+                speed_acc_m_s=gpa.get("SAcc", math.nan),
+            ),
             t_us,
-            time_usec=t_us,
-            fix_type=clamp_int(f.get("Status", 0), 0, 8, unknown=0),
-            lat=deg_e7(f.get("Lat", math.nan)),
-            lon=deg_e7(f.get("Lng", math.nan)),
-            alt=clamp_int(alt * 1000.0, *INT32, unknown=0),
-            eph=clamp_int(
-                float(f.get("HDop", math.nan)) * 100.0, 0, UINT16_MAX - 1, unknown=UINT16_MAX
-            ),
-            epv=clamp_int(
-                float(gpa.get("VDop", math.nan)) * 100.0, 0, UINT16_MAX - 1, unknown=UINT16_MAX
-            ),
-            vel=clamp_int(speed * 100.0, 0, UINT16_MAX - 1, unknown=UINT16_MAX),
-            cog=heading_cdeg(course),
-            satellites_visible=clamp_int(f.get("NSats", math.nan), 0, 254, unknown=255),
-            h_acc=clamp_int(float(gpa.get("HAcc", math.nan)) * 1000.0, 0, 2**32 - 1, unknown=0),
-            v_acc=clamp_int(float(gpa.get("VAcc", math.nan)) * 1000.0, 0, 2**32 - 1, unknown=0),
-            vel_acc=clamp_int(float(gpa.get("SAcc", math.nan)) * 1000.0, 0, 2**32 - 1, unknown=0),
         )
         unix_us = _gps_fix_time_us(f)
         if unix_us is not None:
-            self.emit(
-                "SYSTEM_TIME",
-                t_us,
-                time_unix_usec=unix_us,
-                time_boot_ms=(t_us // 1000) & 0xFFFFFFFF,
-            )
+            self.emit(encode.system_time(time_unix_us=unix_us, time_boot_ms=t_us // 1000), t_us)
         if not self.seen_pos and rec.name == "GPS":
             self._global(
                 t_us,
@@ -622,12 +590,13 @@ class _Converter:
             self._home(f, t_us)
         elif kind == 0:
             self.emit(
-                "GPS_GLOBAL_ORIGIN",
+                encode.gps_global_origin(
+                    lat_deg=f.get("Lat", math.nan),
+                    lon_deg=f.get("Lng", math.nan),
+                    alt_amsl_m=f.get("Alt", math.nan),
+                    time_us=t_us,
+                ),
                 t_us,
-                latitude=deg_e7(f.get("Lat", math.nan)),
-                longitude=deg_e7(f.get("Lng", math.nan)),
-                altitude=clamp_int(float(f.get("Alt", math.nan)) * 1000.0, *INT32, unknown=0),
-                time_usec=t_us,
             )
         else:
             self.report.skip("ORGN", f"origin type {kind!r} is neither EKF origin (0) nor home (1)")
@@ -636,19 +605,13 @@ class _Converter:
         alt = float(f.get("Alt", math.nan))
         self.home_alt_m = alt
         self.emit(
-            "HOME_POSITION",
+            encode.home_position(
+                lat_deg=f.get("Lat", math.nan),
+                lon_deg=f.get("Lng", math.nan),
+                alt_amsl_m=alt,
+                time_us=t_us,
+            ),
             t_us,
-            latitude=deg_e7(f.get("Lat", math.nan)),
-            longitude=deg_e7(f.get("Lng", math.nan)),
-            altitude=clamp_int(alt * 1000.0, *INT32, unknown=0),
-            x=0.0,
-            y=0.0,
-            z=0.0,
-            q=[1.0, 0.0, 0.0, 0.0],
-            approach_x=0.0,
-            approach_y=0.0,
-            approach_z=0.0,
-            time_usec=t_us,
         )
 
     def _cmd(self, rec: DataFlashRecord, t_us: int) -> None:
@@ -691,7 +654,7 @@ class _Converter:
             y=deg_e7(f.get("Lng", 0.0)),
             z=float(f.get("Alt", 0.0)),
         )
-        self.emit_message(item_to_message(item, 0, 0), t_us)
+        self.emit_item(item_to_message(item, 0, 0), t_us)
 
     # --- rotors, text ---
     def _esc(self, rec: DataFlashRecord, t_us: int) -> None:
@@ -714,24 +677,22 @@ class _Converter:
     def _flush_esc(self, group: _EscGroup) -> None:
         if not group.values:
             return
-        name = "ESC_TELEMETRY_1_TO_4" if group.first == 0 else "ESC_TELEMETRY_5_TO_8"
         slots = [group.values.get(group.first + k) for k in range(4)]
 
-        def col(key: str, scale: float, hi: int) -> list[int]:
-            return [
-                0 if s is None else clamp_int(float(s.get(key, math.nan)) * scale, 0, hi, unknown=0)
-                for s in slots
-            ]
+        def col(key: str) -> list[float]:  # an ESC that did not report: 0
+            return [0.0 if s is None else float(s.get(key, math.nan)) for s in slots]
 
         self.emit(
-            name,
+            encode.esc_telemetry(
+                group.first,
+                temperatures_c=col("Temp"),
+                voltages_v=col("Volt"),
+                currents_a=col("Curr"),
+                total_mah=col("CTot"),
+                rpm=col("RPM"),
+                counts=[self.esc_counts[group.first + k] for k in range(4)],
+            ),
             group.t_us,
-            temperature=col("Temp", 1.0, 255),
-            voltage=col("Volt", 100.0, UINT16_MAX),
-            current=col("Curr", 100.0, UINT16_MAX),
-            totalcurrent=col("CTot", 1.0, UINT16_MAX),
-            rpm=col("RPM", 1.0, UINT16_MAX),
-            count=[self.esc_counts[group.first + k] % (UINT16_MAX + 1) for k in range(4)],
         )
         group.values = {}
 
@@ -743,18 +704,12 @@ class _Converter:
             instance = clamp_int(f.get("I", f.get("Instance", 0)), 0, 255, unknown=0)
             self.rpm_latest[instance] = float(f.get("RPM", -1.0))
             rpm1, rpm2 = self.rpm_latest.get(0, -1.0), self.rpm_latest.get(1, -1.0)
-        self.emit("RPM", t_us, rpm1=rpm1, rpm2=rpm2)
+        self.emit(encode.rpm(rpm1, rpm2), t_us)
 
     def _text(self, rec: DataFlashRecord, t_us: int) -> None:
         text = str(rec.fields.get("Message", ""))
         raw = text.encode("utf-8", "replace")
-        if len(raw) > 50:
+        if len(raw) > encode.STATUSTEXT_BYTES:
             self.report.skip("MSG", "longer than STATUSTEXT's 50 bytes: cut")
-        self.emit(
-            "STATUSTEXT",
-            t_us,
-            severity=mav_enum("MAV_SEVERITY_INFO"),
-            text=raw[:50].decode("utf-8", "ignore"),
-            id=0,
-            chunk_seq=0,
-        )
+        cut = raw[: encode.STATUSTEXT_BYTES].decode("utf-8", "ignore")  # whole characters
+        self.emit(encode.statustext(cut, mav_enum("MAV_SEVERITY_INFO")), t_us)

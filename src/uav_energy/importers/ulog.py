@@ -37,10 +37,11 @@ from typing import IO, Any
 
 from uav_energy.errors import InputError
 from uav_energy.importers.report import Progress, ReportBuilder
+from uav_energy.mavlink import encode
 from uav_energy.mavlink.dialect import mav_enum
 from uav_energy.mavlink.mission_protocol import item_to_message
 from uav_energy.mavlink.recorder import FrameRecorder
-from uav_energy.mavlink.units import battery_cells_mv, clamp_int, deg_e7, heading_cdeg
+from uav_energy.mavlink.units import INT32_MAX, INT32_MIN, UINT32_MAX, clamp_int, deg_e7
 from uav_energy.missions.geo import GeoOrigin
 from uav_energy.missions.items import (
     MAV_CMD_NAV_LAND,
@@ -63,9 +64,6 @@ TOPICS = (
     "position_setpoint_triplet",
 )
 NAN = math.nan
-UINT16_MAX = 65535
-INT16_MAX = 32767
-INT32 = (-(2**31), 2**31 - 1)
 _MAX_ESCS = 8
 _SAME_SETPOINT_M = 1.0
 _PLAUSIBLE_UTC_US = 946_684_800_000_000  # 2000-01-01
@@ -374,7 +372,7 @@ class _Converter:
         self.report = report
         self.progress = progress
         self.offset_us = self._time_base()
-        self.sensors: tuple[int, ...] = (0, 0, 0)
+        self.sensors: tuple[int, int, int] = (0, 0, 0)
         self.home_alt_m = self._initial_home_alt()
         self.handlers = {
             "esc_status": self._esc_status,
@@ -474,20 +472,12 @@ class _Converter:
                 "position_setpoint_triplet", "used to reconstruct the mission", len(sp)
             )
 
-    def emit(self, name: str, t_ns: int, **fields: Any) -> None:
-        self.rec.emit(name, t_ns, **fields)
+    def emit(self, msg: Any, t_ns: int) -> None:
+        self.rec.emit_message(msg, t_ns)
 
     # --- topics ---
     def _param(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
-        self.emit(
-            "PARAM_VALUE",
-            t_ns,
-            param_id=tp.col("name")[i],
-            param_value=tp.col("value")[i],
-            param_type=mav_enum("MAV_PARAM_TYPE_REAL32"),
-            param_count=len(tp),
-            param_index=i,
-        )
+        self.emit(encode.param_value(tp.col("name")[i], tp.col("value")[i], i, len(tp)), t_ns)
 
     def _esc_status(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
         count = clamp_int(tp.col("esc_count")[i], 0, _MAX_ESCS, unknown=0)
@@ -500,96 +490,79 @@ class _Converter:
                 for k in range(first, first + 4)
             ]
 
-            def per_esc(
-                name: str, convert: Any, absent: Any, escs: list[int | None] = escs
-            ) -> list[Any]:
-                return [
-                    absent if k is None else convert(tp.col(f"esc[{k}].{name}")[i]) for k in escs
-                ]
+            def per_esc(name: str, escs: list[int | None] = escs) -> list[Any]:
+                """The ESCs' values of ``name``; 0 for an ESC that is not there."""
+                return [0 if k is None else tp.col(f"esc[{k}].{name}")[i] for k in escs]
 
             self.emit(
-                "ESC_STATUS",
+                encode.esc_status(
+                    index=first,
+                    time_usec=t_us,
+                    rpm=per_esc("esc_rpm"),
+                    voltages_v=per_esc("esc_voltage"),
+                    currents_a=per_esc("esc_current"),
+                ),
                 t_ns,
-                index=first,
-                time_usec=t_us,
-                rpm=per_esc("esc_rpm", lambda v: clamp_int(v, *INT32, unknown=0), 0),
-                voltage=per_esc("esc_voltage", float, 0.0),
-                current=per_esc("esc_current", float, 0.0),
             )
             self.emit(
-                "ESC_INFO",
-                t_ns,
-                index=first,
-                time_usec=t_us,
-                counter=clamp_int(tp.col("counter")[i], 0, UINT16_MAX, unknown=0),
-                count=count,
-                connection_type=clamp_int(tp.col("esc_connectiontype")[i], 0, 255, unknown=0),
-                info=sum(1 << j for j, k in enumerate(escs) if k is not None),
-                failure_flags=[0, 0, 0, 0],
-                error_count=per_esc(
-                    "esc_errorcount", lambda v: clamp_int(v, 0, 2**32 - 1, unknown=0), 0
+                encode.esc_info(
+                    index=first,
+                    time_usec=t_us,
+                    counter=tp.col("counter")[i],
+                    count=count,
+                    connection_type=tp.col("esc_connectiontype")[i],
+                    present=sum(1 << j for j, k in enumerate(escs) if k is not None),
+                    error_counts=per_esc("esc_errorcount"),
+                    temperatures_c=[_esc_celsius(t) for t in per_esc("esc_temperature")],
                 ),
-                temperature=per_esc("esc_temperature", _esc_temperature_cdegc, INT16_MAX),
+                t_ns,
             )
 
     def _battery_status(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
         volts = float(tp.col("voltage_v")[i])
         amps = float(tp.col("current_a")[i])
         remaining = float(tp.col("remaining")[i])
-        pct = clamp_int(remaining * 100.0, 0, 100, unknown=-1) if not remaining < 0 else -1
-        current_ca = (
-            clamp_int(amps * 100.0, -INT16_MAX, INT16_MAX, unknown=-1) if not amps < 0 else -1
-        )
+        # PX4 v1.9 reports an unknown current or remaining as -1 (any negative: unknown)
+        current_a = NAN if amps < 0 else amps
+        pct = NAN if remaining < 0 else remaining * 100.0
         warning = clamp_int(tp.col("warning")[i], 0, 255, unknown=255) if tp.has("warning") else 255
         temp_c = float(tp.col("temperature")[i]) if tp.has("temperature") else NAN
         minutes = float(tp.col("run_time_to_empty")[i]) if tp.has("run_time_to_empty") else 0.0
         self.emit(
-            "BATTERY_STATUS",
+            encode.battery_status(
+                battery_id=0,
+                pack_voltage_v=volts,
+                current_a=current_a,
+                consumed_mah=tp.col("discharged_mah")[i],
+                consumed_energy_j=None,
+                remaining_pct=pct,
+                time_remaining_s=minutes * 60.0,
+                charge_state=warning + 1 if warning <= 4 else 0,
+                temperature_c=temp_c,
+                as_logged=True,
+            ),
             t_ns,
-            id=0,
-            battery_function=mav_enum("MAV_BATTERY_FUNCTION_ALL"),
-            type=mav_enum("MAV_BATTERY_TYPE_LIPO"),
-            temperature=INT16_MAX
-            if not temp_c or math.isnan(temp_c)
-            else clamp_int(temp_c * 100, -INT16_MAX, INT16_MAX - 1),
-            voltages=battery_cells_mv(volts),
-            current_battery=current_ca,
-            current_consumed=clamp_int(tp.col("discharged_mah")[i], *INT32, unknown=-1),
-            energy_consumed=-1,
-            battery_remaining=pct,
-            time_remaining=clamp_int(minutes * 60.0, 0, 2**31 - 1, unknown=0),
-            charge_state=warning + 1 if warning <= 4 else 0,
         )
-        present, enabled, health = self.sensors
         self.emit(
-            "SYS_STATUS",
+            encode.sys_status(
+                voltage_v=volts,
+                current_a=current_a,
+                remaining_pct=pct,
+                sensors=self.sensors,
+                load=0,
+                as_logged=True,
+            ),
             t_ns,
-            onboard_control_sensors_present=present,
-            onboard_control_sensors_enabled=enabled,
-            onboard_control_sensors_health=health,
-            load=0,
-            voltage_battery=clamp_int(volts * 1000.0, 0, UINT16_MAX - 1, unknown=UINT16_MAX),
-            current_battery=current_ca,
-            battery_remaining=pct,
-            drop_rate_comm=0,
-            errors_comm=0,
-            errors_count1=0,
-            errors_count2=0,
-            errors_count3=0,
-            errors_count4=0,
         )
 
     def _local_position(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
         self.emit(
-            "LOCAL_POSITION_NED",
+            encode.local_position_ned(
+                time_boot_ms=t_us // 1000,
+                pos_ned_m=(tp.col("x")[i], tp.col("y")[i], tp.col("z")[i]),
+                vel_ned_m_s=(tp.col("vx")[i], tp.col("vy")[i], tp.col("vz")[i]),
+            ),
             t_ns,
-            time_boot_ms=(t_us // 1000) & 0xFFFFFFFF,
-            x=tp.col("x")[i],
-            y=tp.col("y")[i],
-            z=tp.col("z")[i],
-            vx=tp.col("vx")[i],
-            vy=tp.col("vy")[i],
-            vz=tp.col("vz")[i],
         )
         if "home_position" not in self.topics and tp.has("ref_alt"):
             self.home_alt_m = float(tp.col("ref_alt")[i])
@@ -599,8 +572,8 @@ class _Converter:
         self._emit_global(
             t_us,
             t_ns,
-            deg_e7(tp.col("lat")[i]),
-            deg_e7(tp.col("lon")[i]),
+            tp.col("lat")[i],
+            tp.col("lon")[i],
             alt,
             (tp.col("vel_n")[i], tp.col("vel_e")[i], tp.col("vel_d")[i]),
             float(tp.col("yaw")[i]),
@@ -610,98 +583,79 @@ class _Converter:
         self,
         t_us: int,
         t_ns: int,
-        lat_e7: int,
-        lon_e7: int,
+        lat_deg: float,
+        lon_deg: float,
         alt_m: float,
         vel_ned: tuple[float, float, float],
         yaw_rad: float,
     ) -> None:
-        rel = alt_m - self.home_alt_m
         self.emit(
-            "GLOBAL_POSITION_INT",
+            encode.global_position_int(
+                time_boot_ms=t_us // 1000,
+                lat_deg=lat_deg,
+                lon_deg=lon_deg,
+                alt_amsl_m=alt_m,
+                rel_alt_m=alt_m - self.home_alt_m,
+                vel_ned_m_s=vel_ned,
+                heading_deg=math.degrees(yaw_rad),
+            ),
             t_ns,
-            time_boot_ms=(t_us // 1000) & 0xFFFFFFFF,
-            lat=lat_e7,
-            lon=lon_e7,
-            alt=clamp_int(alt_m * 1000.0, *INT32, unknown=0),
-            relative_alt=clamp_int(rel * 1000.0, *INT32, unknown=0),
-            vx=clamp_int(vel_ned[0] * 100.0, -INT16_MAX, INT16_MAX, unknown=0),
-            vy=clamp_int(vel_ned[1] * 100.0, -INT16_MAX, INT16_MAX, unknown=0),
-            vz=clamp_int(vel_ned[2] * 100.0, -INT16_MAX, INT16_MAX, unknown=0),
-            hdg=heading_cdeg(math.degrees(yaw_rad)),
         )
 
     def _gps_position(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
-        lat = clamp_int(tp.col("lat")[i], *INT32, unknown=0)
-        lon = clamp_int(tp.col("lon")[i], *INT32, unknown=0)
-        alt_mm = clamp_int(tp.col("alt")[i], *INT32, unknown=0)
+        lat, lon = _int_si(tp.col("lat")[i], 1e7), _int_si(tp.col("lon")[i], 1e7)
+        alt_m = _int_si(tp.col("alt")[i], 1000.0)
         self.emit(
-            "GPS_RAW_INT",
+            encode.gps_raw_int(
+                time_usec=t_us,
+                fix_type=tp.col("fix_type")[i],
+                lat_deg=lat,
+                lon_deg=lon,
+                alt_amsl_m=alt_m,
+                hdop=tp.col("hdop")[i],
+                vdop=tp.col("vdop")[i],
+                speed_m_s=tp.col("vel_m_s")[i],
+                course_deg=math.degrees(tp.col("cog_rad")[i]),
+                satellites=tp.col("satellites_used")[i],
+                alt_ellipsoid_m=_int_si(tp.col("alt_ellipsoid")[i], 1000.0),
+                h_acc_m=tp.col("eph")[i],
+                v_acc_m=tp.col("epv")[i],
+            ),
             t_ns,
-            time_usec=t_us,
-            fix_type=clamp_int(tp.col("fix_type")[i], 0, 8, unknown=0),
-            lat=lat,
-            lon=lon,
-            alt=alt_mm,
-            eph=clamp_int(tp.col("hdop")[i] * 100.0, 0, UINT16_MAX - 1, unknown=UINT16_MAX),
-            epv=clamp_int(tp.col("vdop")[i] * 100.0, 0, UINT16_MAX - 1, unknown=UINT16_MAX),
-            vel=clamp_int(tp.col("vel_m_s")[i] * 100.0, 0, UINT16_MAX - 1, unknown=UINT16_MAX),
-            cog=heading_cdeg(math.degrees(tp.col("cog_rad")[i])),
-            satellites_visible=clamp_int(tp.col("satellites_used")[i], 0, 254, unknown=255),
-            alt_ellipsoid=clamp_int(tp.col("alt_ellipsoid")[i], *INT32, unknown=0),
-            h_acc=clamp_int(tp.col("eph")[i] * 1000.0, 0, 2**32 - 1, unknown=0),
-            v_acc=clamp_int(tp.col("epv")[i] * 1000.0, 0, 2**32 - 1, unknown=0),
         )
         utc = tp.col("time_utc_usec")[i]
         if isinstance(utc, int) and utc > _PLAUSIBLE_UTC_US:
-            self.emit(
-                "SYSTEM_TIME", t_ns, time_unix_usec=utc, time_boot_ms=(t_us // 1000) & 0xFFFFFFFF
-            )
+            self.emit(encode.system_time(time_unix_us=utc, time_boot_ms=t_us // 1000), t_ns)
         if "vehicle_global_position" not in self.topics:
             vel = (tp.col("vel_n_m_s")[i], tp.col("vel_e_m_s")[i], tp.col("vel_d_m_s")[i])
-            self._emit_global(t_us, t_ns, lat, lon, alt_mm / 1000.0, vel, NAN)
+            self._emit_global(t_us, t_ns, lat, lon, alt_m, vel, NAN)
 
     def _home_position(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
         alt, yaw = float(tp.col("alt")[i]), float(tp.col("yaw")[i])
         self.home_alt_m = alt
-        half = 0.0 if math.isnan(yaw) else yaw / 2.0
         self.emit(
-            "HOME_POSITION",
+            encode.home_position(
+                lat_deg=tp.col("lat")[i],
+                lon_deg=tp.col("lon")[i],
+                alt_amsl_m=alt,
+                time_us=t_us,
+                pos_ned_m=(tp.col("x")[i], tp.col("y")[i], tp.col("z")[i]),
+                yaw_rad=yaw,
+            ),
             t_ns,
-            latitude=deg_e7(tp.col("lat")[i]),
-            longitude=deg_e7(tp.col("lon")[i]),
-            altitude=clamp_int(alt * 1000.0, *INT32, unknown=0),
-            x=tp.col("x")[i],
-            y=tp.col("y")[i],
-            z=tp.col("z")[i],
-            q=[math.cos(half), 0.0, 0.0, math.sin(half)],
-            approach_x=0.0,
-            approach_y=0.0,
-            approach_z=0.0,
-            time_usec=t_us,
         )
 
     def _wind(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
         var = float(tp.col("variance_north")[i]) + float(tp.col("variance_east")[i])
-        self.emit(
-            "WIND_COV",
-            t_ns,
-            time_usec=t_us,
-            wind_x=tp.col("windspeed_north")[i],
-            wind_y=tp.col("windspeed_east")[i],
-            wind_z=NAN,
-            var_horiz=var,
-            var_vert=NAN,
-            wind_alt=NAN,
-            horiz_accuracy=0.0,
-            vert_accuracy=0.0,
-        )
+        wind = (tp.col("windspeed_north")[i], tp.col("windspeed_east")[i], NAN)
+        self.emit(encode.wind_cov(time_usec=t_us, wind_ned_m_s=wind, var_horiz=var), t_ns)
 
     def _status(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
-        self.sensors = tuple(
-            clamp_int(tp.col(f"onboard_control_sensors_{k}")[i], 0, 2**32 - 1, unknown=0)
+        present, enabled, health = (
+            clamp_int(tp.col(f"onboard_control_sensors_{k}")[i], 0, UINT32_MAX, unknown=0)
             for k in ("present", "enabled", "health")
         )
+        self.sensors = (present, enabled, health)
         nav_state = clamp_int(tp.col("nav_state")[i], 0, 255, unknown=255)
         main, sub = _NAV_STATE_MODE.get(nav_state, (0, 0))
         if main == 0:
@@ -709,35 +663,25 @@ class _Converter:
                 "vehicle_status", f"nav_state {nav_state} has no PX4 custom mode: sent as 0"
             )
         armed = clamp_int(tp.col("arming_state")[i], 0, 255, unknown=0) == _ARMING_STATE_ARMED
-        base = mav_enum("MAV_MODE_FLAG_CUSTOM_MODE_ENABLED")
-        if armed:
-            base |= mav_enum("MAV_MODE_FLAG_SAFETY_ARMED")
-        if main == _MAIN_AUTO:
-            base |= mav_enum("MAV_MODE_FLAG_AUTO_ENABLED")
         system_type = clamp_int(tp.col("system_type")[i], 0, 255, unknown=0)
         self.emit(
-            "HEARTBEAT",
+            encode.vehicle_heartbeat(
+                mav_type=system_type or mav_enum("MAV_TYPE_QUADROTOR"),
+                autopilot=mav_enum("MAV_AUTOPILOT_PX4"),
+                custom_mode=(main << 16) | (sub << 24),
+                armed=armed,
+                auto=main == _MAIN_AUTO,
+            ),
             t_ns,
-            type=system_type or mav_enum("MAV_TYPE_QUADROTOR"),
-            autopilot=mav_enum("MAV_AUTOPILOT_PX4"),
-            base_mode=base,
-            custom_mode=(main << 16) | (sub << 24),
-            system_status=mav_enum("MAV_STATE_ACTIVE" if armed else "MAV_STATE_STANDBY"),
-            mavlink_version=3,
         )
 
     def _text(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
         text = str(tp.col("text")[i])
-        if len(text.encode()) > 50:
+        if len(text.encode()) > encode.STATUSTEXT_BYTES:
             self.report.skip("logged text", "longer than STATUSTEXT's 50 bytes: cut")
-        self.emit(
-            "STATUSTEXT",
-            t_ns,
-            severity=clamp_int(tp.col("level")[i], 0, 7, unknown=6) & 7,
-            text=text.encode()[:50].decode("utf-8", "ignore"),
-            id=0,
-            chunk_seq=0,
-        )
+        cut = text.encode()[: encode.STATUSTEXT_BYTES].decode("utf-8", "ignore")  # whole characters
+        severity = clamp_int(tp.col("level")[i], 0, 7, unknown=6) & 7
+        self.emit(encode.statustext(cut, severity), t_ns)
 
     # --- mission ---
     def _mission(self, t_us: int, t_ns: int) -> None:
@@ -750,7 +694,7 @@ class _Converter:
         target = (0, 0)  # broadcast: a log has no ground station to address
         if home is not None:
             lat, lon, alt, _ = home
-            self.rec.emit_message(
+            self.emit(
                 item_to_message(
                     MissionItem(
                         seq=0,
@@ -765,7 +709,7 @@ class _Converter:
                 t_ns,
             )
         for item in items:
-            self.rec.emit_message(item_to_message(item, *target), t_ns)
+            self.emit(item_to_message(item, *target), t_ns)
         self.report.note(
             f"mission reconstructed from setpoints: PX4 v1.9 logs no mission topic, so the "
             f"{len(items)} distinct position_setpoint_triplet.current setpoints (of {len(sp)} "
@@ -782,19 +726,7 @@ class _Converter:
         if home is not None and "home_position" not in self.topics:
             lat, lon, alt, _ = home
             self.emit(
-                "HOME_POSITION",
-                t_ns,
-                latitude=deg_e7(lat),
-                longitude=deg_e7(lon),
-                altitude=clamp_int(alt * 1000.0, *INT32, unknown=0),
-                x=0.0,
-                y=0.0,
-                z=0.0,
-                q=[1.0, 0.0, 0.0, 0.0],
-                approach_x=0.0,
-                approach_y=0.0,
-                approach_z=0.0,
-                time_usec=t_us,
+                encode.home_position(lat_deg=lat, lon_deg=lon, alt_amsl_m=alt, time_us=t_us), t_ns
             )
 
     def _home(self) -> tuple[float, float, float, str] | None:
@@ -887,11 +819,16 @@ def _time_outliers(t_us: list[int]) -> frozenset[int]:
     return frozenset(bad)
 
 
-def _esc_temperature_cdegc(value: float) -> int:
-    """ESC_INFO temperature, cdegC; PX4 v1.9 UAVCAN ESCs report kelvin (values >= 200 are
-    taken as K, smaller ones as degC); 0 or NaN (no sensor) -> INT16_MAX."""
+def _esc_celsius(value: float) -> float:
+    """An ESC temperature in degC; PX4 v1.9 UAVCAN ESCs report kelvin (values >= 200 are
+    taken as K, smaller ones as degC); 0 or NaN is no sensor (NaN)."""
     t = float(value)
     if not t or math.isnan(t):
-        return INT16_MAX
-    celsius = t - 273.15 if t >= 200.0 else t
-    return clamp_int(celsius * 100.0, -INT16_MAX, INT16_MAX - 1)
+        return NAN
+    return t - 273.15 if t >= 200.0 else t
+
+
+def _int_si(raw: float, per_unit: float) -> float:
+    """A ULog integer column (degE7, mm) in SI units (degrees, m); NaN (a column the log
+    lacks) is 0, as MAVLink's unknown position."""
+    return clamp_int(raw, INT32_MIN, INT32_MAX, unknown=0) / per_unit

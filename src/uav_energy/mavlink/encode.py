@@ -1,8 +1,15 @@
 """SI values in, MAVLink messages out: every unit conversion of the outgoing side, once.
 
+The simulator, the monitor's publish sink and the DataFlash and ULog importers build
+their telemetry here, so that a field is converted the same way wherever it is sent from;
+the unit conversions themselves, with each field's clamp and "unknown" value, are in
+:mod:`uav_energy.mavlink.units`. An importer turns its log's units and conventions into SI
+(PX4's -1 A is an unknown current, ArduPilot's EnrgTot is Wh, ...) and passes NaN (or
+None) for what the log does not say. (Mission items: :mod:`mission_protocol`.)
+
 MAVLink units: cV, cA, mV, mAh, hJ (1e2 J), degE7, mm, cm/s, cdeg, ms/us since boot.
-"Unknown" sentinels follow the message definitions: BATTERY_STATUS unused cells
-UINT16_MAX, unknown temperature INT16_MAX, unknown current -1, time_remaining 0 = not
+"Unknown" follows the message definitions: BATTERY_STATUS unused cells UINT16_MAX,
+unknown temperature INT16_MAX, unknown current -1, remaining -1, time_remaining 0 = not
 provided; ESC rpm saturates at UINT16_MAX.
 """
 
@@ -12,10 +19,28 @@ import math
 from collections.abc import Sequence
 
 from uav_energy.mavlink.dialect import mavlink
+from uav_energy.mavlink.units import (
+    INT16_MAX,
+    INT32_MAX,
+    INT32_MIN,
+    UINT16_MAX,
+    UINT32_MAX,
+    altitude_mm,
+    battery_remaining,
+    cells_mv,
+    clamp_int,
+    consumed_count,
+    current_ca,
+    deg_e7,
+    heading_cdeg,
+    pack_cells_mv,
+    temperature_cdegc,
+    velocity_cm_s,
+    voltage_mv,
+)
 
-UINT16_MAX = 65535
-INT16_MAX = 32767
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
+STATUSTEXT_BYTES = 50
 
 # SYS_STATUS sensor bits we report present/enabled/healthy.
 _SENSORS = (
@@ -30,56 +55,72 @@ COPTER_MODE_AUTO = 3
 COPTER_MODE_LAND = 9
 
 
-def _clamp_int(x: float, lo: int, hi: int) -> int:
-    if not math.isfinite(x):
-        return hi if x > 0 else lo
-    return max(lo, min(hi, round(x)))
+# --- vehicle state ---------------------------------------------------------------------
+
+
+def vehicle_heartbeat(
+    *,
+    mav_type: int,
+    autopilot: int,
+    custom_mode: int,
+    armed: bool,
+    auto: bool = False,
+    system_status: int | None = None,
+) -> mavlink.MAVLink_message:
+    """HEARTBEAT of a vehicle in a custom mode; ``system_status`` None: ACTIVE while armed,
+    else STANDBY."""
+    base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    if auto:
+        base |= mavlink.MAV_MODE_FLAG_AUTO_ENABLED
+    if armed:
+        base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    if system_status is None:
+        system_status = mavlink.MAV_STATE_ACTIVE if armed else mavlink.MAV_STATE_STANDBY
+    return mavlink.MAVLink_heartbeat_message(
+        mav_type, autopilot, base, custom_mode, system_status, 3
+    )
 
 
 def heartbeat(*, armed: bool, active: bool, emergency: bool = False) -> mavlink.MAVLink_message:
-    """A quadrotor running ArduCopter-style AUTO mode."""
-    base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink.MAV_MODE_FLAG_AUTO_ENABLED
-    if armed:
-        base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    """The simulator's: a quadrotor running ArduCopter-style AUTO mode."""
     state = (
         mavlink.MAV_STATE_EMERGENCY
         if emergency
         else (mavlink.MAV_STATE_ACTIVE if active else mavlink.MAV_STATE_STANDBY)
     )
-    mode = COPTER_MODE_LAND if emergency else COPTER_MODE_AUTO
-    return mavlink.MAVLink_heartbeat_message(
-        mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, base, mode, state, 3
+    return vehicle_heartbeat(
+        mav_type=mavlink.MAV_TYPE_QUADROTOR,
+        autopilot=mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
+        custom_mode=COPTER_MODE_LAND if emergency else COPTER_MODE_AUTO,
+        armed=armed,
+        auto=True,
+        system_status=state,
     )
 
 
-def current_ca(current_a: float | None) -> int:
-    """A battery current in cA for SYS_STATUS/BATTERY_STATUS: positive discharging, negative
-    charging; None or NaN is "not measured" (-1), so a measured -0.01 A goes out as 0."""
-    if current_a is None or math.isnan(current_a):
-        return -1
-    ca = _clamp_int(current_a * 100.0, -INT16_MAX, INT16_MAX)
-    return 0 if ca == -1 else ca
-
-
-def measured_count(value: float) -> int:
-    """A pack's consumed mAh or hJ for BATTERY_STATUS (int32): -1 means "not provided", so a
-    pack that took in 1 mAh (or hJ) more than it gave goes out as 0 (as :func:`current_ca`)."""
-    count = _clamp_int(value, -(2**31), 2**31 - 1)
-    return 0 if count == -1 else count
+# --- battery -----------------------------------------------------------------------------
 
 
 def sys_status(
-    *, voltage_v: float, current_a: float | None, remaining_pct: float
+    *,
+    voltage_v: float,
+    current_a: float | None,
+    remaining_pct: float | None,
+    sensors: tuple[int, int, int] = (_SENSORS, _SENSORS, _SENSORS),
+    load: int = 100,
+    as_logged: bool = False,
 ) -> mavlink.MAVLink_message:
-    """SYS_STATUS's battery fields; a charging (negative) current goes out as it is."""
+    """SYS_STATUS's battery fields; a charging (negative) current goes out as it is.
+    ``sensors``: present, enabled, healthy; ``as_logged``: see :func:`units.current_ca`."""
+    present, enabled, health = sensors
     return mavlink.MAVLink_sys_status_message(
-        _SENSORS,
-        _SENSORS,
-        _SENSORS,
-        100,
-        _clamp_int(voltage_v * 1000.0, 0, UINT16_MAX - 1),
-        current_ca(current_a),
-        _clamp_int(remaining_pct, 0, 100),
+        present,
+        enabled,
+        health,
+        load,
+        voltage_mv(voltage_v),
+        current_ca(current_a, as_logged=as_logged),
+        battery_remaining(remaining_pct),
         0,
         0,
         0,
@@ -92,37 +133,75 @@ def sys_status(
 def battery_status(
     *,
     battery_id: int,
-    cell_voltages_v: Sequence[float],
+    cell_voltages_v: Sequence[float] = (),
+    pack_voltage_v: float | None = None,
     current_a: float | None,
-    consumed_mah: float,
-    consumed_energy_j: float,
-    remaining_pct: float,
+    consumed_mah: float | None,
+    consumed_energy_j: float | None,
+    remaining_pct: float | None,
     time_remaining_s: float = 0.0,
     charging: bool = False,
+    charge_state: int | None = None,
+    temperature_c: float = math.nan,
+    as_logged: bool = False,
 ) -> mavlink.MAVLink_message:
-    """BATTERY_STATUS; ``current_a`` positive while discharging (MAVLink convention)."""
-    cells = [_clamp_int(v * 1000.0, 0, UINT16_MAX - 1) for v in cell_voltages_v][:10]
-    cells += [UINT16_MAX] * (10 - len(cells))
-    state = (
-        mavlink.MAV_BATTERY_CHARGE_STATE_CHARGING
-        if charging
-        else mavlink.MAV_BATTERY_CHARGE_STATE_OK
-    )
+    """BATTERY_STATUS; ``current_a`` positive while discharging (MAVLink convention).
+
+    The cells are ``cell_voltages_v``, or ``pack_voltage_v`` (a log's pack voltage without
+    cell voltages) as :func:`units.pack_cells_mv` spreads it. ``charge_state`` None: OK,
+    or CHARGING if ``charging``. ``as_logged``: see :func:`units.current_ca`."""
+    cells = cells_mv(cell_voltages_v) if pack_voltage_v is None else pack_cells_mv(pack_voltage_v)
+    if charge_state is None:
+        charge_state = (
+            mavlink.MAV_BATTERY_CHARGE_STATE_CHARGING
+            if charging
+            else mavlink.MAV_BATTERY_CHARGE_STATE_OK
+        )
+    energy_hj = None if consumed_energy_j is None else consumed_energy_j / 100.0
     return mavlink.MAVLink_battery_status_message(
         battery_id,
         mavlink.MAV_BATTERY_FUNCTION_ALL,
         mavlink.MAV_BATTERY_TYPE_LIPO,
-        INT16_MAX,
+        temperature_cdegc(temperature_c),
         cells,
-        current_ca(current_a),
-        measured_count(consumed_mah),
-        measured_count(consumed_energy_j / 100.0),
-        _clamp_int(remaining_pct, 0, 100),
-        _clamp_int(time_remaining_s, 0, 2**31 - 1),
-        state,
+        current_ca(current_a, as_logged=as_logged),
+        consumed_count(consumed_mah, as_logged=as_logged),
+        consumed_count(energy_hj, as_logged=as_logged),
+        battery_remaining(remaining_pct),
+        clamp_int(time_remaining_s, 0, INT32_MAX),
+        charge_state,
         [0, 0, 0, 0],
         0,
         0,
+    )
+
+
+# --- rotors ------------------------------------------------------------------------------
+
+
+def esc_telemetry(
+    first: int,
+    *,
+    temperatures_c: Sequence[float],
+    voltages_v: Sequence[float],
+    currents_a: Sequence[float],
+    total_mah: Sequence[float],
+    rpm: Sequence[float],
+    counts: Sequence[int],
+) -> mavlink.MAVLink_message:
+    """ESC_TELEMETRY_1_TO_4 (``first`` 0) or ESC_TELEMETRY_5_TO_8 (``first`` 4), four ESCs
+    each; NaN goes out as 0 (the messages have no "unknown")."""
+    cls = {
+        0: mavlink.MAVLink_esc_telemetry_1_to_4_message,
+        4: mavlink.MAVLink_esc_telemetry_5_to_8_message,
+    }[first]
+    return cls(
+        [clamp_int(t, 0, 255) for t in temperatures_c],
+        [clamp_int(v * 100.0, 0, UINT16_MAX) for v in voltages_v],
+        [clamp_int(i * 100.0, 0, UINT16_MAX) for i in currents_a],
+        [clamp_int(q, 0, UINT16_MAX) for q in total_mah],
+        [clamp_int(r, 0, UINT16_MAX) for r in rpm],
+        [c % (UINT16_MAX + 1) for c in counts],
     )
 
 
@@ -137,18 +216,68 @@ def esc_telemetry_1_to_4(
     temperatures_c: Sequence[float] = (0, 0, 0, 0),
 ) -> mavlink.MAVLink_message:
     """ESC_TELEMETRY_1_TO_4; rpm is electrical rpm = mechanical rpm x pole pairs (1 = mechanical)."""
-    rpm = [
-        _clamp_int(abs(v) * RPM_PER_RAD_S * p, 0, UINT16_MAX)
-        for v, p in zip(speeds_rad_s, pole_pairs, strict=True)
-    ]
-    return mavlink.MAVLink_esc_telemetry_1_to_4_message(
-        [_clamp_int(t, 0, 255) for t in temperatures_c],
-        [_clamp_int(v * 100.0, 0, UINT16_MAX) for v in voltages_v],
-        [_clamp_int(i * 100.0, 0, UINT16_MAX) for i in currents_a],
-        [_clamp_int(q, 0, UINT16_MAX) for q in total_mah],
-        rpm,
-        [c % (UINT16_MAX + 1) for c in counts],
+    rpm = [abs(v) * RPM_PER_RAD_S * p for v, p in zip(speeds_rad_s, pole_pairs, strict=True)]
+    return esc_telemetry(
+        0,
+        temperatures_c=temperatures_c,
+        voltages_v=voltages_v,
+        currents_a=currents_a,
+        total_mah=total_mah,
+        rpm=rpm,
+        counts=counts,
     )
+
+
+def esc_status(
+    *,
+    index: int,
+    time_usec: int,
+    rpm: Sequence[float],
+    voltages_v: Sequence[float],
+    currents_a: Sequence[float],
+) -> mavlink.MAVLink_message:
+    """ESC_STATUS of the four ESCs from ``index``; an unknown rpm (NaN) is 0."""
+    return mavlink.MAVLink_esc_status_message(
+        index,
+        time_usec,
+        [clamp_int(r, INT32_MIN, INT32_MAX, unknown=0) for r in rpm],
+        [float(v) for v in voltages_v],
+        [float(i) for i in currents_a],
+    )
+
+
+def esc_info(
+    *,
+    index: int,
+    time_usec: int,
+    counter: float,
+    count: int,
+    connection_type: float,
+    present: int,
+    error_counts: Sequence[float],
+    temperatures_c: Sequence[float],
+) -> mavlink.MAVLink_message:
+    """ESC_INFO of the four ESCs from ``index``; ``present`` is the ``info`` bitmask of the
+    ESCs there. No failure flags; unknown counts are 0, unknown temperatures INT16_MAX."""
+    return mavlink.MAVLink_esc_info_message(
+        index,
+        time_usec,
+        clamp_int(counter, 0, UINT16_MAX, unknown=0),
+        count,
+        clamp_int(connection_type, 0, 255, unknown=0),
+        present,
+        [0, 0, 0, 0],
+        [clamp_int(e, 0, UINT32_MAX, unknown=0) for e in error_counts],
+        [temperature_cdegc(t) for t in temperatures_c],
+    )
+
+
+def rpm(rpm1: float, rpm2: float) -> mavlink.MAVLink_message:
+    """ArduPilot RPM: two rpm sensors (negative: none)."""
+    return mavlink.MAVLink_rpm_message(rpm1, rpm2)
+
+
+# --- position ------------------------------------------------------------------------------
 
 
 def global_position_int(
@@ -161,14 +290,15 @@ def global_position_int(
     vel_ned_m_s: Sequence[float],
     heading_deg: float | None = None,
 ) -> mavlink.MAVLink_message:
-    hdg = UINT16_MAX if heading_deg is None else _clamp_int((heading_deg % 360.0) * 100.0, 0, 35999)
+    """GLOBAL_POSITION_INT; an unknown heading (None or NaN) is UINT16_MAX."""
+    hdg = UINT16_MAX if heading_deg is None else heading_cdeg(heading_deg)
     return mavlink.MAVLink_global_position_int_message(
         time_boot_ms & 0xFFFFFFFF,
-        _clamp_int(lat_deg * 1e7, -900000000, 900000000),
-        _clamp_int(lon_deg * 1e7, -1800000000, 1800000000),
-        _clamp_int(alt_amsl_m * 1000.0, -(2**31), 2**31 - 1),
-        _clamp_int(rel_alt_m * 1000.0, -(2**31), 2**31 - 1),
-        *[_clamp_int(v * 100.0, -INT16_MAX, INT16_MAX) for v in vel_ned_m_s],
+        deg_e7(lat_deg),
+        deg_e7(lon_deg),
+        altitude_mm(alt_amsl_m),
+        altitude_mm(rel_alt_m),
+        *[velocity_cm_s(v) for v in vel_ned_m_s],
         hdg,
     )
 
@@ -181,12 +311,111 @@ def local_position_ned(
     )
 
 
+def gps_raw_int(
+    *,
+    time_usec: int,
+    fix_type: float,
+    lat_deg: float,
+    lon_deg: float,
+    alt_amsl_m: float,
+    hdop: float,
+    vdop: float,
+    speed_m_s: float,
+    course_deg: float,
+    satellites: float,
+    alt_ellipsoid_m: float = 0.0,
+    h_acc_m: float = math.nan,
+    v_acc_m: float = math.nan,
+    speed_acc_m_s: float = math.nan,
+) -> mavlink.MAVLink_message:
+    """GPS_RAW_INT; unknown (NaN): dops and speed UINT16_MAX, course UINT16_MAX,
+    satellites 255, accuracies 0, fix type 0 (no GPS)."""
+
+    def centi(x: float) -> int:  # eph, epv, vel: uint16, UINT16_MAX unknown
+        return clamp_int(float(x) * 100.0, 0, UINT16_MAX - 1, unknown=UINT16_MAX)
+
+    def milli(x: float) -> int:  # h_acc, v_acc, vel_acc: uint32, 0 unknown
+        return clamp_int(float(x) * 1000.0, 0, UINT32_MAX, unknown=0)
+
+    return mavlink.MAVLink_gps_raw_int_message(
+        time_usec,
+        clamp_int(fix_type, 0, 8, unknown=0),
+        deg_e7(lat_deg),
+        deg_e7(lon_deg),
+        altitude_mm(alt_amsl_m),
+        centi(hdop),
+        centi(vdop),
+        centi(speed_m_s),
+        heading_cdeg(course_deg),
+        clamp_int(satellites, 0, 254, unknown=255),
+        altitude_mm(alt_ellipsoid_m),
+        milli(h_acc_m),
+        milli(v_acc_m),
+        milli(speed_acc_m_s),
+    )
+
+
 def attitude(
     *, time_boot_ms: int, roll_rad: float, pitch_rad: float, yaw_rad: float = 0.0
 ) -> mavlink.MAVLink_message:
     return mavlink.MAVLink_attitude_message(
         time_boot_ms & 0xFFFFFFFF, roll_rad, pitch_rad, yaw_rad, 0.0, 0.0, 0.0
     )
+
+
+def wind(*, velocity_enu_m_s: Sequence[float]) -> mavlink.MAVLink_message:
+    """ArduPilot WIND: direction the wind comes FROM (deg, 0 = north), horizontal speed, vertical speed."""
+    e, n, u = velocity_enu_m_s
+    speed = math.hypot(e, n)
+    from_deg = (math.degrees(math.atan2(-e, -n)) + 360.0) % 360.0 if speed > 0 else 0.0
+    return mavlink.MAVLink_wind_message(from_deg, speed, u)
+
+
+def wind_cov(
+    *, time_usec: int, wind_ned_m_s: Sequence[float], var_horiz: float, var_vert: float = math.nan
+) -> mavlink.MAVLink_message:
+    """WIND_COV: where the air moves (north, east, down), its variances; no altitude or
+    accuracies (NaN, 0)."""
+    north, east, down = wind_ned_m_s
+    return mavlink.MAVLink_wind_cov_message(
+        time_usec, north, east, down, var_horiz, var_vert, math.nan, 0.0, 0.0
+    )
+
+
+def home_position(
+    *,
+    lat_deg: float,
+    lon_deg: float,
+    alt_amsl_m: float,
+    time_us: int,
+    pos_ned_m: Sequence[float] = (0.0, 0.0, 0.0),
+    yaw_rad: float = 0.0,
+) -> mavlink.MAVLink_message:
+    """HOME_POSITION: where home is, and the local position of home (``pos_ned_m``) facing
+    ``yaw_rad`` (NaN: north)."""
+    half = 0.0 if math.isnan(yaw_rad) else yaw_rad / 2.0
+    return mavlink.MAVLink_home_position_message(
+        deg_e7(lat_deg),
+        deg_e7(lon_deg),
+        altitude_mm(alt_amsl_m),
+        *pos_ned_m,
+        [math.cos(half), 0.0, 0.0, math.sin(half)],
+        0.0,
+        0.0,
+        0.0,
+        time_us,
+    )
+
+
+def gps_global_origin(
+    *, lat_deg: float, lon_deg: float, alt_amsl_m: float, time_us: int
+) -> mavlink.MAVLink_message:
+    return mavlink.MAVLink_gps_global_origin_message(
+        deg_e7(lat_deg), deg_e7(lon_deg), altitude_mm(alt_amsl_m), time_us
+    )
+
+
+# --- mission, time, parameters, text -----------------------------------------------------
 
 
 def mission_current(*, seq: int, total: int, active: bool) -> mavlink.MAVLink_message:
@@ -198,34 +427,8 @@ def mission_item_reached(seq: int) -> mavlink.MAVLink_message:
     return mavlink.MAVLink_mission_item_reached_message(seq)
 
 
-def wind(*, velocity_enu_m_s: Sequence[float]) -> mavlink.MAVLink_message:
-    """ArduPilot WIND: direction the wind comes FROM (deg, 0 = north), horizontal speed, vertical speed."""
-    e, n, u = velocity_enu_m_s
-    speed = math.hypot(e, n)
-    from_deg = (math.degrees(math.atan2(-e, -n)) + 360.0) % 360.0 if speed > 0 else 0.0
-    return mavlink.MAVLink_wind_message(from_deg, speed, u)
-
-
 def system_time(*, time_unix_us: int, time_boot_ms: int) -> mavlink.MAVLink_message:
     return mavlink.MAVLink_system_time_message(time_unix_us, time_boot_ms & 0xFFFFFFFF)
-
-
-def home_position(
-    *, lat_deg: float, lon_deg: float, alt_amsl_m: float, time_us: int
-) -> mavlink.MAVLink_message:
-    return mavlink.MAVLink_home_position_message(
-        round(lat_deg * 1e7),
-        round(lon_deg * 1e7),
-        round(alt_amsl_m * 1000.0),
-        0.0,
-        0.0,
-        0.0,
-        [1.0, 0.0, 0.0, 0.0],
-        0.0,
-        0.0,
-        0.0,
-        time_us,
-    )
 
 
 def autopilot_version(uid: int = 0x55AE) -> mavlink.MAVLink_message:
@@ -256,8 +459,46 @@ def named_value_float(*, time_boot_ms: int, name: str, value: float) -> mavlink.
 
 
 def statustext(text: str, severity: int = 6) -> mavlink.MAVLink_message:
-    return mavlink.MAVLink_statustext_message(severity, text.encode()[:50], 0, 0)
+    """STATUSTEXT of the first ``STATUSTEXT_BYTES`` bytes of ``text`` (UTF-8)."""
+    return mavlink.MAVLink_statustext_message(severity, text.encode()[:STATUSTEXT_BYTES], 0, 0)
 
 
 def timesync(tc1: int, ts1: int) -> mavlink.MAVLink_message:
     return mavlink.MAVLink_timesync_message(tc1, ts1)
+
+
+__all__ = [
+    "COPTER_MODE_AUTO",
+    "COPTER_MODE_LAND",
+    "INT16_MAX",
+    "RPM_PER_RAD_S",
+    "STATUSTEXT_BYTES",
+    "UINT16_MAX",
+    "attitude",
+    "autopilot_version",
+    "battery_status",
+    "command_ack",
+    "current_ca",
+    "esc_info",
+    "esc_status",
+    "esc_telemetry",
+    "esc_telemetry_1_to_4",
+    "global_position_int",
+    "gps_global_origin",
+    "gps_raw_int",
+    "heartbeat",
+    "home_position",
+    "local_position_ned",
+    "mission_current",
+    "mission_item_reached",
+    "named_value_float",
+    "param_value",
+    "rpm",
+    "statustext",
+    "sys_status",
+    "system_time",
+    "timesync",
+    "vehicle_heartbeat",
+    "wind",
+    "wind_cov",
+]
