@@ -511,7 +511,7 @@ class EnergyMonitor:
                     # the shelf is in equilibrium, h1 = h2)
                     w = battery.splitting_factor
                     y2 = y1 * (1.0 - w) / w
-            packs.append(Pack(battery, KibamState(y1, y2), p.role))
+            packs.append(Pack(battery, KibamState(float(y1), float(y2)), p.role))
         self.bank = PackBank(tuple(packs))
         flying = self._cells.discharging_index
         if self.empty and flying is not None and self._cells.y1[flying] > 0.0:

@@ -198,7 +198,7 @@ class PackFit:
 
     @property
     def drawable_as(self) -> float:
-        return 1.0 / self.x[0]
+        return float(1.0 / self.x[0])  # a float: the monitor's KiBaM runs on plain floats
 
     def set_stated(self, drawable_as: float, source: str) -> bool:
         """The vehicle's own statement of what a pack gives from 100% to 0% (its capacity
@@ -255,7 +255,7 @@ class PackFit:
             # the vehicle says empty: its 0% is its end (a later report with charge
             # places the pack again, and the monitor then clears its empty)
             return 0.0, 0.0
-        y1 = max((a - b * q) / b, 0.0)
+        y1 = max(float((a - b * q) / b), 0.0)
         g = np.zeros(1 + self.n)
         g[0] = -a / (b * b)
         g[1 + pack] = 1.0 / b
@@ -288,7 +288,7 @@ class PackFit:
                 continue
             any_seen = True
             a = self.x[1 + p]
-            total += max((a - b * q) / b, 0.0)
+            total += max(float((a - b * q) / b), 0.0)
             g[0] += -a / (b * b)
             g[1 + p] = 1.0 / b
         if not any_seen:
