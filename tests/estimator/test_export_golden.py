@@ -24,14 +24,15 @@ GOLDEN = {
     # battery current, each pack from its own reports, /energy/model messages, the 90% band
     # from the filters' covariances), on logs regenerated for issue 17.5 (the vehicle comes
     # down and disarms after empty; each pack reports its own coulomb counter; the truth's
-    # vehicle profile holds the new [avionics] group). Taken on the merge of both.
+    # vehicle profile holds the new [avionics] group). Taken on the final filters (the
+    # current filter's covariance update P - k s k^T moved the last digits).
     "survey_drain.mcap": (
         "survey",
-        ("a4ea527520e852a9da6bea191f95d2809b23ea67317277dcc7c5e44d71a6deb2", 18773),
+        ("664115e99f7637e98a7e1b2ca4dbc6e0043df1d7f0de291f6888e0dddb0d8a5c", 18773),
     ),
     "paper_experiment.mcap": (
         "paper",
-        ("b6bbb4925eb5476e46bfbaff3913e46972c08e1052646f3395ae9004189d9b90", 1860),
+        ("274cb2ef01a28bbeb064356a98f4d227d1bd0cd71ce7b4a3a66fe49bf2b32a50", 1860),
     ),
 }
 

@@ -190,13 +190,16 @@ class CurrentFit:
             self._bias = 0.0
             self.P[4, 4] += (REOPEN_AVIONICS_A / 2.0) ** 2
             s = float(h @ self.P @ h) + r
-        k = (self.P @ h) / s
+        ph = self.P @ h
+        k = ph / s
         self.x = self.x + k * nu
         # a torque that helps the rotor turn is not physical, nor a current drawn backwards
         self.x[:4] = np.maximum(self.x[:4], self._floor)
         self.x[4] = max(self.x[4], 0.0)
-        ikh = np.eye(5) - np.outer(k, h)
-        self.P = ikh @ self.P @ ikh.T + r * np.outer(k, k)  # Joseph form: stays symmetric
+        # P - k s k^T, kept symmetric (the Joseph form's two 5x5 products cost more than
+        # the rest of the update; with a scalar measurement this form is as stable here)
+        p = self.P - np.outer(k, ph)
+        self.P = 0.5 * (p + p.T)
         self.updates += 1
         self.version += 1
         decay = math.exp(-1.0 / 50.0)
