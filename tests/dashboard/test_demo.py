@@ -34,6 +34,6 @@ def test_demo_without_a_terminal_runs_headless_and_prints_the_summary():
     truth = float(re.search(r"true flight time\s+([\d.]+) s", out).group(1))
     assert truth == pytest.approx(598.6, abs=1.0)  # replay_logs/README.md: survey drains at 598.6 s
     assert abs(predicted - truth) / truth < 0.05
-    assert re.search(r"remaining flight time\s+[\d.]+ s \(band", out)
+    assert re.search(r"remaining flight time\s+[\d.]+ s \(90% band", out)
     assert "alert at" in out
     assert wall < 30.0

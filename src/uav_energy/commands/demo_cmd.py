@@ -240,7 +240,7 @@ def print_summary(s: DemoSummary, stream: Any = None) -> None:
     band = (
         ""
         if s.remaining_band_s is None
-        else f" (band {s.remaining_band_s[0]:.0f}..{s.remaining_band_s[1]:.0f} s)"
+        else f" (90% band {s.remaining_band_s[0]:.0f}..{s.remaining_band_s[1]:.0f} s)"
     )
     err = "" if s.error_pct is None else f" ({s.error_pct:+.2f}%)"
     rows = [
