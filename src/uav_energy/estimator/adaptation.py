@@ -10,14 +10,13 @@ vehicle is rebuilt when the model current or the drawable charge moved by more t
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from uav_energy.errors import ParameterError
-from uav_energy.estimator.current_fit import CurrentFit, CurrentFitState
+from uav_energy.estimator.current_fit import INERTIA_INDEX, CurrentFit, CurrentFitState
 from uav_energy.estimator.pack_fit import PackFit, PackFitState
 from uav_energy.model.params import VehicleParams
 from uav_energy.samples import CAPACITY_PARAMS
@@ -115,7 +114,7 @@ class Adaptation:
         """The rotors' inertial current (J dv/dt / kappa_T, dv/dt a low-pass that lags the
         current) is more than ``INERTIAL_REL`` of the current: the report says more about
         that lag than about the steady model."""
-        j = self.current.x[3]
+        j = self.current.x[INERTIA_INDEX]
         inertial = j * sum(abs(a) for a, on in zip(accels, spinning, strict=True) if on)
         return inertial > max(INERTIAL_REL * abs(measured_a), 0.2)
 
@@ -238,6 +237,3 @@ class Adaptation:
         else:
             parts.append("pack charge from the first report; drawable charge still the profile's")
         return "; ".join(parts + self.notes)
-
-    def finite(self) -> bool:
-        return bool(np.all(np.isfinite(self.current.x)) and math.isfinite(self.pack.drawable_as))

@@ -32,7 +32,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from uav_energy.model.load import battery_current_in_ratios
-from uav_energy.model.motor import current_ratios, with_current_ratios
+from uav_energy.model.motor import CURRENT_RATIOS, current_ratios, with_current_ratios
 from uav_energy.model.params import AvionicsParams, VehicleParams
 
 PRIOR_SCALE_REL_SIGMA = 0.25
@@ -45,8 +45,8 @@ WALK_PER_S = (5e-4, 5e-4, 5e-4, 5e-4, 0.01)
 NOISE_A = 0.3
 NOISE_REL = 0.03
 """Measurement noise: the sensor and what the model leaves out, 0.3 A + 3% of the current."""
-INERTIA_KEPT = True
-"""J/kappa_T is not learnt from the battery current: it shows only while the rotors change
+INERTIA_INDEX = 3
+"""J/kappa_T (this entry of the state) is not learnt from the battery current: it shows only while the rotors change
 speed, which the monitor sees through a 0.2 s low-pass of dv/dt that lags the current. Learnt
 from it, it fell to 4% of its value on the matched vehicle (the bundled survey) in 200 s;
 the profile's (or a calibration's, which fits dv/dt offline) is kept."""
@@ -65,7 +65,7 @@ RATIO_FLOOR = 1e-3
 """A ratio stays above a thousandth of the profile's (0 is not a motor, and the model's
 parameters must stay positive)."""
 SENTINEL_A = 1000.0
-NAMES = ("friction", "viscous", "drag", "inertia", "avionics_a")
+NAMES = (*CURRENT_RATIOS, "avionics_a")
 
 
 @dataclass(frozen=True)
@@ -132,7 +132,7 @@ class CurrentFit:
         pack_v: float | None,
     ) -> tuple[np.ndarray, float]:
         """(H, h): the gradient of the model current in the state (J/kappa_T's entry 0: it
-        is kept, ``INERTIA_KEPT``), and the model current without the comm load, from
+        is kept, ``INERTIA_INDEX``), and the model current without the comm load, from
         :func:`uav_energy.model.load.battery_current_in_ratios`."""
         current, grad = battery_current_in_ratios(
             self.base,
@@ -145,7 +145,7 @@ class CurrentFit:
             pack_v,
         )
         h = np.array(grad)
-        h[3] = 0.0
+        h[INERTIA_INDEX] = 0.0
         return h, current
 
     def usable(self, t_ns: int, measured_a: float) -> bool:
