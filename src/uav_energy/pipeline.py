@@ -53,7 +53,7 @@ class RunSummary:
     predictions: int = 0
     log_duration_s: float = 0.0
     consumed_model_as: float | None = 0.0
-    """None when the log has no rotor speeds (no model current)."""
+    """None when the log has neither rotor speeds nor a measured current (no load)."""
     consumed_measured_as: float | None = None
     consumed_error_as: float | None = None
     current_error_mean_a: float | None = None
@@ -82,6 +82,8 @@ class RunSummary:
     """Why the run produced no prediction at all (the command then exits non-zero)."""
     interrupted: bool = False
     """Stopped by a signal (Ctrl-C, SIGTERM) before the end of the log."""
+    load_source: str = "none"
+    """The rung the load came from at the end (:mod:`uav_energy.estimator.load_source`)."""
     model_fit: dict[str, Any] | None = None
     """What the monitor learnt of the vehicle (the last /energy/model), None with --adapt
     off."""
@@ -299,7 +301,8 @@ def _finish_summary(
     src: ReplaySource,
 ) -> None:
     summary.consumed_model_as = mon.consumed_model_as
-    no_model = "rotors" not in mon.last_seen_ns
+    no_model = mon.load_source == "none"
+    summary.load_source = mon.load_source
     if no_model:
         summary.verdict_note = NO_MODEL_CURRENT
     elif mon.route.mission is None:

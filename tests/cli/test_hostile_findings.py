@@ -151,7 +151,7 @@ def test_an_output_inside_a_file_says_it_is_a_file(log):
     assert "is a file, not a folder" in line
 
 
-def test_a_log_without_rotor_data_reports_no_model_charge(tmp_path):
+def test_a_log_without_rotor_data_charges_the_packs_with_its_measured_current(tmp_path):
     dataflash = (
         ROOT.parent
         / "shared"
@@ -163,9 +163,11 @@ def test_a_log_without_rotor_data_reports_no_model_charge(tmp_path):
     import json
 
     s = json.loads(run_cli(["replay", dataflash, "--headless", "--json"]).stdout)
-    assert s["consumed_model_as"] is None and s["consumed_error_as"] is None
-    assert s["last"]["state_of_charge"] is None and s["last"]["battery_current_a"] is None
+    assert s["load_source"] == "current only"
     assert s["consumed_measured_as"] == pytest.approx(226.6 * 3.6, rel=0.05)
+    # the measured current, integrated, against the vehicle's own counter
+    assert s["consumed_model_as"] == pytest.approx(s["consumed_measured_as"], rel=0.1)
+    assert 0.0 < s["last"]["state_of_charge"] < 1.0
 
 
 @pytest.mark.skipif(not hasattr(signal, "SIGTERM"), reason="POSIX signals")

@@ -1,4 +1,5 @@
-"""A verdict needs the evidence behind it: no model current, no feasibility verdict; the data
+"""A verdict needs the evidence behind it: no load (neither rotor speeds nor a measured current),
+no feasibility verdict (tests/estimator/test_load_source.py); the data
 health (data_status) and the energy left (energy_status) are two things, in every output
 (issue 15, finding 6)."""
 
@@ -22,16 +23,18 @@ DATAFLASH = (
 
 
 @pytest.mark.skipif(not DATAFLASH.exists(), reason="the real logs in ../shared/logs are not here")
-def test_a_log_without_rotor_data_gets_no_mission_verdict_and_says_why():
+def test_a_log_without_rotor_data_gets_a_verdict_from_its_measured_current_and_says_so():
     r = run_cli(["replay", DATAFLASH, "--headless"])
     assert r.code == 0, r.stderr
-    row = next(ln for ln in r.stdout.splitlines() if ln.startswith("mission feasible"))
-    assert "True" not in row and "False" not in row
-    assert row.split(None, 4)[-1] == "n/a: no model current: the data has no rotor speeds"
+    row = next(ln for ln in r.stdout.splitlines() if ln.startswith("load from"))
+    assert "current only" in row and "measured battery current" in row
     s = json.loads(run_cli(["replay", DATAFLASH, "--headless", "--json"]).stdout)
-    assert s["last"]["mission_feasible"] is None and s["last"]["mission_margin_s"] is None
-    assert s["last"]["energy_status"] == "unknown"
-    assert s["verdict_note"] == "no model current: the data has no rotor speeds"
+    assert s["load_source"] == "current only" and s["last"]["load_source"] == "current only"
+    # its own 10-item mission, priced with the model's currents scaled to what it draws,
+    # against its own 20 Ah: feasible, with a margin
+    assert s["last"]["mission_feasible"] is True and s["last"]["mission_margin_s"] > 0
+    assert s["last"]["energy_status"] == "ok"
+    assert s["verdict_note"] is None
 
 
 def test_an_empty_pack_is_not_ok_in_the_summary_nor_in_the_export(tmp_path):

@@ -25,14 +25,16 @@ GOLDEN = {
     # from the filters' covariances), on logs regenerated for issue 17.5 (the vehicle comes
     # down and disarms after empty; each pack reports its own coulomb counter; the truth's
     # vehicle profile holds the new [avionics] group). Taken on the final filters (the
-    # current filter's covariance update P - k s k^T moved the last digits).
+    # current filter's covariance update P - k s k^T moved the last digits). Issue 18 adds
+    # one field, load_source ("esc rpm" on both logs): every other field of every message
+    # was compared with the export before it and is the same.
     "survey_drain.mcap": (
         "survey",
-        ("664115e99f7637e98a7e1b2ca4dbc6e0043df1d7f0de291f6888e0dddb0d8a5c", 18773),
+        ("fe8d4130d0a075a3516fb98bfe3aed45ead6edc6169b9916551c1b66723fa7bd", 18773),
     ),
     "paper_experiment.mcap": (
         "paper",
-        ("274cb2ef01a28bbeb064356a98f4d227d1bd0cd71ce7b4a3a66fe49bf2b32a50", 1860),
+        ("5a8ecafc5a7e297d7ff04ef9c5a60dfd602b3f45c7e1e24aeb7ec7c58a233ace", 1860),
     ),
 }
 

@@ -65,6 +65,14 @@ def add_monitor_args(p: argparse.ArgumentParser) -> None:
         "the vehicle measures something; off: trust the profile)",
     )
     p.add_argument(
+        "--rotor-source",
+        choices=["auto", "commands", "current"],
+        default="auto",
+        help="what drives the load: auto (ESC rpm, else motor commands, else the measured "
+        "current), commands (ignore ESC rpm), current (the measured current only, as a "
+        "flight stack does)",
+    )
+    p.add_argument(
         "--profile-out",
         type=Path,
         default=None,
@@ -138,4 +146,5 @@ def monitor_config(args: argparse.Namespace, log_mission_name: str | None = None
         pack_count=getattr(args, "packs", None),
         mission=mission,
         adapt={"auto": None, "on": True, "off": False}[getattr(args, "adapt", "auto")],
+        rotor_source=getattr(args, "rotor_source", "auto"),
     )

@@ -13,6 +13,7 @@ from uav_energy.commands.arguments import SECONDS, SECONDS_POSITIVE, SPEED_FACTO
 from uav_energy.commands.common import Progress, install_stop_handlers, interactive
 from uav_energy.commands.monitor_args import add_monitor_args, monitor_config
 from uav_energy.errors import one_line
+from uav_energy.estimator import load_source
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -49,6 +50,7 @@ def print_summary(s, stream=None) -> None:  # type: ignore[no-untyped-def]
     rows = [
         ("log", s.source + (f" (imported from {s.imported_from})" if s.imported_from else "")),
         ("log duration", _fmt(s.log_duration_s, " s")),
+        ("load from", f"{s.load_source}: {load_source.WHY.get(s.load_source, '')}"),
         ("frames / samples / predictions", f"{s.frames} / {s.samples} / {s.predictions}"),
         ("charge used (model)", _fmt(s.consumed_model_as, " As")),
         ("charge used (measured)", _fmt(s.consumed_measured_as, " As")),

@@ -28,7 +28,10 @@ ENERGY_LEVEL = {
 
 
 def has_model_current(p: Prediction) -> bool:
-    """Whether the monitor has rotor speeds to compute its battery current from."""
+    """Whether the monitor has a load: rotor speeds to compute its battery current from, or
+    the measured current (current only)."""
+    if p.load_source:
+        return p.load_source != "none"
     return not (p.data_status == "no rotor data" or "rotors: no data" in p.data_status)
 
 

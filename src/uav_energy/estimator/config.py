@@ -58,8 +58,17 @@ class MonitorConfig:
     battery current, the packs from their reports); None = on once a measured current or a
     pack report arrives, False = trust the profile."""
 
+    rotor_source: str = "auto"
+    """Which rung of rotor-speed sources may drive the load: "auto" (the best the data
+    has), "commands" (no ESC rpm), "current" (the measured current only, as a flight
+    stack)."""
+
     def __post_init__(self) -> None:
         check_current_mode(self.current_mode)
+        if self.rotor_source not in ("auto", "commands", "current"):
+            raise ParameterError(
+                "rotor_source", f"must be auto, commands or current, got {self.rotor_source!r}"
+            )
         for name in (
             "safety_factor",
             "load_tau_s",

@@ -86,6 +86,11 @@ class MonitorState(Protocol):
     @property
     def adaptation(self) -> Adaptation: ...
 
+    @property
+    def load_source(self) -> str: ...
+
+    def current_scale(self) -> float: ...
+
     def external_force_n(self) -> np.ndarray: ...
 
     def dlc_source(self) -> tuple[float, float, float] | None: ...
@@ -99,7 +104,24 @@ Alert = Callable[[str, str, str], None]
 """(kind, severity, message): raises an alert once per kind."""
 
 
-NO_MODEL_CURRENT = "no model current: the data has no rotor speeds"
+NO_MODEL_CURRENT = (
+    "no load: the data has neither rotor speeds nor a measured battery current "
+    "(log ESC rpm, motor outputs or the battery current)"
+)
+
+
+def scaled(cost: Cost | None, k: float) -> Cost | None:
+    """``cost`` with every current (and the energy) multiplied by ``k``: the model's
+    phase currents scaled to what the vehicle draws (current only)."""
+    if cost is None or k == 1.0:
+        return cost
+    return Cost(
+        cost.time_s,
+        cost.energy_j * k,
+        cost.charge_as * k,
+        tuple((i * k, d) for i, d in cost.segments),
+        cost.end_hover_current_a * k,
+    )
 
 
 @dataclass
@@ -143,6 +165,8 @@ class Forecaster:
         if last is not None and not due and route is None:
             return last  # priced less than a period ago (or nothing to price yet)
         mission_cost, return_cost, error = self._costs(mon, route)
+        k = mon.current_scale()
+        mission_cost, return_cost = scaled(mission_cost, k), scaled(return_cost, k)
         priced = self._price(mon, mission_cost, error, now_ns)
         priced.return_cost = return_cost
         self.priced = priced
@@ -225,9 +249,9 @@ class Forecaster:
             return Priced(now_ns, None, False, None, None, str(error))
         if cost is None:
             return Priced(now_ns, None, None, None, None, "no mission")
-        if "rotors" not in mon.last_seen_ns:
-            # the packs' state comes from the model current, which needs the rotor speeds:
-            # without them there is no evidence for a verdict (the mission's cost still stands)
+        if mon.load_source == "none":
+            # the packs' state comes from the load (rotor speeds or a measured current):
+            # without one there is no evidence for a verdict (the mission's cost still stands)
             return Priced(now_ns, cost, None, None, None, NO_MODEL_CURRENT)
         c = mon.config
         t_fail, bank_end = run_profile_flight(

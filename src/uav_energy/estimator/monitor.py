@@ -20,6 +20,7 @@ from types import MappingProxyType
 import numpy as np
 
 from uav_energy.errors import InfeasibleError
+from uav_energy.estimator import load_source as rung
 from uav_energy.estimator.adaptation import Adaptation, ModelFit
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.estimate import Estimate, MonitorContext
@@ -40,6 +41,7 @@ from uav_energy.model.load import (
     battery_current_from_rotors_a,
     charge_current_a,
     comm_current_a,
+    hover_battery_current_a,
 )
 from uav_energy.model.motor import coefficients, operating_points
 from uav_energy.model.pack import (
@@ -138,6 +140,13 @@ class EnergyMonitor:
         self._pack_note = ""
         self._model_sent: tuple[int, int] | None = None
         self._next_model_ns = 0
+        self.load_source = rung.NONE
+        """The rung of the load now (:mod:`.load_source`)."""
+        self._rung_seen_ns: dict[str, int] = {}
+        self._last_current_ns: int | None = None
+        self._last_current = (0, 0.0, math.nan)
+        """The last measured current that drove the packs (current only): (time, A, the
+        counter in A s)."""
 
     @property
     def reserve_as(self) -> float:
@@ -272,20 +281,32 @@ class EnergyMonitor:
         self._last_integration_ns = t_ns
         if self.empty:
             return
-        last_rotor = self._last_rotor_ns
-        stale_from = (
-            None
-            if last_rotor is None or not self.load.count
-            else last_rotor + int(self.config.stale_after_s.get("rotors", 1.0) * NS)
-        )
+        stale_from = self._load_stale_from()
         if stale_from is None or t_ns <= stale_from:
             self._advance_packs(self.discharge_a, (t_ns - start) / NS)
             return
         if stale_from > start:
             self._advance_packs(self.discharge_a, (stale_from - start) / NS)
             start = stale_from
+        if self.load_source == rung.CURRENT_ONLY:
+            # the gap waits for the next report: its counter says what the gap drew
+            self._last_integration_ns = start
+            return
         if not self.empty:
             self._advance_packs(max(self.load.value, 0.0), (t_ns - start) / NS)
+
+    def _load_stale_from(self) -> int | None:
+        """When the load's own input (the rotors, or the measured current when it drives the
+        packs) goes stale; None before any."""
+        if not self.load.count:
+            return None
+        if self.load_source == rung.CURRENT_ONLY:
+            last, kind = self._last_current_ns, "battery"
+        else:
+            last, kind = self._last_rotor_ns, "rotors"
+        if last is None:
+            return None
+        return last + int(self.config.stale_after_s.get(kind, 1.0) * NS)
 
     def _advance_packs(self, load_a: float, dt: float) -> None:
         """Advance the packs at ``load_a`` for ``dt``; the averaged load is the time average
@@ -311,8 +332,26 @@ class EnergyMonitor:
                 )
         self.consumed_model_as += load_a * powered
 
+    def _take_rung(self, source: str, t_ns: int) -> bool:
+        """Whether a sample of rung ``source`` drives the load now: the user allows it, and
+        no better rung is fresh (ESC rpm while it flows, then the commands, then the
+        measured current)."""
+        if not rung.allowed(self.config.rotor_source, source):
+            return False
+        self._rung_seen_ns[source] = t_ns
+        current = self.load_source
+        if current != source and rung.better(current, source):
+            seen = self._rung_seen_ns.get(current)
+            limit = self.config.stale_after_s.get("rotors", 1.0)
+            if seen is not None and (t_ns - seen) / NS <= limit:
+                return False
+        self.load_source = source
+        return True
+
     def _on_rotors(self, s: RotorSample) -> None:
         t = s.time_ns
+        if not self._take_rung(rung.COMMANDS if s.source == "commands" else rung.ESC_RPM, t):
+            return
         self._integrate_to(t)
         prev_t = self._last_rotor_ns
         dt = (t - prev_t) / NS if prev_t is not None else 0.0
@@ -425,15 +464,64 @@ class EnergyMonitor:
             return
         self.measured = s
         self.last_seen_ns["battery"] = s.time_ns
-        rotors_at = self._last_rotor_ns
-        if not math.isfinite(s.current_a) or rotors_at is None:
+        if not math.isfinite(s.current_a):
             return
         if not self._cells.has_charging and self.charge_a > 0:
             # the flying pack is also the one charged: it measures the net current
             s = replace(s, current_a=s.current_a + self.charge_a)
+        rotors_at = self._last_rotor_ns
+        if self._take_rung(rung.CURRENT_ONLY, s.time_ns):  # no fresh rotor speeds
+            self._drive_by_current(s)
+            return
+        if rotors_at is None:
+            return
         self.current_error.update(self.discharge_a - s.current_a, s.current_a)
         if abs(s.time_ns - rotors_at) <= FRESH_ROTORS_NS and not self.empty:
             self._observe_current(s)
+
+    def _drive_by_current(self, s: BatterySample) -> None:
+        """Current only: the measured current is the load from now until the next report
+        (zero-order hold, as the rotors' load is). A gap in the reports longer than the
+        battery's stale threshold was left open by :meth:`_integrate_to`; it is closed at
+        the load the pack's counter rose by (else the mean of the currents at its ends)."""
+        self._integrate_to(s.time_ns)
+        start = self._last_integration_ns
+        if start is not None and s.time_ns > start and not self.empty:
+            self._advance_packs(self._gap_load_a(s, start), (s.time_ns - start) / NS)
+            self._last_integration_ns = s.time_ns
+        self._last_current_ns = s.time_ns
+        self._last_current = (s.time_ns, s.current_a, s.consumed_as)
+        self.discharge_a = 0.0 if self.empty else min(s.current_a, MAX_PLAUSIBLE_A)
+
+    def _gap_load_a(self, s: BatterySample, start_ns: int) -> float:
+        """The load over a gap from ``start_ns`` (the stale threshold after the last report)
+        to the report ``s``: the counter's rise less what the held current drew, when the
+        rise is one the currents can explain."""
+        t0, i0, q0 = self._last_current
+        gap_s = (s.time_ns - start_ns) / NS
+        mean = max(0.5 * (i0 + s.current_a), 0.0)
+        if not (math.isfinite(q0) and math.isfinite(s.consumed_as)) or gap_s <= 0:
+            return mean
+        rise = s.consumed_as - q0 - i0 * (start_ns - t0) / NS
+        limit = 2.0 * max(abs(i0), abs(s.current_a), 1.0) * gap_s + COUNTER_SLACK_AS
+        if not 0.0 <= rise <= limit:
+            return mean
+        return min(rise / gap_s, MAX_PLAUSIBLE_A)
+
+    def current_scale(self) -> float:
+        """What the model's currents are multiplied by to price the mission: 1 while rotor
+        speeds drive the model; current only, the averaged measured load over the model's
+        hover current (the model's phase currents, scaled to what this vehicle draws)."""
+        if self.load_source != rung.CURRENT_ONLY or not self.load.count:
+            return 1.0
+        v_h = self.hover_speed_rad_s()
+        if not math.isfinite(v_h):
+            return 1.0
+        c = self.config
+        i_hover = hover_battery_current_a(self.vehicle, v_h, c.current_mode, 0.0)
+        if not i_hover > 0.0 or not self.load.value > 0.0:
+            return 1.0
+        return self.load.value / i_hover
 
     def _on_other_pack(self, pack: int, s: BatterySample) -> None:
         """The charging pack's own current is the harvest when no DLC source is known (the
@@ -603,9 +691,11 @@ class EnergyMonitor:
         for kind, limit in self.config.stale_after_s.items():
             seen = self.last_seen_ns.get(kind)
             if seen is None:
-                if kind == "rotors":
+                if kind == "rotors" and self.load_source == rung.NONE:
                     out.append("rotors: no data")
                 continue
+            if kind == "rotors" and self.load_source == rung.CURRENT_ONLY:
+                continue  # rotors seen once, now ignored (``rotor_source``)
             if (now_ns - seen) / NS > limit:
                 out.append(kind)
         return tuple(out)
@@ -671,16 +761,17 @@ class EnergyMonitor:
         c = self.config
         elapsed = self.elapsed_s(now_ns)
         stale = self.stale_inputs(now_ns)
+        have_rotors = self.load_source != rung.NONE
+        load_seen = (
+            self._last_current_ns
+            if self.load_source == rung.CURRENT_ONLY
+            else self.last_seen_ns.get("rotors")
+        )
         evidence = (
             elapsed
-            if "rotors" not in self.last_seen_ns
-            else (
-                (self.last_seen_ns["rotors"] - self.first_ns) / NS
-                if self.first_ns is not None
-                else 0.0
-            )
+            if load_seen is None or self.first_ns is None
+            else (load_seen - self.first_ns) / NS
         )
-        have_rotors = "rotors" in self.last_seen_ns
         load = self.load.value if self.load.count else self.discharge_a
         remaining = remaining_res = None
         band = None
@@ -768,6 +859,7 @@ class EnergyMonitor:
             dlc_distance_m=self.dlc_distance_m,
             dlc_harvested_power_w=self.harvest_w,
             stale=stale,
+            load_source=self.load_source,
             **dlc_fields,
         )
 

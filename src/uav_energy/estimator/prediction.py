@@ -85,6 +85,9 @@ class Prediction:
     dlc_max_source_distance_m: float | None
 
     stale: tuple[str, ...] = ()
+    load_source: str = ""
+    """The rung the load came from: "esc rpm", "motor commands", "current only" or "none"
+    (:mod:`~uav_energy.estimator.load_source`)."""
 
     def nan_fields(self) -> list[str]:
         """The fields (and band ends) that are NaN: none, in any prediction the monitor

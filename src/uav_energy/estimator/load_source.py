@@ -1,0 +1,50 @@
+"""Where the monitor's load comes from: a ladder of rotor-speed sources, best first.
+
+1. ``esc rpm``: the ESCs' own speed telemetry (ESC_STATUS, ESC_TELEMETRY, RPM).
+2. ``motor commands``: the motor outputs (SERVO_OUTPUT_RAW) and the measured battery
+   voltage through the DC motor's steady state (:mod:`.command_speeds`).
+3. ``current only``: no rotor speed at all; the packs are driven by the measured battery
+   current (what a flight stack does), and the mission is priced by the model's currents
+   scaled to the measured load.
+
+Every prediction records its rung (``Prediction.load_source``); ``none`` says there is
+neither a rotor speed nor a measured current, and what to give.
+"""
+
+from __future__ import annotations
+
+ESC_RPM = "esc rpm"
+COMMANDS = "motor commands"
+CURRENT_ONLY = "current only"
+NONE = "none"
+
+RUNGS = (ESC_RPM, COMMANDS, CURRENT_ONLY)
+"""Best first."""
+
+CHOICES = ("auto", "commands", "current")
+"""What a user may ask for: the best rung the data has, or at most commands / current
+only (to compare against what a flight stack does)."""
+
+WHY = {
+    ESC_RPM: "rotor speeds from the ESC telemetry",
+    COMMANDS: "rotor speeds from the motor commands and the battery voltage (no ESC rpm)",
+    CURRENT_ONLY: "no rotor speeds: the measured battery current drives the packs",
+    NONE: "no rotor speeds and no measured battery current: log ESC rpm (ESC_STATUS, "
+    "ESC telemetry), motor outputs (SERVO_OUTPUT_RAW, RCOU, actuator_outputs) or the "
+    "battery current",
+}
+
+
+def allowed(choice: str, rung: str) -> bool:
+    """Whether ``rung`` may be used when the user asked for ``choice``."""
+    if choice == "current":
+        return rung == CURRENT_ONLY
+    if choice == "commands":
+        return rung in (COMMANDS, CURRENT_ONLY)
+    return True
+
+
+def better(a: str, b: str) -> bool:
+    """Whether rung ``a`` is better than ``b`` (``none`` is worst)."""
+    order = {r: k for k, r in enumerate(RUNGS)}
+    return order.get(a, len(RUNGS)) < order.get(b, len(RUNGS))
