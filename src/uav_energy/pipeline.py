@@ -84,6 +84,8 @@ class RunSummary:
     """Stopped by a signal (Ctrl-C, SIGTERM) before the end of the log."""
     load_source: str = "none"
     """The rung the load came from at the end (:mod:`uav_energy.estimator.load_source`)."""
+    load_note: str = ""
+    """How that rung read the log (the motor outputs and their range, for the commands)."""
     model_fit: dict[str, Any] | None = None
     """What the monitor learnt of the vehicle (the last /energy/model), None with --adapt
     off."""
@@ -303,6 +305,8 @@ def _finish_summary(
     summary.consumed_model_as = mon.consumed_model_as
     no_model = mon.load_source == "none"
     summary.load_source = mon.load_source
+    if mon.load_source == "motor commands":
+        summary.load_note = mon.commands.describe()
     if no_model:
         summary.verdict_note = NO_MODEL_CURRENT
     elif mon.route.mission is None:

@@ -148,6 +148,18 @@ class ParamSample:
     value: float
 
 
+@fast_init
+@dataclass(frozen=True)
+class MotorCommandSample:
+    """SERVO_OUTPUT_RAW: the outputs of one port in microseconds (NaN where unused, 0 on
+    the wire); which of them drive motors, and their range, the vehicle's parameters say."""
+
+    time_ns: int
+    system_id: int
+    port: int
+    pwm_us: tuple[float, ...]
+
+
 CAPACITY_PARAMS = ("BATT_CAPACITY", "BAT1_CAPACITY", "BAT_CAPACITY")
 """A vehicle's first-pack capacity parameter in mAh: ArduPilot, PX4 (newer, older; -1 is
 unset). A live link asks for them; the monitor reads them as the pack's drawable charge."""
@@ -165,4 +177,5 @@ Sample = (
     | HeartbeatSample
     | TimeSample
     | ParamSample
+    | MotorCommandSample
 )

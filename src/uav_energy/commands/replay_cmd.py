@@ -50,7 +50,11 @@ def print_summary(s, stream=None) -> None:  # type: ignore[no-untyped-def]
     rows = [
         ("log", s.source + (f" (imported from {s.imported_from})" if s.imported_from else "")),
         ("log duration", _fmt(s.log_duration_s, " s")),
-        ("load from", f"{s.load_source}: {load_source.WHY.get(s.load_source, '')}"),
+        (
+            "load from",
+            f"{s.load_source}: {load_source.WHY.get(s.load_source, '')}"
+            + (f"; {s.load_note}" if s.load_note else ""),
+        ),
         ("frames / samples / predictions", f"{s.frames} / {s.samples} / {s.predictions}"),
         ("charge used (model)", _fmt(s.consumed_model_as, " As")),
         ("charge used (measured)", _fmt(s.consumed_measured_as, " As")),

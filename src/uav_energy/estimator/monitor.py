@@ -22,6 +22,7 @@ import numpy as np
 from uav_energy.errors import InfeasibleError
 from uav_energy.estimator import load_source as rung
 from uav_energy.estimator.adaptation import Adaptation, ModelFit
+from uav_energy.estimator.command_speeds import CommandSpeeds
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.estimate import Estimate, MonitorContext
 from uav_energy.estimator.forecast import Forecaster
@@ -58,6 +59,7 @@ from uav_energy.samples import (
     MissionItemSample,
     MissionListSample,
     MissionProgressSample,
+    MotorCommandSample,
     ParamSample,
     PositionSample,
     RotorSample,
@@ -140,6 +142,7 @@ class EnergyMonitor:
         self._pack_note = ""
         self._model_sent: tuple[int, int] | None = None
         self._next_model_ns = 0
+        self.commands = CommandSpeeds(c.vehicle.motor)
         self.load_source = rung.NONE
         """The rung of the load now (:mod:`.load_source`)."""
         self._rung_seen_ns: dict[str, int] = {}
@@ -257,11 +260,13 @@ class EnergyMonitor:
         elif isinstance(sample, HeartbeatSample):
             self.heartbeat = sample
             self.last_seen_ns["heartbeat"] = t
-        elif isinstance(sample, ParamSample) and self.adaptation.observe_param(
-            sample.name, sample.value
-        ):
-            self._integrate_to(t)
-            self._apply_pack(0)
+        elif isinstance(sample, MotorCommandSample):
+            self._on_commands(sample)
+        elif isinstance(sample, ParamSample):
+            self.commands.observe_param(sample.name, sample.value)
+            if self.adaptation.observe_param(sample.name, sample.value):
+                self._integrate_to(t)
+                self._apply_pack(0)
         return self.tick(self.now_ns)
 
     def _integrate_to(self, t_ns: int) -> None:
@@ -383,6 +388,17 @@ class EnergyMonitor:
             m = self.measured
             pack_v = m.voltage_v if m is not None and m.voltage_v > 0 else None
             ad.resolve_current(t, speeds, self.accels, spinning, self._comm_current_a(pack_v))
+
+    def _on_commands(self, s: MotorCommandSample) -> None:
+        """Motor commands: rotor speeds at duty x battery voltage (the measured one, else
+        the pack's nominal), then as any rotor sample."""
+        m = self.measured
+        volts = m.voltage_v if m is not None and m.voltage_v > 0 else math.nan
+        if not math.isfinite(volts):
+            volts = self.vehicle.battery.nominal_voltage_v
+        speeds = self.commands.speeds(s, volts)
+        if speeds is not None:
+            self._on_rotors(RotorSample(s.time_ns, s.system_id, 0, speeds, source="commands"))
 
     def _recompute_load(self, dt: float) -> None:
         """Per-motor current = steady part at the sampled speed + the inertial part of the

@@ -25,6 +25,7 @@ from uav_energy.samples import (
     HomeSample,
     MissionItemSample,
     MissionProgressSample,
+    MotorCommandSample,
     ParamSample,
     PositionSample,
     RotorSample,
@@ -120,6 +121,7 @@ class Decoder:
             "HEARTBEAT": self._heartbeat,
             "SYSTEM_TIME": self._system_time,
             "PARAM_VALUE": self._param_value,
+            "SERVO_OUTPUT_RAW": self._servo_output,
         }
         # message id -> samples from a frame's unpacked values (decode_wire); None: a type
         # the monitor does not use (ATTITUDE...), whose frames give no samples
@@ -455,6 +457,14 @@ class Decoder:
         if not name or not math.isfinite(value):
             raise ValueError("a parameter without a name or a value")
         return [ParamSample(t, m.get_srcSystem(), name, value)]
+
+    def _servo_output(self, m: Any, t: int) -> list[Sample]:
+        n = 16 if getattr(m, "servo16_raw", None) is not None else 8
+        pwm = tuple(
+            float(v) if (v := getattr(m, f"servo{k}_raw", 0) or 0) > 0 else NAN
+            for k in range(1, n + 1)
+        )
+        return [MotorCommandSample(t, m.get_srcSystem(), int(m.port), pwm)]
 
     def _system_time(self, m: Any, t: int) -> list[Sample]:
         return [TimeSample(t, m.get_srcSystem(), int(m.time_unix_usec), int(m.time_boot_ms))]

@@ -213,6 +213,26 @@ def terminal_voltage_v(
     )
 
 
+def steady_speed_rad_s(motor: MotorParams, terminal_v: float) -> float:
+    """The rotor speed a terminal voltage holds steady (eqs. DCmotor and current with
+    dv/dt = 0): the positive root of
+
+        (R kappa_0 / kappa_T) v^2 + (R D_f / kappa_T + kappa_E) v + R T_f / kappa_T - e = 0;
+
+    0 when ``terminal_v`` cannot overcome the friction torque (the rotor stays at rest). An
+    ESC's duty d on a supply V applies about e = d V (the motor-command rung)."""
+    r, k_t = motor.resistance_ohm, motor.torque_constant_n_m_a
+    a = r * motor.drag_coefficient_n_m_s2_rad2 / k_t
+    b = r * motor.viscous_damping_n_m_s_rad / k_t + motor.back_emf_constant_v_s_rad
+    c = r * motor.friction_torque_n_m / k_t - terminal_v
+    if not c < 0.0:
+        return 0.0
+    if a <= 0.0:
+        return -c / b
+    # the root that stays finite as a -> 0 (no cancellation): 2|c| / (b + sqrt(b^2 - 4ac))
+    return -2.0 * c / (b + (b * b - 4.0 * a * c) ** 0.5)
+
+
 def rotor_voltage_v(
     motor: MotorParams, speed_rad_s: ArrayLike, accel_rad_s2: ArrayLike = 0.0
 ) -> FloatArray:
