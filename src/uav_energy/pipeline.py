@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from uav_energy import not_available
 from uav_energy.errors import InputError, LogFormatError
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.estimate import Estimate
@@ -67,6 +68,9 @@ class RunSummary:
     predicted_end_at: dict[str, float | None] = field(default_factory=dict)
     """Predicted total flight time (s since start) at 20/50/80 % of the log."""
     predicted_end_error_pct: dict[str, float | None] = field(default_factory=dict)
+    checkpoints_s: dict[str, float] = field(default_factory=dict)
+    """When each of ``predicted_end_at`` is taken (s since start): that fraction of the
+    truth's flight time, else of the log."""
     max_abs_error_pct_after_20pct: float | None = None
     last: dict[str, Any] = field(default_factory=dict)
     alerts: list[dict[str, Any]] = field(default_factory=list)
@@ -84,6 +88,8 @@ class RunSummary:
     """Stopped by a signal (Ctrl-C, SIGTERM) before the end of the log."""
     load_source: str = "none"
     """The rung the load came from at the end (:mod:`uav_energy.estimator.load_source`)."""
+    not_available: dict[str, str] = field(default_factory=dict)
+    """Each figure that is None, and why (:mod:`uav_energy.not_available`)."""
     load_note: str = ""
     """How that rung read the log (the motor outputs and their range, for the commands)."""
     model_fit: dict[str, Any] | None = None
@@ -339,6 +345,7 @@ def _finish_summary(
             None if (val is None or truth is None) else 100.0 * (val - truth) / truth
         )
     summary.max_abs_error_pct_after_20pct = tracker.max_err_pct
+    summary.checkpoints_s = dict(tracker.at)
     summary.alerts = [
         {"elapsed_s": a.elapsed_s, "kind": a.kind, "severity": a.severity, "message": a.message}
         for a in mon.alerts
@@ -351,6 +358,7 @@ def _finish_summary(
     if mon.counters.foreign_system:
         rejects["monitor: other system ids"] = mon.counters.foreign_system
     summary.rejects = rejects
+    summary.not_available = not_available.reasons(summary)
 
 
 @dataclass

@@ -38,15 +38,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.set_defaults(func=run)
 
 
-def _fmt(v: object, unit: str = "", digits: int = 1) -> str:
+def _fmt(v: object, unit: str = "", digits: int = 1, why: str | None = None) -> str:
     if v is None:
-        return "n/a"
+        return f"n/a: {why}" if why else "n/a"
     if isinstance(v, float):
         return f"{v:.{digits}f}{unit}"
     return f"{v}{unit}"
 
 
 def print_summary(s, stream=None) -> None:  # type: ignore[no-untyped-def]
+    na = s.not_available
     rows = [
         ("log", s.source + (f" (imported from {s.imported_from})" if s.imported_from else "")),
         ("log duration", _fmt(s.log_duration_s, " s")),
@@ -56,23 +57,52 @@ def print_summary(s, stream=None) -> None:  # type: ignore[no-untyped-def]
             + (f"; {s.load_note}" if s.load_note else ""),
         ),
         ("frames / samples / predictions", f"{s.frames} / {s.samples} / {s.predictions}"),
-        ("charge used (model)", _fmt(s.consumed_model_as, " As")),
-        ("charge used (measured)", _fmt(s.consumed_measured_as, " As")),
-        ("model - measured charge", _fmt(s.consumed_error_as, " As")),
-        ("model - measured current, mean", _fmt(s.current_error_mean_a, " A", 2)),
-        ("model - measured current, max |.|", _fmt(s.current_error_max_abs_a, " A", 2)),
-        ("flight time until empty (truth)", _fmt(s.truth_empty_time_s, " s")),
-        ("empty according to the monitor", _fmt(s.monitor_empty_time_s, " s")),
+        ("charge used (model)", _fmt(s.consumed_model_as, " As", why=na.get("consumed_model_as"))),
+        (
+            "charge used (measured)",
+            _fmt(s.consumed_measured_as, " As", why=na.get("consumed_measured_as")),
+        ),
+        (
+            "model - measured charge",
+            _fmt(s.consumed_error_as, " As", why=na.get("consumed_error_as")),
+        ),
+        (
+            "model - measured current, mean",
+            _fmt(s.current_error_mean_a, " A", 2, why=na.get("current_error_mean_a")),
+        ),
+        (
+            "model - measured current, max |.|",
+            _fmt(s.current_error_max_abs_a, " A", 2, why=na.get("current_error_max_abs_a")),
+        ),
+        (
+            "flight time until empty (truth)",
+            _fmt(s.truth_empty_time_s, " s", why=na.get("truth_empty_time_s")),
+        ),
+        (
+            "empty according to the monitor",
+            _fmt(s.monitor_empty_time_s, " s", why=na.get("monitor_empty_time_s")),
+        ),
     ]
     for k, v in s.predicted_end_at.items():
         err = s.predicted_end_error_pct.get(k)
         rows.append(
             (
                 f"predicted flight time at {k}",
-                _fmt(v, " s") + (f" ({err:+.2f}%)" if err is not None else ""),
+                _fmt(v, " s", why=na.get(f"predicted_end_at.{k}"))
+                + (f" ({err:+.2f}%)" if err is not None else ""),
             )
         )
-    rows.append(("max |error| from 20% on", _fmt(s.max_abs_error_pct_after_20pct, " %", 2)))
+    rows.append(
+        (
+            "max |error| from 20% on",
+            _fmt(
+                s.max_abs_error_pct_after_20pct,
+                " %",
+                2,
+                why=na.get("max_abs_error_pct_after_20pct"),
+            ),
+        )
+    )
     last = s.last
     if s.warm_up_s:
         rows.insert(
@@ -84,7 +114,16 @@ def print_summary(s, stream=None) -> None:  # type: ignore[no-untyped-def]
             ),
         )
     if last:
-        rows.append(("remaining at the end", _fmt(last.get("remaining_flight_time_s"), " s")))
+        rows.append(
+            (
+                "remaining at the end",
+                _fmt(
+                    last.get("remaining_flight_time_s"),
+                    " s",
+                    why=na.get("last.remaining_flight_time_s"),
+                ),
+            )
+        )
         rows.append(
             (
                 "data / energy status at the end",

@@ -103,7 +103,11 @@ class PredictionsPanel(Panel):
         t.append("mission    ", style="dim")
         ml = mission_level(p, cfg)
         if p.mission_feasible is None:
-            why = "no mission" if has_model_current(p) else "n/a: no model current"
+            why = (
+                "no mission (--mission)"
+                if has_model_current(p)
+                else "n/a: no rpm, commands or current"
+            )
             t.append(why, style="dim")
         else:
             t.append(seconds(p.mission_margin_s, signed=True), style=f"bold {COLOUR[ml]}")
@@ -120,7 +124,10 @@ class PredictionsPanel(Panel):
         if p.return_now:
             t.append("RETURN NOW", style="bold reverse red")
         elif rl == UNKNOWN:
-            t.append("n/a", style="dim")
+            t.append(
+                "n/a: no home or position" if p.return_time_s is None else "n/a: no load",
+                style="dim",
+            )
         else:
             t.append("safe" if rl != WARNING else "soon", style=f"bold {COLOUR[rl]}")
         if p.return_margin_s is not None:
@@ -129,5 +136,6 @@ class PredictionsPanel(Panel):
         t.append("energy     ", style="dim")
         el = ENERGY_LEVEL.get(p.energy_status, UNKNOWN)
         t.append(p.energy_status.upper(), style=f"bold {COLOUR[el]}")
-        t.append(f" (data {p.data_status})", style="dim")
+        source = f", {p.load_source}" if p.load_source else ""
+        t.append(f" (data {p.data_status}{source})", style="dim")
         return t
