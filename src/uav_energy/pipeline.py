@@ -88,6 +88,9 @@ class RunSummary:
     """Stopped by a signal (Ctrl-C, SIGTERM) before the end of the log."""
     load_source: str = "none"
     """The rung the load came from at the end (:mod:`uav_energy.estimator.load_source`)."""
+    reserve: dict[str, Any] = field(default_factory=dict)
+    """The reserve per pack (``as``), where it came from (``origin``) and the vehicle's
+    failsafe parameters seen in the log (``failsafe``)."""
     not_available: dict[str, str] = field(default_factory=dict)
     """Each figure that is None, and why (:mod:`uav_energy.not_available`)."""
     load_note: str = ""
@@ -311,6 +314,11 @@ def _finish_summary(
     summary.consumed_model_as = mon.consumed_model_as
     no_model = mon.load_source == "none"
     summary.load_source = mon.load_source
+    summary.reserve = {
+        "as": mon.reserve_as,
+        "origin": mon.reserve.origin(),
+        "failsafe": dict(mon.reserve.thresholds),
+    }
     if mon.load_source == "motor commands":
         summary.load_note = mon.commands.describe()
     if no_model:

@@ -21,9 +21,10 @@ def add_monitor_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--reserve",
         type=number(0, 1, hi_open=True),
-        default=0.10,
+        default=None,
         metavar="FRACTION",
-        help="reserve as a fraction of the available well (default 0.10)",
+        help="reserve as a fraction of the available well (default: the vehicle's own "
+        "low-battery threshold from the log, BAT_LOW_THR or BATT_LOW_MAH, else 0.10)",
     )
     p.add_argument(
         "--packs",

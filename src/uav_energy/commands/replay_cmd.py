@@ -141,6 +141,15 @@ def print_summary(s, stream=None) -> None:  # type: ignore[no-untyped-def]
         )
     elif s.verdict_note:
         rows.append(("mission feasible / margin", f"n/a: {s.verdict_note}"))
+    if s.reserve:
+        rows.append(("reserve per pack", f"{s.reserve['as']:.0f} As: {s.reserve['origin']}"))
+        if s.reserve["failsafe"]:
+            rows.append(
+                (
+                    "vehicle's failsafe parameters",
+                    ", ".join(f"{k} = {v:g}" for k, v in s.reserve["failsafe"].items()),
+                )
+            )
     rows.extend(_model_rows(s.model_fit))
     for a in s.alerts:
         rows.append((f"alert at {a['elapsed_s']:.1f} s", f"[{a['severity']}] {a['message']}"))

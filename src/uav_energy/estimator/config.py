@@ -21,8 +21,9 @@ class MonitorConfig:
     current_mode: CurrentMode = "paper"
     pack_count: int | None = None
     """None: the vehicle profile's."""
-    reserve_fraction: float = 0.10
-    """Reserve as a fraction of the available well omega B of a pack."""
+    reserve_fraction: float | None = None
+    """Reserve as a fraction of the available well omega B of a pack; None = the vehicle's
+    own low-battery threshold from its parameters, else 0.10 (:mod:`.reserve`)."""
     safety_factor: float = 1.2
     safety_margin_s: float = 60.0
     """Return home when remaining time < safety_factor x return time + margin (as PX4)."""
@@ -79,7 +80,7 @@ class MonitorConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ParameterError(name, f"must be > 0, got {v!r}")
-        if not 0.0 <= self.reserve_fraction < 1.0:
+        if self.reserve_fraction is not None and not 0.0 <= self.reserve_fraction < 1.0:
             raise ParameterError(
                 "reserve_fraction", f"must be in [0, 1), got {self.reserve_fraction!r}"
             )
@@ -90,5 +91,8 @@ class MonitorConfig:
 
     @property
     def reserve_as(self) -> float:
+        """The reserve of the profile's pack at the given fraction (or the default one; the
+        monitor also reads the vehicle's own threshold, :mod:`.reserve`)."""
         b = self.vehicle.battery
-        return self.reserve_fraction * b.splitting_factor * b.capacity_as
+        frac = 0.10 if self.reserve_fraction is None else self.reserve_fraction
+        return frac * b.splitting_factor * b.capacity_as

@@ -34,6 +34,7 @@ from uav_energy.estimator.prediction import (
     Prediction,
     energy_status,
 )
+from uav_energy.estimator.reserve import Reserve
 from uav_energy.estimator.route import RouteTracker
 from uav_energy.estimator.stats import Ema, ErrorStats
 from uav_energy.model import dlc, hover
@@ -143,6 +144,7 @@ class EnergyMonitor:
         self._model_sent: tuple[int, int] | None = None
         self._next_model_ns = 0
         self.commands = CommandSpeeds(c.vehicle.motor)
+        self.reserve = Reserve(c.reserve_fraction)
         self.load_source = rung.NONE
         """The rung of the load now (:mod:`.load_source`)."""
         self._rung_seen_ns: dict[str, int] = {}
@@ -156,7 +158,7 @@ class EnergyMonitor:
         """The reserve in A s: its fraction of what one pack gives (learnt, else the
         profile's)."""
         b = self.vehicle.battery
-        return self.config.reserve_fraction * b.splitting_factor * b.capacity_as
+        return self.reserve.reserve_as(b.splitting_factor, b.capacity_as)
 
     @property
     def return_now(self) -> bool:
@@ -264,6 +266,7 @@ class EnergyMonitor:
             self._on_commands(sample)
         elif isinstance(sample, ParamSample):
             self.commands.observe_param(sample.name, sample.value)
+            self.reserve.observe_param(sample.name, sample.value)
             if self.adaptation.observe_param(sample.name, sample.value):
                 self._integrate_to(t)
                 self._apply_pack(0)
