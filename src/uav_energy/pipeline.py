@@ -88,6 +88,10 @@ class RunSummary:
     """Stopped by a signal (Ctrl-C, SIGTERM) before the end of the log."""
     load_source: str = "none"
     """The rung the load came from at the end (:mod:`uav_energy.estimator.load_source`)."""
+    vehicle_low_s: float | None = None
+    """When the vehicle itself reported its battery low (its failsafe; s since start)."""
+    reserve_predicted: dict[str, dict[str, float | None]] = field(default_factory=dict)
+    """The monitor's predicted time of the reserve at 20/50/80% of ``vehicle_low_s``."""
     reserve: dict[str, Any] = field(default_factory=dict)
     """The reserve per pack (``as``), where it came from (``origin``) and the vehicle's
     failsafe parameters seen in the log (``failsafe``)."""
@@ -288,11 +292,34 @@ class _CheckpointTracker:
             k: None for k, at in self.at.items() if at < window_start_s
         }
         self.max_err_pct: float | None = None
+        self.reserve_ends: list[tuple[float, float | None]] = []
+        """(t, predicted time the reserve is reached), at most one a second: judged at the
+        end against the vehicle's own low-battery report, whose time is known only then."""
 
     def write(self, e: Estimate) -> None:
         """The sink protocol: one estimate's predicted flight end."""
         p = e.prediction
-        self.add((p.time_ns - self.t0_ns) / 1e9, p.predicted_flight_end_s)
+        t_s = (p.time_ns - self.t0_ns) / 1e9
+        self.add(t_s, p.predicted_flight_end_s)
+        ends = self.reserve_ends
+        if not ends or t_s >= ends[-1][0] + 1.0:
+            r = p.remaining_flight_time_to_reserve_s
+            ends.append((t_s, None if r is None else p.elapsed_s + r))
+
+    def reserve_judged(self, event_s: float) -> dict[str, dict[str, float | None]]:
+        """The predicted time of the reserve at 20/50/80% of the time before the vehicle's
+        low-battery report at ``event_s``, and its error in % of ``event_s``."""
+        out: dict[str, dict[str, float | None]] = {}
+        for f in CHECKPOINTS:
+            at = f * event_s
+            before = [end for t, end in self.reserve_ends if t <= at]
+            value = before[-1] if before else None
+            out[f"{int(f * 100)}%"] = {
+                "at_s": at,
+                "predicted_s": value,
+                "error_pct": None if value is None else 100.0 * (value - event_s) / event_s,
+            }
+        return out
 
     def add(self, t_s: float, end_s: float | None) -> None:
         for key, at in self.at.items():
@@ -353,6 +380,9 @@ def _finish_summary(
             None if (val is None or truth is None) else 100.0 * (val - truth) / truth
         )
     summary.max_abs_error_pct_after_20pct = tracker.max_err_pct
+    if mon.vehicle_low_s is not None:
+        summary.vehicle_low_s = mon.vehicle_low_s
+        summary.reserve_predicted = tracker.reserve_judged(mon.vehicle_low_s)
     summary.checkpoints_s = dict(tracker.at)
     summary.alerts = [
         {"elapsed_s": a.elapsed_s, "kind": a.kind, "severity": a.severity, "message": a.message}

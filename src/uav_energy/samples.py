@@ -46,6 +46,9 @@ class BatterySample:
     consumed_energy_j: float
     remaining_fraction: float
     source: str = ""
+    charge_state: int = 0
+    """MAV_BATTERY_CHARGE_STATE: 0 not said, 1 ok, 2 low, 3 critical, 4 emergency, 5 failed,
+    6 unhealthy, 7 charging (the vehicle's own failsafe levels)."""
 
 
 @fast_init

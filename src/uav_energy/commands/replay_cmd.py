@@ -141,6 +141,18 @@ def print_summary(s, stream=None) -> None:  # type: ignore[no-untyped-def]
         )
     elif s.verdict_note:
         rows.append(("mission feasible / margin", f"n/a: {s.verdict_note}"))
+    if s.vehicle_low_s is not None:
+        rows.append(("vehicle reported its battery low", f"at {s.vehicle_low_s:.1f} s"))
+        for k, r in s.reserve_predicted.items():
+            got = r["predicted_s"]
+            rows.append(
+                (
+                    f"predicted reserve at {k} of it",
+                    "n/a: no prediction by then"
+                    if got is None
+                    else f"{got:.1f} s ({r['error_pct']:+.2f}%)",
+                )
+            )
     if s.reserve:
         rows.append(("reserve per pack", f"{s.reserve['as']:.0f} As: {s.reserve['origin']}"))
         if s.reserve["failsafe"]:

@@ -77,6 +77,8 @@ COUNTER_SLACK_AS = 36.0
 """A counter's rise within this of what the current explains is a rise (10 mAh: resolution
 and timing)."""
 MODEL_PERIOD_NS = NS
+VEHICLE_LOW_STATES = {2: "low", 3: "critical", 4: "emergency"}
+"""MAV_BATTERY_CHARGE_STATE levels that are the vehicle's own low-battery failsafe."""
 FRESH_ROTORS_NS = NS // 2
 """A battery current is compared with rotor speeds at most this old."""
 
@@ -148,6 +150,8 @@ class EnergyMonitor:
         self.load_source = rung.NONE
         """The rung of the load now (:mod:`.load_source`)."""
         self._rung_seen_ns: dict[str, int] = {}
+        self.vehicle_low_s: float | None = None
+        """When the vehicle first reported its battery low or worse (s since the start)."""
         self._last_current_ns: int | None = None
         self._last_current = (0, 0.0, math.nan)
         """The last measured current that drove the packs (current only): (time, A, the
@@ -483,6 +487,8 @@ class EnergyMonitor:
             return
         self.measured = s
         self.last_seen_ns["battery"] = s.time_ns
+        if s.charge_state in VEHICLE_LOW_STATES:
+            self._on_vehicle_low(s)
         if not math.isfinite(s.current_a):
             return
         if not self._cells.has_charging and self.charge_a > 0:
@@ -497,6 +503,22 @@ class EnergyMonitor:
         self.current_error.update(self.discharge_a - s.current_a, s.current_a)
         if abs(s.time_ns - rotors_at) <= FRESH_ROTORS_NS and not self.empty:
             self._observe_current(s)
+
+    def _on_vehicle_low(self, s: BatterySample) -> None:
+        """The vehicle's own low-battery level (its failsafe): an alert, and the time kept
+        as the truth the predictions to the reserve are judged on."""
+        level = VEHICLE_LOW_STATES[s.charge_state]
+        if self.vehicle_low_s is None:
+            self.vehicle_low_s = self.elapsed_s(s.time_ns)
+        p = self.latest
+        said = ""
+        if p is not None and p.remaining_flight_time_to_reserve_s is not None:
+            said = f"; the monitor gave {p.remaining_flight_time_to_reserve_s:.0f} s to the reserve"
+        self._alert(
+            f"vehicle_{level}",
+            "warning" if level == "low" else "critical",
+            f"the vehicle reports its battery {level}{said}",
+        )
 
     def _drive_by_current(self, s: BatterySample) -> None:
         """Current only: the measured current is the load from now until the next report

@@ -74,6 +74,7 @@ _battery_values = _wire_fields(
     "current_consumed",
     "energy_consumed",
     "battery_remaining",
+    "charge_state",
 )
 _SYS_STATUS = mavlink.MAVLink_sys_status_message
 _sys_status_values = _wire_fields(
@@ -261,6 +262,7 @@ class Decoder:
             m.current_consumed,
             m.energy_consumed,
             m.battery_remaining,
+            getattr(m, "charge_state", 0) or 0,
         )
 
     def _battery_status_wire(self, values: tuple[Any, ...], system_id: int, t: int) -> list[Sample]:
@@ -278,6 +280,7 @@ class Decoder:
         current_consumed: int,
         energy_consumed: int,
         battery_remaining: int,
+        charge_state: int = 0,
     ) -> list[Sample]:
         """BATTERY_STATUS's fields (mV cells, cA, mAh, hJ, %; -1 and UINT16_MAX unknown)."""
         cells = [c for c in voltages if c not in (UINT16_MAX,)]
@@ -301,6 +304,7 @@ class Decoder:
                 energy,
                 remaining,
                 "BATTERY_STATUS",
+                int(charge_state),
             )
         ]
 
