@@ -13,7 +13,10 @@ At every prediction from 30% of the true flight on it records:
   the packs) over the 50 s average of the measured current.
 
 Usage: python tools/bench_adaptation.py [--vehicles 20] [--perturb 0.15] [--adapt on|off]
-       [--plot FILE.png] [--json]
+       [--rotor-source auto|commands|current] [--plot FILE.png] [--json]
+
+``--rotor-source current`` judges the current-only rung (the measured current drives the
+packs; issue 18) on the same vehicles.
 """
 
 from __future__ import annotations
@@ -108,9 +111,9 @@ def fly(seed: int, fraction: float, out: Path) -> None:
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
 
 
-def evaluate(path: Path, seed: int, adapt: bool | None) -> VehicleRun:
+def evaluate(path: Path, seed: int, adapt: bool | None, rotor_source: str = "auto") -> VehicleRun:
     truth = truth_of(path)
-    config = MonitorConfig(mission=load_mission("survey"), adapt=adapt)
+    config = MonitorConfig(mission=load_mission("survey"), adapt=adapt, rotor_source=rotor_source)
     mon = EnergyMonitor(config)
     drawable = PHANTOM2_E300.battery.splitting_factor * PHANTOM2_E300.battery.capacity_as
     run = VehicleRun(seed, truth)
@@ -222,6 +225,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--first-seed", type=int, default=1)
     ap.add_argument("--perturb", type=float, default=0.15)
     ap.add_argument("--adapt", choices=["on", "off"], default="on")
+    ap.add_argument(
+        "--rotor-source",
+        choices=["auto", "commands", "current"],
+        default="auto",
+        help="what drives the monitor's load (current: the measured current only)",
+    )
     ap.add_argument("--plot", type=Path, default=None)
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
@@ -231,7 +240,7 @@ def main(argv: list[str] | None = None) -> int:
             seed = args.first_seed + k
             log = Path(tmp) / f"v{seed}.mcap"
             fly(seed, args.perturb, log)
-            run = evaluate(log, seed, None if args.adapt == "on" else False)
+            run = evaluate(log, seed, None if args.adapt == "on" else False, args.rotor_source)
             runs.append(run)
             print(
                 f"vehicle {k + 1}/{args.vehicles} (seed {seed}): truth {run.truth_s:.1f} s, "

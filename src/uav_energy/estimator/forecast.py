@@ -17,6 +17,7 @@ import numpy as np
 from uav_energy.errors import InfeasibleError
 from uav_energy.estimator.adaptation import Adaptation
 from uav_energy.estimator.config import MonitorConfig
+from uav_energy.estimator.load_spread import LoadSpread
 from uav_energy.estimator.mission_cost import Cost, FixedPartCache, RouteSpec, price_routes
 from uav_energy.estimator.prediction import Band
 from uav_energy.estimator.route import Route, RouteTracker
@@ -89,6 +90,9 @@ class MonitorState(Protocol):
     @property
     def load_source(self) -> str: ...
 
+    @property
+    def load_spread(self) -> LoadSpread: ...
+
     def current_scale(self) -> float: ...
 
     def external_force_n(self) -> np.ndarray: ...
@@ -151,7 +155,7 @@ class Forecaster:
         :func:`relative_uncertainty`)."""
         if evidence_s < mon.config.min_evidence_s or not math.isfinite(remaining):
             return None
-        u = min(BAND_Z * relative_uncertainty(mon), 0.9)
+        u = min(BAND_Z * relative_uncertainty(mon, remaining), 0.9)
         return Band(remaining / (1.0 + u), remaining / (1.0 - u))
 
     def priced_mission(self, mon: MonitorState, now_ns: int) -> Priced:
@@ -264,7 +268,7 @@ class Forecaster:
             margin = flight_time_s(bank_end, cost.end_hover_current_a, mon.charge_a, mon.reserve_as)
             margin = margin if math.isfinite(margin) else 1e9
             feasible = True
-        u = relative_uncertainty(mon)
+        u = relative_uncertainty(mon, cost.time_s + max(margin, 0.0))
         spread = BAND_Z * u * (cost.time_s + max(margin, 0.0))
         band = (
             Band(margin - spread, margin + spread)
@@ -327,7 +331,7 @@ def _charge_variance(mon: MonitorState, load_a: float) -> float:
     return var
 
 
-def relative_uncertainty(mon: MonitorState) -> float:
+def relative_uncertainty(mon: MonitorState, horizon_s: float | None = None) -> float:
     """1-sigma relative uncertainty of the remaining flight time: of the charge left and of
     the load behind it.
 
@@ -337,7 +341,9 @@ def relative_uncertainty(mon: MonitorState) -> float:
       else the model-vs-measured bias and its scatter (when the vehicle measures current);
       the rotor-speed noise carried through di/dv, and the load's own variability, each of
       the last two shrinking with the number of samples averaged;
-    - a floor for what neither filter sees (``UNMODELLED_REL``)."""
+    - a floor for what neither filter sees (``UNMODELLED_REL``);
+    - current only (no rotor speeds, no current model): how the averaged load has foreseen
+      the load that followed in this flight, over ``horizon_s`` (:mod:`.load_spread`)."""
     load = max(abs(mon.load.value), 1e-6)
     parts = [UNMODELLED_REL**2]
     ad = mon.adaptation
@@ -362,6 +368,8 @@ def relative_uncertainty(mon: MonitorState) -> float:
         ) / m.torque_constant_n_m_a
         parts.append((4 * di_dv * sigma_v / load) ** 2 / n)
     parts.append(mon.load.variance() / load**2 / n)
+    if mon.load_source == "current only":
+        parts.append(mon.load_spread.relative_sigma(horizon_s) ** 2)
     return math.sqrt(sum(parts))
 
 

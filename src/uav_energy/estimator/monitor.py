@@ -26,6 +26,7 @@ from uav_energy.estimator.command_speeds import CommandSpeeds
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.estimate import Estimate, MonitorContext
 from uav_energy.estimator.forecast import Forecaster
+from uav_energy.estimator.load_spread import LoadSpread
 from uav_energy.estimator.prediction import (
     Alert,
     Counters,
@@ -147,6 +148,7 @@ class EnergyMonitor:
         self._next_model_ns = 0
         self.commands = CommandSpeeds(c.vehicle.motor)
         self.reserve = Reserve(c.reserve_fraction)
+        self.load_spread = LoadSpread()
         self.load_source = rung.NONE
         """The rung of the load now (:mod:`.load_source`)."""
         self._rung_seen_ns: dict[str, int] = {}
@@ -754,6 +756,8 @@ class EnergyMonitor:
         if self.adaptation.on:
             self._settle_pack_count(now_ns)
             self._rebuild_if_learnt(now_ns)
+        if self.load_source == rung.CURRENT_ONLY and self.load.count:
+            self.load_spread.update(self.elapsed_s(now_ns), self.load.value, self.consumed_model_as)
         p = self.latest = self._predict(now_ns)
         return self._estimate(p)
 
