@@ -10,7 +10,7 @@ None) for what the log does not say. (Mission items: :mod:`mission_protocol`.)
 MAVLink units: cV, cA, mV, mAh, hJ (1e2 J), degE7, mm, cm/s, cdeg, ms/us since boot.
 "Unknown" follows the message definitions: BATTERY_STATUS unused cells UINT16_MAX,
 unknown temperature INT16_MAX, unknown current -1, remaining -1, time_remaining 0 = not
-provided; ESC rpm saturates at UINT16_MAX.
+provided; ESC rpm saturates at UINT16_MAX; a servo output that is not there is 0 us.
 """
 
 from __future__ import annotations
@@ -34,6 +34,7 @@ from uav_energy.mavlink.units import (
     deg_e7,
     heading_cdeg,
     pack_cells_mv,
+    servo_us,
     temperature_cdegc,
     velocity_cm_s,
     voltage_mv,
@@ -41,6 +42,7 @@ from uav_energy.mavlink.units import (
 
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 STATUSTEXT_BYTES = 50
+SERVO_OUTPUTS = 16  # SERVO_OUTPUT_RAW servo1_raw..servo16_raw (MAVLink 2)
 
 # SYS_STATUS sensor bits we report present/enabled/healthy.
 _SENSORS = (
@@ -272,6 +274,20 @@ def esc_info(
     )
 
 
+def servo_output_raw(
+    *, time_usec: int, port: int, outputs_us: Sequence[float]
+) -> mavlink.MAVLink_message:
+    """SERVO_OUTPUT_RAW of one output port: ``outputs_us[k]`` is output k + 1 (of port
+    ``port``: outputs 1-16 are port 0 on ArduPilot; PX4 numbers a port by its
+    actuator_outputs instance) in us; a missing or NaN output is 0 (unused), more than
+    16 are cut. ``time_usec`` (since boot) wraps at 2^32 as the field does."""
+    values = [servo_us(v) for v in list(outputs_us)[:SERVO_OUTPUTS]]
+    values += [0] * (SERVO_OUTPUTS - len(values))
+    return mavlink.MAVLink_servo_output_raw_message(
+        time_usec & 0xFFFFFFFF, clamp_int(port, 0, 255), *values
+    )
+
+
 def rpm(rpm1: float, rpm2: float) -> mavlink.MAVLink_message:
     """ArduPilot RPM: two rpm sensors (negative: none)."""
     return mavlink.MAVLink_rpm_message(rpm1, rpm2)
@@ -472,6 +488,7 @@ __all__ = [
     "COPTER_MODE_LAND",
     "INT16_MAX",
     "RPM_PER_RAD_S",
+    "SERVO_OUTPUTS",
     "STATUSTEXT_BYTES",
     "UINT16_MAX",
     "attitude",
@@ -494,6 +511,7 @@ __all__ = [
     "named_value_float",
     "param_value",
     "rpm",
+    "servo_output_raw",
     "statustext",
     "sys_status",
     "system_time",

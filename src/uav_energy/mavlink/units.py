@@ -6,7 +6,7 @@ to the end it points at), and NaN (or None, where a function takes it) becomes t
 field's unknown value: current -1 cA; pack voltage, and a cell that is not there,
 UINT16_MAX mV; remaining -1 %; consumed charge and energy -1 mAh / hJ; temperature
 INT16_MAX cdegC; heading UINT16_MAX cdeg; a position 0 degE7, an altitude 0 mm, a
-velocity 0 cm/s.
+velocity 0 cm/s; a servo output 0 us (unused).
 
 The message builders (:mod:`uav_energy.mavlink.encode`) are the users: the simulator, the
 monitor's publish sink and the importers all reach these through them.
@@ -53,6 +53,12 @@ def heading_cdeg(deg: float) -> int:
     """A heading as MAVLink's cdeg in [0, 35999]; UINT16_MAX when unknown (NaN)."""
     d = float(deg)
     return UINT16_MAX if not math.isfinite(d) else clamp_int((d % 360.0) * 100.0, 0, 35999)
+
+
+def servo_us(us: float) -> int:
+    """A servo/motor output pulse width in uint16 us (SERVO_OUTPUT_RAW.servoN_raw); NaN
+    (no such output) -> 0, the message's "unused"."""
+    return clamp_int(float(us), 0, UINT16_MAX, unknown=0)
 
 
 def voltage_mv(volts: float) -> int:
@@ -135,6 +141,7 @@ __all__ = [
     "deg_e7",
     "heading_cdeg",
     "pack_cells_mv",
+    "servo_us",
     "temperature_cdegc",
     "velocity_cm_s",
     "voltage_mv",
