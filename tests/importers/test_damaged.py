@@ -125,7 +125,7 @@ def test_a_damaged_dataflash_record_header_is_skipped_and_reported(tmp_path):
     report = _timed_import(tmp_path / "bad.bin", tmp_path / "out.mcap")
     assert report.problems[0].offset == at
     assert "skipped" in report.problems[0].reason
-    assert report.messages_written >= 2450  # one record lost of the 2458 messages
+    assert report.messages_written >= 3040  # one record lost of the 3050 messages
 
 
 @pytest.mark.parametrize("name", ["empty.ulg", "empty.bin", "empty.tlog", "empty"])

@@ -1,19 +1,26 @@
-"""The real ArduCopter 3.6.7 DataFlash log imported (battery, mission, modes, no rotor speed),
-and a small DataFlash log written here for what the real one lacks (ESC and RPM telemetry,
-no GPS)."""
+"""The real ArduCopter 3.6.7 DataFlash log imported (battery, mission, modes, motor
+commands, no rotor speed), and small DataFlash logs written here for what the real one
+lacks (ESC and RPM telemetry, no GPS, the ArduCopter 3.4 names CURR and RCOU Ch1..)."""
 
 from __future__ import annotations
 
 import itertools
-import struct
+import re
 from datetime import UTC, datetime
 from pathlib import Path
 
 import pytest
 
 from tests.importers import DATAFLASH_NAME, Imported, read_back, real_log
+from tests.importers.dataflash_synth import fmt_record as _fmt
+from tests.importers.dataflash_synth import record as _msg
 from uav_energy.importers import ImportReport, import_log
-from uav_energy.importers.dataflash import NO_ROTOR_SPEED, gps_to_unix_us
+from uav_energy.importers.dataflash import (
+    NO_ROTOR_SPEED,
+    ROTOR_SPEED_FROM_COMMANDS,
+    gps_to_unix_us,
+)
+from uav_energy.mavlink.dialect import mavlink
 
 
 @pytest.fixture(scope="module")
@@ -63,11 +70,75 @@ def test_mission_is_home_plus_nine_items_with_the_readme_commands(imported):
     )
 
 
-def test_report_warns_that_there_is_no_rotor_speed(imported):
+def test_report_warns_that_rotor_speed_can_come_only_from_the_motor_commands(imported):
     report, _ = imported
-    assert NO_ROTOR_SPEED in report.warnings
+    assert ROTOR_SPEED_FROM_COMMANDS in report.warnings and NO_ROTOR_SPEED not in report.warnings
     assert "ESC_TELEMETRY_1_TO_4" not in report.written and "RPM" not in report.written
-    assert any(s.source == "RCOU" and "not rotor speed" in s.reason for s in report.skipped)
+    assert not any(s.source == "RCOU" for s in report.skipped)
+
+
+def _outputs(m: dict) -> list[int]:
+    return [m[f"servo{k}_raw"] for k in range(1, 17)]
+
+
+def test_rcou_becomes_servo_output_raw_at_10_hz_with_four_motors_in_the_pwm_range(imported):
+    report, log = imported
+    servos = log.messages("SERVO_OUTPUT_RAW")
+    assert len(servos) == 592  # one per RCOU record
+    t = log.times_ns("SERVO_OUTPUT_RAW")
+    steps = sorted((b - a) / 1e9 for a, b in itertools.pairwise(t))
+    assert steps[len(steps) // 2] == pytest.approx(0.1, abs=0.001)  # RCOU at 10 Hz
+    assert {m["port"] for m in servos} == {0}
+    motors = [v for m in servos for v in _outputs(m)[:4]]
+    assert min(motors) == 982 and max(motors) == 1954  # RC3_MIN 982 (MOT_PWM_MIN 0) .. 2006
+    assert {v for m in servos for v in _outputs(m)[4:]} == {0}  # outputs 5-16 unused
+    offset_us = int(re.search(r"offset (\d+) us", report.time_base).group(1))
+    assert [m["time_usec"] for m in servos] == [tn // 1000 - offset_us for tn in t]  # TimeUS
+
+
+MOTOR_PARAMS = (
+    "MOT_PWM_MIN",
+    "MOT_PWM_MAX",
+    "MOT_SPIN_MIN",
+    "MOT_SPIN_MAX",
+    "MOT_SPIN_ARM",
+    "MOT_THST_EXPO",
+    "MOT_THST_HOVER",
+    "MOT_BAT_VOLT_MAX",
+    "MOT_BAT_VOLT_MIN",
+    "RC3_MIN",
+    "RC3_MAX",
+    *(f"SERVO{n}_FUNCTION" for n in range(1, 17)),
+)
+BATTERY_PARAMS = (
+    "BATT_CAPACITY",
+    "BATT_LOW_MAH",
+    "BATT_LOW_VOLT",
+    "BATT_CRT_MAH",
+    "BATT_CRT_VOLT",
+)
+
+
+def test_motor_and_battery_parameters_go_out_before_the_first_command_and_battery(imported):
+    report, log = imported
+    parser = mavlink.MAVLink(None)
+    order = [parser.decode(bytearray(f)) for _, f in log.frames]
+    kinds = [m.get_type() for m in order]
+    params = {
+        m.param_id: (k, m.param_value) for k, m in enumerate(order) if kinds[k] == "PARAM_VALUE"
+    }
+    assert set(MOTOR_PARAMS) | set(BATTERY_PARAMS) <= set(params)
+    first_servo, first_battery = kinds.index("SERVO_OUTPUT_RAW"), kinds.index("BATTERY_STATUS")
+    assert all(params[p][0] < first_servo for p in MOTOR_PARAMS if p != "MOT_THST_HOVER")
+    assert all(params[p][0] < first_battery for p in BATTERY_PARAMS)
+    values = {p: v for p, (_, v) in params.items()}
+    assert [values[f"SERVO{n}_FUNCTION"] for n in range(1, 5)] == [33, 34, 35, 36]  # motors 1-4
+    assert (values["MOT_PWM_MIN"], values["MOT_PWM_MAX"]) == (0, 0)  # so RC3_MIN/MAX apply
+    assert (values["RC3_MIN"], values["RC3_MAX"]) == (982, 2006)
+    assert values["MOT_SPIN_MIN"] == pytest.approx(0.15) and values[
+        "MOT_THST_EXPO"
+    ] == pytest.approx(0.65)
+    assert report.written["PARAM_VALUE"] == report.read["PARM"] == 836  # every PARM record
 
 
 def test_heartbeats_at_1_hz_follow_the_flight_modes(imported):
@@ -100,22 +171,6 @@ def test_gps_week_and_ms_become_unix_time_less_the_leap_seconds():
 
 
 # --- a DataFlash log written here -------------------------------------------------------
-
-_STRUCT = {"Q": "Q", "B": "B", "f": "f", "H": "H", "I": "I", "M": "B"}
-
-
-def _fmt(type_id: int, name: str, fmt: str, columns: str) -> bytes:
-    length = 3 + struct.calcsize("<" + "".join(_STRUCT[c] for c in fmt))
-    body = struct.pack(
-        "<BB4s16s64s", type_id, length, name.encode(), fmt.encode(), columns.encode()
-    )
-    return b"\xa3\x95\x80" + body
-
-
-def _msg(type_id: int, fmt: str, *values: float) -> bytes:
-    return bytes([0xA3, 0x95, type_id]) + struct.pack(
-        "<" + "".join(_STRUCT[c] for c in fmt), *values
-    )
 
 
 def _synthetic_log(path: Path) -> None:

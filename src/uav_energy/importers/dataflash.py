@@ -1,13 +1,15 @@
 """ArduPilot DataFlash logs (``.bin``) -> MAVLink 2, read with pymavlink's DFReader.
 
-Messages converted (field by field in ``docs/importers.md``): ``BAT``/``BAT2`` ->
-BATTERY_STATUS (+ SYS_STATUS for the first battery); ``POS`` -> GLOBAL_POSITION_INT;
+Messages converted (field by field in ``docs/importers.md``): ``BAT``/``BAT2`` (and
+``CURR``, their name before ArduCopter 3.6) -> BATTERY_STATUS (+ SYS_STATUS for the first
+battery); ``POS`` -> GLOBAL_POSITION_INT;
 ``GPS`` -> GPS_RAW_INT and SYSTEM_TIME (and GLOBAL_POSITION_INT until the first ``POS``);
 ``CMD`` -> MISSION_ITEM_INT (``CNum`` 0 is home); ``ORGN`` -> HOME_POSITION (type 1) and
 GPS_GLOBAL_ORIGIN (type 0), else home from ``CMD`` 0; ``MODE`` (+ ``EV`` arm/disarm) ->
 HEARTBEAT at 1 Hz of log time; ``ESC``/``ESC1``..``ESC8`` -> ESC_TELEMETRY_1_TO_4 / _5_TO_8;
-``RPM`` -> RPM; ``MSG`` -> STATUSTEXT. ``RCOU`` is motor PWM, not rotor speed: a log
-without ``ESC`` or ``RPM`` gets a warning that rotor speed is unavailable.
+``RPM`` -> RPM; ``RCOU`` (the PWM outputs, motor commands) -> SERVO_OUTPUT_RAW; ``MSG`` ->
+STATUSTEXT; ``PARM`` -> PARAM_VALUE. A log without ``ESC`` or ``RPM`` gets a warning that
+rotor speed can come only from the motor commands (or not at all, without ``RCOU``).
 
 Time base: ``TimeUS`` is microseconds since boot. The offset to Unix time comes from the
 first ``GPS`` message with a 3D fix and a GPS week (``GWk`` weeks + ``GMS`` ms since the
@@ -85,6 +87,8 @@ _FRAME_CLASS_TYPE = {
 # DataFlash CMD Frame (MAV_FRAME) -> its _INT variant for MISSION_ITEM_INT
 _INT_FRAME = {0: 5, 3: 6, 10: 11, 5: 5, 6: 6, 11: 11}
 _STRUCTURE = ("FMT", "FMTU", "UNIT", "MULT")
+_INTEGER_FORMATS = frozenset("bBhHiIqQ")  # DataFlash format characters DFReader leaves unscaled
+_SERVO_PREFIXES = ("C", "Ch", "Chan")  # RCOU output columns: 3.5+ C1, 3.3-3.4 Ch1, older Chan1
 _USED = {
     "PARM": "parameters: sent as PARAM_VALUE; BATT_CAPACITY also gives remaining %, "
     "FRAME_CLASS the vehicle type",
@@ -94,10 +98,16 @@ _USED = {
     "XKF1": "EKF velocity: used for GLOBAL_POSITION_INT vx, vy, vz",
     "ATT": "attitude: its yaw is GLOBAL_POSITION_INT hdg",
     "GPA": "GPS accuracy: used for GPS_RAW_INT epv, h_acc, v_acc, vel_acc",
-    "RCOU": "motor PWM outputs (commands), not rotor speed",
 }
-NO_ROTOR_SPEED = (
-    "no ESC/RPM data: rotor speed unavailable (RCOU holds motor PWM commands, not rotor speed)"
+# looked at, not converted: what they hold is not rotor speed
+_NOT_ROTOR_SPEED = {
+    "EDT2": "extended DShot telemetry v2 (stress, status bits): no rotor speed",
+    "ESCX": "ESC extended telemetry (duty cycles, flags, power %): no rotor speed",
+    "RCO2": "PWM outputs 15-18, a record of their own: not converted (RCOU's 1-14 are)",
+}
+NO_ROTOR_SPEED = "no ESC/RPM data and no RCOU motor commands: rotor speed unavailable"
+ROTOR_SPEED_FROM_COMMANDS = (
+    "no ESC/RPM data: rotor speed only from the motor commands (RCOU, sent as SERVO_OUTPUT_RAW)"
 )
 
 
@@ -222,6 +232,7 @@ class _Converter:
         self.esc_groups: dict[int, _EscGroup] = {}
         self.esc_counts: Counter[int] = Counter()
         self.rpm_latest: dict[int, float] = {}
+        self.formats: dict[str, dict[str, str]] = {}  # message -> column -> format character
         self.first_us: int | None = None
         self.last_us: int | None = None
         self.last_good_us: int | None = None
@@ -230,6 +241,7 @@ class _Converter:
         self.handlers = {
             "BAT": self._battery,
             "BAT2": self._battery,
+            "CURR": self._battery,
             "POS": self._position,
             "GPS": self._gps,
             "GPS2": self._gps,
@@ -246,6 +258,7 @@ class _Converter:
             "RPM": self._rpm,
             "MSG": self._text,
             "ESC": self._esc,
+            "RCOU": self._servo_outputs,
         }
         self.handlers.update({f"ESC{n}": self._esc for n in range(1, 9)})
 
@@ -294,13 +307,15 @@ class _Converter:
     # --- the pass ---
     def run(self) -> None:
         size = max(1, self.log.size)
-        for n, rec in enumerate(self.log.records(decode=set(self.handlers) | {"PARM"})):
+        for n, rec in enumerate(self.log.records(decode=set(self.handlers) | {"PARM", "FMT"})):
             if n % 256 == 0:
                 self.progress(self.log.position / size)
             if isinstance(rec, DataFlashDamage):
                 self._damage(rec)
                 continue
             self.report.read[rec.name] += 1
+            if rec.name == "FMT":
+                self._format(rec)
             t_us = rec.fields.get("TimeUS")
             if not isinstance(t_us, int):
                 if rec.name not in _STRUCTURE:
@@ -333,7 +348,9 @@ class _Converter:
         self._heartbeats_until(t_us)
         handler = self.handlers.get(rec.name)
         if handler is None:
-            reason = _USED.get(rec.name, "no MAVLink mapping in the importer")
+            reason = _USED.get(rec.name) or _NOT_ROTOR_SPEED.get(
+                rec.name, "no MAVLink mapping in the importer"
+            )
             if rec.name in _STRUCTURE:
                 reason = "log structure (format, unit and multiplier definitions)"
             self.report.skip(rec.name, reason)
@@ -375,7 +392,8 @@ class _Converter:
         if not any(
             k in self.report.read for k in ("RPM", "ESC", *(f"ESC{n}" for n in range(1, 9)))
         ):
-            self.report.warn(NO_ROTOR_SPEED)
+            commands = "SERVO_OUTPUT_RAW" in self.rec.written
+            self.report.warn(ROTOR_SPEED_FROM_COMMANDS if commands else NO_ROTOR_SPEED)
         if self.first_us is not None and self.last_us is not None:
             self.report.source_span(self.unix_ns(self.first_us), self.unix_ns(self.last_us))
 
@@ -431,6 +449,22 @@ class _Converter:
         if isinstance(state, int):
             self.armed = bool(state)
 
+    def _format(self, rec: DataFlashRecord) -> None:
+        """Remember a message's column formats (FMT ``Name``, ``Format``, ``Columns``)."""
+        f = rec.fields
+        name, fmt, columns = f.get("Name"), f.get("Format"), f.get("Columns")
+        if isinstance(name, str) and isinstance(fmt, str) and isinstance(columns, str):
+            self.formats[name] = dict(zip(columns.split(","), fmt, strict=False))
+
+    def _centi(self, rec: DataFlashRecord, column: str) -> float:
+        """``column`` in its SI unit where the log writes it as an integer of hundredths
+        (ArduCopter <= 3.4 ``CURR``: Volt in cV, Curr in cA, format ``h``); as it is when
+        the column is a float (``f``) or scaled by DFReader already (``c``)."""
+        value = float(rec.fields.get(column, math.nan))
+        if self.formats.get(rec.name, {}).get(column) in _INTEGER_FORMATS:
+            return value / 100.0
+        return value
+
     def _param(self, rec: DataFlashRecord, t_us: int) -> None:
         name, value = rec.fields.get("Name"), rec.fields.get("Value")
         if isinstance(name, str) and isinstance(value, int | float):
@@ -447,8 +481,8 @@ class _Converter:
             if rec.name == "BAT2"
             else clamp_int(f.get("Instance", f.get("Inst", 0)), 0, 255, unknown=0)
         )
-        volts = float(f.get("Volt", math.nan))
-        amps = float(f.get("Curr", math.nan))
+        volts = self._centi(rec, "Volt")
+        amps = self._centi(rec, "Curr")
         used_mah = float(f.get("CurrTot", math.nan))
         energy_wh = float(f.get("EnrgTot", math.nan))
         temp_c = float(f.get("Temp", math.nan))
@@ -696,6 +730,12 @@ class _Converter:
         )
         group.values = {}
 
+    def _servo_outputs(self, rec: DataFlashRecord, t_us: int) -> None:
+        """RCOU: outputs 1-14 (us) as SERVO_OUTPUT_RAW port 0, as ArduPilot streams them."""
+        f = rec.fields
+        outputs = [_servo_column(f, n) for n in range(1, encode.SERVO_OUTPUTS + 1)]
+        self.emit(encode.servo_output_raw(time_usec=t_us, port=0, outputs_us=outputs), t_us)
+
     def _rpm(self, rec: DataFlashRecord, t_us: int) -> None:
         f = rec.fields
         if "rpm1" in f:
@@ -713,3 +753,12 @@ class _Converter:
             self.report.skip("MSG", "longer than STATUSTEXT's 50 bytes: cut")
         cut = raw[: encode.STATUSTEXT_BYTES].decode("utf-8", "ignore")  # whole characters
         self.emit(encode.statustext(cut, mav_enum("MAV_SEVERITY_INFO")), t_us)
+
+
+def _servo_column(f: Mapping[str, Any], n: int) -> float:
+    """RCOU output ``n`` (us) under any of its names; NaN when the record has none."""
+    for prefix in _SERVO_PREFIXES:
+        value = f.get(f"{prefix}{n}")
+        if isinstance(value, int | float):
+            return float(value)
+    return math.nan
