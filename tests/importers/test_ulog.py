@@ -3,14 +3,17 @@ in it comes out as MAVLink, at plausible Unix times."""
 
 from __future__ import annotations
 
+import struct
 from collections import defaultdict
 from datetime import UTC, datetime
+from pathlib import Path
 
 import jsonschema
 import pytest
 
 from tests.importers import ULOG_NAME, Imported, read_back, real_log
 from uav_energy.importers import REPORT_TOPIC, ImportReport, import_log, report_json_schema
+from uav_energy.importers.ulog import NO_ESC_STATUS
 from uav_energy.mavlink.dialect import mavlink
 from uav_energy.mavlink.json_codec import message_to_dict
 
@@ -123,9 +126,73 @@ def test_report_is_in_the_log_and_the_metadata_names_the_source(imported):
     assert log.metadata["import_source_file"] == ULOG_NAME
     assert log.metadata["import_format"] == "ulog"
     assert log.metadata["source"] == f"import:ulog:{ULOG_NAME}"
-    assert any(s.source == "actuator_outputs" and s.count == 361 for s in report.skipped)
+    assert not any(s.source.startswith("actuator_outputs") for s in report.skipped)
 
 
 def test_progress_rises_from_0_to_1(imported):
     _, _, steps = imported
     assert steps == sorted(steps) and steps[-1] == 1.0 and len(steps) > 10
+
+
+def _outputs(m: dict) -> list[int]:
+    return [m[f"servo{k}_raw"] for k in range(1, 17)]
+
+
+def test_each_actuator_outputs_instance_is_a_servo_output_raw_port(imported):
+    report, log, _ = imported
+    servos = log.messages("SERVO_OUTPUT_RAW")
+    by_port = defaultdict(list)
+    for m in servos:
+        by_port[m["port"]].append(_outputs(m))
+    assert {p: len(v) for p, v in by_port.items()} == {0: 361, 1: 364, 2: 366}  # ~9.6 Hz each
+    # port 0, the main PWM outputs (8): all 0, unused with UAVCAN ESCs
+    assert {v for out in by_port[0] for v in out} == {0}
+    # port 1, the UAVCAN ESCs: raw commands 0..8191, not us; 0 once disarmed (last sample)
+    motors = [v for out in by_port[1][:-1] for v in out[:4]]
+    assert min(motors) == 2457 and max(motors) == 6158  # 2457 = 30 % of 8191: armed idle
+    assert sorted(motors)[len(motors) // 2] == pytest.approx(4493, abs=5)  # flying: ~55 %
+    assert by_port[1][-1][:4] == [0, 0, 0, 0] and {out[4] for out in by_port[1]} <= {0, 4096}
+    assert any("actuator_outputs[1]" in n and "UAVCAN ESC raw commands" in n for n in report.notes)
+    # port 2, the aux outputs: PWM us; 6 outputs, the rest unused
+    assert {tuple(out[6:]) for out in by_port[2]} == {(0,) * 10}
+    assert (
+        1000
+        <= min(v for out in by_port[2] for v in out[:6])
+        <= max(v for out in by_port[2] for v in out[:6])
+        <= 1500
+    )
+
+
+def test_the_parameters_go_out_before_the_first_motor_command(imported):
+    report, log, _ = imported
+    parser = mavlink.MAVLink(None)
+    kinds = [parser.decode(bytearray(f)).get_type() for _, f in log.frames]
+    first_servo = kinds.index("SERVO_OUTPUT_RAW")
+    assert kinds.count("PARAM_VALUE") == 759
+    assert max(k for k, kind in enumerate(kinds) if kind == "PARAM_VALUE") < first_servo
+    names = {m["param_id"] for m in log.messages("PARAM_VALUE")}
+    assert {"UAVCAN_ENABLE", "MOT_ORDERING", "PWM_AUX_MIN", "PWM_AUX_MAX", "BAT_N_CELLS"} <= names
+    assert not any(w.startswith("no esc_status") for w in report.warnings)
+
+
+def _without_topic(src: Path, topic: str) -> bytes:
+    """The ULog ``src`` with the data messages of ``topic`` left out (its definition kept)."""
+    data = src.read_bytes()
+    out, pos, ids = bytearray(data[:16]), 16, set()
+    while pos + 3 <= len(data):
+        size, kind = struct.unpack_from("<HB", data, pos)
+        body = data[pos + 3 : pos + 3 + size]
+        if kind == ord("A") and body[3:].decode("ascii", "replace") == topic:
+            ids.add(struct.unpack_from("<H", body, 1)[0])
+        if not (kind == ord("D") and struct.unpack_from("<H", body)[0] in ids):
+            out += data[pos : pos + 3 + size]
+        pos += 3 + size
+    return bytes(out)
+
+
+def test_a_ulog_without_esc_status_says_rotor_speed_comes_from_the_commands(tmp_path):
+    (tmp_path / "no_esc.ulg").write_bytes(_without_topic(real_log(ULOG_NAME), "esc_status"))
+    report = import_log(tmp_path / "no_esc.ulg", tmp_path / "out.mcap")
+    assert NO_ESC_STATUS in report.warnings
+    assert "ESC_STATUS" not in report.written and report.written["SERVO_OUTPUT_RAW"] == 1091
+    assert any(s.source == "esc_status" and s.reason == "not in this log" for s in report.skipped)

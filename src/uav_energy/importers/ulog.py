@@ -5,9 +5,11 @@ and ESC_INFO; ``battery_status`` -> BATTERY_STATUS and SYS_STATUS;
 ``vehicle_local_position`` -> LOCAL_POSITION_NED; ``vehicle_global_position`` ->
 GLOBAL_POSITION_INT; ``vehicle_gps_position`` -> GPS_RAW_INT and SYSTEM_TIME (and
 GLOBAL_POSITION_INT when the log has no global position); ``home_position`` ->
-HOME_POSITION; ``wind_estimate`` -> WIND_COV; ``vehicle_status`` -> HEARTBEAT; logged
-text -> STATUSTEXT; ``position_setpoint_triplet`` -> a mission reconstructed as
-MISSION_ITEM_INT (PX4 logs no mission topic before v1.10).
+HOME_POSITION; ``wind_estimate`` -> WIND_COV; ``vehicle_status`` -> HEARTBEAT;
+``actuator_outputs`` (every instance: the motor commands) -> SERVO_OUTPUT_RAW, port = the
+instance, as PX4 streams it; the parameters -> PARAM_VALUE; logged text -> STATUSTEXT;
+``position_setpoint_triplet`` -> a mission reconstructed as MISSION_ITEM_INT (PX4 logs no
+mission topic before v1.10).
 
 Time base: ULog timestamps are microseconds since boot. The offset to Unix time is
 ``time_utc_usec - timestamp`` of the first GPS sample with a UTC time; without one the
@@ -62,7 +64,19 @@ TOPICS = (
     "wind_estimate",
     "vehicle_status",
     "position_setpoint_triplet",
+    "actuator_outputs",
 )
+ALL_INSTANCES = frozenset({"actuator_outputs"})  # topics converted instance by instance
+# looked at, not converted
+_NOT_CONVERTED = {
+    "actuator_motors": "normalised motor commands (PX4 >= 1.13): not converted; "
+    "actuator_outputs, which PX4 streams as SERVO_OUTPUT_RAW, is",
+}
+NO_ESC_STATUS = (
+    "no esc_status: rotor speed unavailable (rotor speed from actuator_outputs commands)"
+)
+NO_ROTOR_DATA = "no esc_status and no actuator_outputs: rotor speed unavailable"
+_PWM_CEILING_US = 2500  # no PWM pulse is longer; larger outputs are another unit
 NAN = math.nan
 _MAX_ESCS = 8
 _SAME_SETPOINT_M = 1.0
@@ -202,8 +216,11 @@ def _load(path: Path, topics: list[str], progress: Progress) -> tuple[Any, str]:
 class _Topic:
     """One topic's columns as Python lists; a field the log lacks reads as NaN (reported)."""
 
-    def __init__(self, name: str, data: dict[str, Any], report: ReportBuilder) -> None:
+    def __init__(
+        self, name: str, data: dict[str, Any], report: ReportBuilder, instance: int = 0
+    ) -> None:
         self.name = name
+        self.instance = instance
         self._data = data
         self._report = report
         self._cache: dict[str, list[Any]] = {}
@@ -261,7 +278,9 @@ def convert(src: Path, recorder: FrameRecorder, report: ReportBuilder, progress:
     for name, count in sorted(structure.messages.items()):
         if name not in topics:
             base = name.partition("[")[0]
-            if base in TOPICS and base != name:
+            if base in _NOT_CONVERTED:
+                reason = _NOT_CONVERTED[base]
+            elif base in TOPICS and base != name:
                 reason = "only instance 0 is converted"
             elif base in TOPICS:
                 reason = "could not be read (damaged)"
@@ -314,9 +333,11 @@ def _read_topics(
         if log.file_corruption:
             report.problem(None, "pyulog found corrupt data and skipped it (it re-synchronises)")
         for data in log.data_list:
-            if data.multi_id == 0 and data.name in TOPICS and "timestamp" in data.data:
-                topics[data.name] = _Topic(data.name, data.data, report)
-                report.read[data.name] += len(data.data["timestamp"])
+            wanted_instance = data.multi_id == 0 or data.name in ALL_INSTANCES
+            if wanted_instance and data.name in TOPICS and "timestamp" in data.data:
+                name = data.name if data.multi_id == 0 else f"{data.name}[{data.multi_id}]"
+                topics[name] = _Topic(name, data.data, report, instance=data.multi_id)
+                report.read[name] += len(data.data["timestamp"])
         if n == 0 and log.logged_messages:
             topics["__text__"] = _text_topic(log, report)
             report.read["logged text"] += len(log.logged_messages)
@@ -324,10 +345,17 @@ def _read_topics(
             first_log = log
     for missing in (t for t in TOPICS if t not in topics):
         report.skip(missing, "not in this log", 0)
-    starts = [tp.t_us[0] for name, tp in topics.items() if name in TOPICS and len(tp)]
+    if "esc_status" not in topics:
+        commands = any(name.startswith("actuator_outputs") for name in topics)
+        report.warn(NO_ESC_STATUS if commands else NO_ROTOR_DATA)
+    starts = [
+        tp.t_us[0] for name, tp in topics.items() if name.partition("[")[0] in TOPICS and len(tp)
+    ]
     if first_log is not None and starts:
-        # sent with the first converted message: the log's span stays its topics' span
-        params = topics["__params__"] = _params_topic(first_log, min(starts), report)
+        # at the first converted message's time, and before it (first in the merge): the
+        # parameters say how to read the data (PWM ranges); the log's span stays its topics'
+        params = _params_topic(first_log, min(starts), report)
+        topics = {"__params__": params, **topics}
         report.read["parameters"] += len(params)
     return topics, last_us
 
@@ -386,6 +414,9 @@ class _Converter:
             "__text__": self._text,
             "__params__": self._param,
         }
+        for name in topics:
+            if name.partition("[")[0] == "actuator_outputs":
+                self.handlers[name] = self._actuator_outputs
         self.early = 0
 
     # --- time ---
@@ -466,6 +497,7 @@ class _Converter:
                     "timestamp a spike away from its neighbours' (damaged)",
                     len(topic.damaged),
                 )
+        self._note_output_units()
         if "position_setpoint_triplet" in self.topics:
             sp = self.topics["position_setpoint_triplet"]
             self.report.skip(
@@ -478,6 +510,44 @@ class _Converter:
     # --- topics ---
     def _param(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
         self.emit(encode.param_value(tp.col("name")[i], tp.col("value")[i], i, len(tp)), t_ns)
+
+    def _actuator_outputs(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
+        """The outputs ``output[0..noutputs-1]`` as PX4 streams them (SERVO_OUTPUT_RAW_N
+        of instance N): PWM in us, or the output driver's own unit (see
+        :meth:`_note_output_units`); outputs beyond ``noutputs`` 0 (unused)."""
+        count = clamp_int(tp.col("noutputs")[i], 0, 16, unknown=16) if tp.has("noutputs") else 16
+        outputs = [
+            tp.col(f"output[{k}]")[i] if k < count and tp.has(f"output[{k}]") else NAN
+            for k in range(encode.SERVO_OUTPUTS)
+        ]
+        self.emit(
+            encode.servo_output_raw(time_usec=t_us, port=tp.instance, outputs_us=outputs), t_ns
+        )
+
+    def _note_output_units(self) -> None:
+        """A note per actuator_outputs instance whose outputs are no PWM pulse widths:
+        PX4 v1.9's UAVCAN ESC driver publishes its raw commands, 0..8191."""
+        params = self.topics.get("__params__")
+        uavcan = NAN
+        if params is not None and "UAVCAN_ENABLE" in params.col("name"):
+            uavcan = params.col("value")[params.col("name").index("UAVCAN_ENABLE")]
+        for name, tp in self.topics.items():
+            if name.partition("[")[0] != "actuator_outputs" or not len(tp):
+                continue
+            outputs = [tp.col(k) for k in (f"output[{j}]" for j in range(16)) if tp.has(k)]
+            peak = max((v for col in outputs for v in col if math.isfinite(v)), default=0.0)
+            if peak <= _PWM_CEILING_US:
+                continue
+            what = (
+                f"with UAVCAN_ENABLE {uavcan:g} (>= 3: UAVCAN ESCs) these are UAVCAN ESC raw "
+                "commands, 0..8191 (esc_status esc_setpoint_raw)"
+                if uavcan >= 3
+                else "the output driver's own unit, not us"
+            )
+            self.report.note(
+                f"{name} (SERVO_OUTPUT_RAW port {tp.instance}) reaches {peak:.0f}, more than "
+                f"any PWM pulse in us: {what}; sent as they are, as PX4 streams them"
+            )
 
     def _esc_status(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
         count = clamp_int(tp.col("esc_count")[i], 0, _MAX_ESCS, unknown=0)
