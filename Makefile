@@ -11,7 +11,11 @@ STAMP  := $(VENV)/.installed-stamp
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,dev]'
+	@# orangebox 0.5.0 (the betaflight extra) declares console scripts without a callable: pip
+	@# installs the package, then exits 1 on them. Installed first and checked by importing
+	@# it, the extra is already satisfied on the line after.
+	$(PY) -m pip install --quiet 'orangebox>=0.5,<0.6' 2>/dev/null || $(PY) -c 'import orangebox'
+	$(PY) -m pip install --quiet -e '.[test,dev,betaflight]'
 	$(PY) -m pip install --quiet --no-deps 'MAVProxy==1.8.75'
 	@touch $(STAMP)
 
