@@ -109,16 +109,24 @@ def is_mcap(path: Path) -> bool:
         return f.read(8) == fmt.MCAP_MAGIC
 
 
-def open_log(path: str | Path, work_dir: Path | None = None) -> tuple[Path, str | None]:
-    """The MCAP to replay: the file itself, or an import of it (.tlog, .bin, .ulg)."""
+def open_log(
+    path: str | Path, work_dir: Path | None = None, *, flight: int | None = None
+) -> tuple[Path, str | None]:
+    """The MCAP to replay: the file itself, or an import of it (.tlog, .bin, .ulg, .bbl;
+    ``flight``: one of the flights of a Betaflight blackbox file, None the longest)."""
     p = Path(path)
     if not p.exists():
-        raise InputError(f"{p}: no such file", hint="give a .mcap, .tlog, .bin or .ulg log")
+        raise InputError(f"{p}: no such file", hint="give a .mcap, .tlog, .bin, .ulg or .bbl log")
     if p.is_dir():
         raise InputError(f"{p} is a directory, not a log file")
     if p.stat().st_size == 0:
         raise InputError(f"{p}: the file is empty")
     if is_mcap(p):
+        if flight not in (None, 1):
+            raise InputError(
+                f"{p}: there is no flight {flight}: an MCAP log holds one flight",
+                hint="--flight picks one of the flights of a Betaflight blackbox file",
+            )
         return p, None
     from uav_energy.importers import import_log
 
@@ -126,7 +134,7 @@ def open_log(path: str | Path, work_dir: Path | None = None) -> tuple[Path, str 
         work_dir = Path(tempfile.mkdtemp(prefix="uav-energy-"))
         atexit.register(shutil.rmtree, work_dir, ignore_errors=True)  # the import is ours to remove
     out = work_dir / (p.stem + ".mcap")
-    report = import_log(p, out)
+    report = import_log(p, out, flight=flight)
     return out, report.format
 
 

@@ -99,3 +99,28 @@ def test_no_import_cycles():
 
 def test_the_forecaster_does_not_import_the_monitor():
     assert "uav_energy.estimator.monitor" not in _graph()["uav_energy.estimator.forecast"]
+
+
+def _imports_of(path: Path, top_level: bool) -> set[str]:
+    """Modules ``path`` imports: at module level only, or anywhere (inside functions too)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    nodes = tree.body if top_level else list(ast.walk(tree))
+    names: set[str] = set()
+    for node in nodes:
+        if isinstance(node, ast.Import):
+            names.update(a.name.split(".")[0] for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            names.add(node.module.split(".")[0])
+    return names
+
+
+def test_only_the_betaflight_importer_imports_orangebox_and_only_when_it_reads_a_log():
+    # orangebox is GPLv3 and an optional extra: nothing else may need it, and importing the
+    # package (or the importer itself) must not
+    users = [
+        _module_name(p)
+        for p in (SRC / PACKAGE).rglob("*.py")
+        if "orangebox" in _imports_of(p, top_level=False)
+    ]
+    assert users == ["uav_energy.importers.betaflight"]
+    assert "orangebox" not in _imports_of(SRC / PACKAGE / "importers" / "betaflight.py", True)

@@ -35,6 +35,7 @@ OPTIONS = {
         "--export",
         "--external-force",
         "--dlc-source",
+        "--flight",
     ],
     "live": [
         "--pole-pairs",
@@ -78,7 +79,7 @@ OPTIONS = {
         "--profile-out",
         "--current-mode",
     ],
-    "import": ["-o"],
+    "import": ["-o", "--flight"],
     "paper": ["--variant", "--profile", "--figures"],
     "demo": ["--seed", "--mission", "--profile", "--export", "--speed"],
 }

@@ -18,6 +18,7 @@ from uav_energy.logfile import LogReader
 LOGS = Path(__file__).resolve().parents[2] / ".." / "shared" / "logs"
 ULOG_NAME = "px4_v1.9_uavcan_quad_esc_rpm_auterion.ulg"
 DATAFLASH_NAME = "ardupilot_copter3.6.7_quad_mission_battery_discuss39722.bin"
+BETAFLIGHT_NAME = "betaflight4.5.1_3s_quad_erpm_battery_bblhelper_btfl_004.bbl"
 
 
 def real_log(name: str) -> Path:

@@ -87,6 +87,11 @@ SYSTEM_ID = integer(1, 255)
 PACKS = integer(1, 16)
 """Packs a vehicle flies on (the simulator's and the monitor's --packs)."""
 SEED = integer(0, 2**32 - 1)
+FLIGHT = integer(1, 100_000)
+"""One flight of a log file holding several (a Betaflight blackbox file), 1-based."""
+FLIGHT_HELP = (
+    "which flight of a Betaflight blackbox file holding several (1-based; default: the longest)"
+)
 MAX_SECONDS = 1e7
 """About four months: longer than any flight, short enough that nothing overflows."""
 SECONDS_POSITIVE = number(0, MAX_SECONDS, lo_open=True, unit="s")
@@ -142,6 +147,8 @@ class OneLineParser(argparse.ArgumentParser):
 
 
 __all__ = [
+    "FLIGHT",
+    "FLIGHT_HELP",
     "PACKS",
     "POLE_PAIRS",
     "PROBABILITY",

@@ -1,5 +1,6 @@
-"""`uav-energy import FILE -o FILE.mcap`: a .tlog, DataFlash .bin or PX4 .ulg to the project's
-MCAP format (docs/importers.md)."""
+"""`uav-energy import FILE -o FILE.mcap`: a .tlog, DataFlash .bin, PX4 .ulg or Betaflight
+blackbox log (.bbl, .bfl, .txt; one flight of it, ``--flight``) to the project's MCAP format
+(docs/importers.md)."""
 
 from __future__ import annotations
 
@@ -8,13 +9,18 @@ import json
 from dataclasses import asdict
 from pathlib import Path
 
+from uav_energy.commands.arguments import FLIGHT, FLIGHT_HELP
 from uav_energy.commands.common import Progress
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("import", help="convert a .tlog, .bin (DataFlash) or .ulg (PX4) log to MCAP")
+    p = sub.add_parser(
+        "import",
+        help="convert a .tlog, .bin (DataFlash), .ulg (PX4) or .bbl (Betaflight) log to MCAP",
+    )
     p.add_argument("log", type=Path)
     p.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.mcap")
+    p.add_argument("--flight", type=FLIGHT, default=None, metavar="N", help=FLIGHT_HELP)
     p.add_argument("--json", action="store_true", help="print the import report as JSON")
     p.set_defaults(func=run)
 
@@ -25,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.outputs import check_outputs
 
     if not args.log.exists():
-        raise InputError(f"{args.log}: no such file", hint="give a .tlog, .bin or .ulg log")
+        raise InputError(f"{args.log}: no such file", hint="give a .tlog, .bin, .ulg or .bbl log")
     check_outputs({"-o": args.output}, [args.log])
     progress = Progress(enabled=not args.json)
     try:
@@ -33,6 +39,7 @@ def run(args: argparse.Namespace) -> int:
             args.log,
             args.output,
             progress=lambda f: progress.update(f"import {100 * f:5.1f}%", 100 * f, plain_every=50),
+            flight=args.flight,
         )
     finally:
         progress.done()
@@ -50,5 +57,7 @@ def run(args: argparse.Namespace) -> int:
     for w in report.warnings:
         print(f"  warning: {w}")
     for p in report.problems:
-        print(f"  problem at byte {p.offset}: {p.reason}")
+        print(f"  problem: {p}")
+    for note in report.notes:
+        print(f"  note: {note}")
     return 0

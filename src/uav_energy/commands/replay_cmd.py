@@ -9,7 +9,13 @@ from contextlib import nullcontext
 from dataclasses import asdict
 from pathlib import Path
 
-from uav_energy.commands.arguments import SECONDS, SECONDS_POSITIVE, SPEED_FACTOR
+from uav_energy.commands.arguments import (
+    FLIGHT,
+    FLIGHT_HELP,
+    SECONDS,
+    SECONDS_POSITIVE,
+    SPEED_FACTOR,
+)
 from uav_energy.commands.common import Progress, install_stop_handlers, interactive
 from uav_energy.commands.monitor_args import add_monitor_args, monitor_config
 from uav_energy.errors import one_line
@@ -17,8 +23,11 @@ from uav_energy.estimator import load_source
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("replay", help="replay a log (.mcap, .tlog, .bin, .ulg) through the monitor")
+    p = sub.add_parser(
+        "replay", help="replay a log (.mcap, .tlog, .bin, .ulg, .bbl) through the monitor"
+    )
     p.add_argument("log", type=Path)
+    p.add_argument("--flight", type=FLIGHT, default=None, metavar="N", help=FLIGHT_HELP)
     p.add_argument("--headless", action="store_true", help="no dashboard: progress, then a summary")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument(
@@ -234,7 +243,7 @@ def run(args: argparse.Namespace) -> int:
         [args.log, args.profile, args.mission],
     )
     stop = install_stop_handlers()
-    mcap_path, imported_from = open_log(args.log)
+    mcap_path, imported_from = open_log(args.log, flight=args.flight)
     with LogReader(mcap_path) as r:
         mission_name = r.summary().metadata.get("mission")
         system_known = check_system(args.log, r, args.sysid)  # before any replay

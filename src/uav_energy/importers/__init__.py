@@ -1,8 +1,9 @@
 """Convert the logs users already have into the project's MCAP log (``docs/importers.md``).
 
 :func:`import_log` reads a MAVLink telemetry log (``.tlog``), an ArduPilot DataFlash log
-(``.bin``) or a PX4 ULog (``.ulg``), chosen by the file's first bytes (the extension only
-when they say nothing), and writes what the simulator's recordings hold: MAVLink 2 frames
+(``.bin``), a PX4 ULog (``.ulg``) or a Betaflight blackbox log (``.bbl``, ``.bfl``, ``.txt``;
+one flight of it, ``flight``), chosen by the file's first bytes (the extension only when
+they say nothing), and writes what the simulator's recordings hold: MAVLink 2 frames
 on ``/mavlink/raw`` with their decoded JSON, at the log's own times as Unix-epoch ns, so
 replay and decode read an import like any other log. The file's ``uav_energy`` metadata
 names the source file and format, and one JSON message on ``/import/report`` says what was
@@ -20,7 +21,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from uav_energy.errors import InputError
-from uav_energy.importers import dataflash, tlog, ulog
+from uav_energy.importers import betaflight, dataflash, tlog, ulog
 from uav_energy.importers.report import (
     FORMATS,
     REPORT_SCHEMA_NAME,
@@ -38,13 +39,21 @@ from uav_energy.outputs import PendingFile, check_outputs
 
 ULOG_MAGIC = b"ULog\x01\x12\x35"
 DATAFLASH_MAGIC = b"\xa3\x95"
+BLACKBOX_MAGIC = betaflight.BLACKBOX_MAGIC
 _MAVLINK_MAGICS = (0xFD, 0xFE)
-_EXTENSIONS = {".tlog": "tlog", ".bin": "dataflash", ".ulg": "ulog"}
+_EXTENSIONS = {
+    ".tlog": "tlog",
+    ".bin": "dataflash",
+    ".ulg": "ulog",
+    ".bbl": "betaflight",
+    ".bfl": "betaflight",
+}
 _CONVERTERS = {"tlog": tlog.convert, "dataflash": dataflash.convert, "ulog": ulog.convert}
 ACCEPTED = (
     "PX4 ULog (.ulg, starts with 'ULog' 01 12 35), ArduPilot DataFlash (.bin, starts with "
     "A3 95), MAVLink telemetry log (.tlog: records of an 8-byte big-endian Unix time in us "
-    "and a MAVLink frame)"
+    "and a MAVLink frame), Betaflight blackbox log (.bbl, .bfl, .txt: starts with "
+    "'H Product:Blackbox flight data recorder by Nicholas Sherlock')"
 )
 
 
@@ -52,12 +61,12 @@ def detect_format(path: str | os.PathLike[str]) -> tuple[str, str]:
     """(format, how it was recognised: ``"magic bytes"`` or ``"extension"``).
 
     Raises :class:`InputError` for a file that cannot be read, is empty, or is none of
-    the three formats.
+    the four formats. A ``.txt`` file is a blackbox log only by its first bytes.
     """
     name = os.fspath(path)
     try:
         with open(name, "rb") as f:
-            head = f.read(16)
+            head = f.read(len(BLACKBOX_MAGIC))
     except OSError as exc:
         raise InputError(f"{name}: cannot read the log: {exc.strerror}") from None
     if not head:
@@ -66,6 +75,8 @@ def detect_format(path: str | os.PathLike[str]) -> tuple[str, str]:
         return "ulog", "magic bytes"
     if head.startswith(DATAFLASH_MAGIC):
         return "dataflash", "magic bytes"
+    if head.startswith(BLACKBOX_MAGIC):
+        return "betaflight", "magic bytes"
     if len(head) > 8 and head[8] in _MAVLINK_MAGICS:
         return "tlog", "magic bytes"
     by_name = _EXTENSIONS.get(Path(name).suffix.lower())
@@ -83,14 +94,22 @@ def import_log(
     out_path: str | os.PathLike[str],
     *,
     progress: Callable[[float], None] | None = None,
+    flight: int | None = None,
 ) -> ImportReport:
     """Convert ``src_path`` into the MCAP log ``out_path`` (replaced once complete; never
     the source itself); see the module.
 
-    ``progress`` is called with the fraction done, rising from 0 to 1.
+    ``progress`` is called with the fraction done, rising from 0 to 1. ``flight`` (1-based)
+    picks one of the flights of a Betaflight blackbox file (None: the longest); the other
+    formats hold one flight, so only 1 (or None) is accepted for them.
     """
     src, out = Path(src_path), Path(out_path)
     kind, how = detect_format(src)
+    if flight is not None and kind != "betaflight" and flight != 1:
+        raise InputError(
+            f"{src}: there is no flight {flight}: a {kind} log holds one flight",
+            hint="--flight picks one of the flights of a Betaflight blackbox file",
+        )
     check_outputs({"output": out}, [src])
     report = ReportBuilder(source=str(src), format=kind, output=str(out))
     if how == "extension":
@@ -115,7 +134,10 @@ def import_log(
     try:
         with pending, writer:
             recorder = FrameRecorder(writer)
-            _CONVERTERS[kind](src, recorder, report, steps)
+            if kind == "betaflight":
+                betaflight.convert(src, recorder, report, steps, flight=flight)
+            else:
+                _CONVERTERS[kind](src, recorder, report, steps)
             for why, count in recorder.failed.items():
                 kind_name, _, reason = why.partition(": ")
                 report.skip(kind_name, f"not written: {reason}", count)
@@ -138,6 +160,7 @@ def import_log(
 
 __all__ = [
     "ACCEPTED",
+    "BLACKBOX_MAGIC",
     "DATAFLASH_MAGIC",
     "FORMATS",
     "REPORT_SCHEMA_NAME",

@@ -17,7 +17,7 @@ from typing import Any
 REPORT_TOPIC = "/import/report"
 REPORT_SCHEMA_NAME = "uav_energy.ImportReport"
 
-FORMATS = ("tlog", "dataflash", "ulog")
+FORMATS = ("tlog", "dataflash", "ulog", "betaflight")
 """The formats :func:`uav_energy.importers.import_log` reads, by the names reports use."""
 
 
