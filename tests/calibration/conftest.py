@@ -7,6 +7,7 @@ import math
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -14,7 +15,8 @@ from uav_energy.logfile.writer import LogWriter
 from uav_energy.missions import load_mission
 from uav_energy.missions.waypoint import Waypoint
 from uav_energy.model.params import PHANTOM2_E300, VehicleParams
-from uav_energy.sim.flight import SimOptions
+from uav_energy.sim.flight import SimOptions, TruthSample
+from uav_energy.sim.telemetry import TelemetryEncoder
 from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -57,6 +59,27 @@ def calibration_mission():
     )
 
 
+class ScaledBatterySensor(TelemetryEncoder):
+    """The simulator's telemetry with a mis-scaled battery current sensor: every current the
+    vehicle reports of its packs (BATTERY_STATUS, SYS_STATUS, and the coulomb counters that
+    integrate it) is ``scale`` times the truth, as a wrong current-sensor scale makes it;
+    the ESCs still report their own currents right."""
+
+    def __init__(self, *args: Any, scale: float, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.scale = scale
+
+    def encode(self, name: str, s: TruthSample) -> list[object]:
+        if name in ("BATTERY_STATUS", "SYS_STATUS"):
+            k = self.scale
+            packs = tuple(
+                replace(p, current_a=k * p.current_a, consumed_charge_as=k * p.consumed_charge_as)
+                for p in s.packs
+            )
+            s = replace(s, packs=packs, discharge_current_a=k * s.discharge_current_a)
+        return super().encode(name, s)
+
+
 def record_sim_log(
     path: Path,
     vehicle: VehicleParams,
@@ -64,8 +87,11 @@ def record_sim_log(
     duration_s: float,
     current_mode: str = "power_balance",
     esc_rate_hz: float = 50.0,
+    battery_current_scale: float = 1.0,
 ) -> Path:
-    """A deterministic simulator recording (as tools/make_replay_logs.py makes them)."""
+    """A deterministic simulator recording (as tools/make_replay_logs.py makes them);
+    ``battery_current_scale`` != 1 mis-scales the battery current sensor
+    (:class:`ScaledBatterySensor`)."""
     mission = calibration_mission()
     options = SimOptions(
         physics_dt_s=PHYSICS_DT_S,
@@ -88,6 +114,17 @@ def record_sim_log(
             rates_hz={"ESC_TELEMETRY_1_TO_4": esc_rate_hz},
         ),
     )
+    if battery_current_scale != 1.0:
+        e = sim.encoder
+        sim.encoder = ScaledBatterySensor(
+            e.vehicle,
+            e.mission,
+            start_unix_s=e.start_unix_s,
+            pole_pairs=e.pole_pairs,
+            rpm_noise_rad_s=e.rpm_noise_rad_s,
+            seed=0,
+            scale=battery_current_scale,
+        )
     meta = {"mission": mission.name, "vehicle": vehicle.name}
     with LogWriter(path, source="tests/calibration", metadata=meta, clock=lambda: 0) as writer:
         sim.writer = writer

@@ -38,8 +38,10 @@ def test_the_report_names_the_esc_vs_battery_disagreement_with_its_figures(tmp_p
     assert a["disagree"]
     assert 25 < a["esc_sum_mean_a"] < 28 and 54 < a["battery_mean_a"] < 58
     assert 2.0 < a["ratio"] < 2.3
-    assert "DISAGREE" in a["sentence"] and "--truth battery" in a["sentence"]
-    assert report["truth"] == "esc"
+    assert "DISAGREE" in a["sentence"] and "--truth esc fits the ESC currents" in a["sentence"]
+    # the default is the battery current: the monitor is judged on it
+    assert report["truth"] == "battery" and not report["truth_requested"]
+    assert "judged on it" in report["truth_reason"]
     # the ESC voltage is the 6S supply, not the motor terminal voltage
     assert report["esc_voltage"]["kind"] == "supply"
     assert report["electrical_fit"]["source"] == "none"
@@ -68,24 +70,79 @@ def test_what_the_px4_log_identifies_and_what_it_cannot(tmp_path, capsys):
     assert "BAT_CAPACITY = -1" in pack["capacity_source"]
 
 
-def test_battery_truth_fits_the_battery_current_instead(tmp_path, capsys):
-    report = json.loads(
-        run(
-            capsys,
-            [
-                "calibrate",
-                str(PX4_LOG),
-                "-o",
-                str(tmp_path / "b.toml"),
-                "--truth",
-                "battery",
-                "--json",
-            ],
-        )
-    )
+def test_the_default_fits_the_battery_current_with_the_gap_to_the_esc_sum_as_avionics_current(
+    tmp_path, capsys
+):
+    profile = tmp_path / "b.toml"
+    report = json.loads(run(capsys, ["calibrate", str(PX4_LOG), "-o", str(profile), "--json"]))
     assert report["truth"] == "battery"
     assert report["current_fit"]["samples_used"] > 50
-    assert "fits the other" in report["esc_battery_agreement"]["sentence"]
+    offset = report["load_offset"]
+    assert offset["source"] == "gap to the ESC sum"
+    e = offset["estimate"]
+    assert e["identified"] and 28 < e["value"] < 31 and 0 < e["std"] < 1  # battery - ESC sum
+    assert load_profile(profile).avionics.current_a == pytest.approx(e["value"])
+    text = run(capsys, ["calibrate", str(PX4_LOG), "-o", str(tmp_path / "t.toml")])
+    assert "I_avionics       = " in text and "avionics current_a, from the gap" in text
+
+
+def test_truth_esc_fits_the_motors_alone(tmp_path, capsys):
+    profile = tmp_path / "e.toml"
+    report = json.loads(
+        run(capsys, ["calibrate", str(PX4_LOG), "-o", str(profile), "--truth", "esc", "--json"])
+    )
+    assert report["truth"] == "esc" and report["truth_requested"]
+    assert report["load_offset"]["estimate"] is None
+    assert load_profile(profile).avionics.current_a == 0.0  # the base's
+    assert "--truth battery fits the battery current" in report["esc_battery_agreement"]["sentence"]
+
+
+def test_the_default_profile_replays_the_measured_charge_where_the_esc_fit_does_not(
+    tmp_path, capsys
+):
+    """Issue 18's acceptance figure: replay with --adapt off, charge model - measured.
+    Measured: -17.7 As of 2218 As with the default (battery) fit, -1198 As with --truth esc."""
+    errors = {}
+    for truth in ("default", "esc"):
+        profile = tmp_path / f"{truth}.toml"
+        extra = [] if truth == "default" else ["--truth", truth]
+        run(capsys, ["calibrate", str(PX4_LOG), "-o", str(profile), *extra])
+        summary = json.loads(
+            run(
+                capsys,
+                [
+                    "replay",
+                    str(PX4_LOG),
+                    "--headless",
+                    "--profile",
+                    str(profile),
+                    "--adapt",
+                    "off",
+                    "--json",
+                ],
+            )
+        )
+        errors[truth] = summary["consumed_error_as"]
+    assert abs(errors["default"]) < 60
+    assert errors["esc"] < -1000
+
+
+def test_the_power_check_says_the_px4_current_does_not_fit_the_preset_propeller(tmp_path, capsys):
+    """1.2 kW at 1330-2980 rpm: the preset's 9.4" rotors would absorb 89 W there (drive
+    efficiency 0.07). The line must say it assumes the preset: the PX4 vehicle is a 6S
+    quad with larger propellers, not a mis-scaled sensor as far as this log can tell."""
+    report = json.loads(
+        run(capsys, ["calibrate", str(PX4_LOG), "-o", str(tmp_path / "p.toml"), "--json"])
+    )
+    check = report["power_check"]
+    assert check["verdict"] == "below floor" and check["assumes_preset"] == "phantom2-e300"
+    assert 0.05 < check["efficiency"] < 0.1 and check["current_scale"] < 0.3
+    warnings = report["warnings"]
+    assert any("assumes the built-in phantom2-e300 preset" in w for w in warnings)
+    # the fitted model: kappa_T kept at kV 920 rpm/V, an avionics current of half the pack's
+    assert not report["fitted_power_check"]["plausible"]
+    assert any("rpm/V would make them plausible" in w for w in warnings)
+    assert any("avionics current" in w and "53%" in w for w in warnings)
 
 
 def test_held_out_consumed_charge_error_is_printed_next_to_the_current_only_baseline(
@@ -105,9 +162,15 @@ def test_held_out_consumed_charge_error_is_printed_next_to_the_current_only_base
             assert all(math.isfinite(figures[k]) for k in ("mean_abs", "max_abs", "at_end"))
     assert v["consumed"]["measured_end"] > 500  # As over the held-out 27 s
     assert v["remaining"] is None and "does not end empty" in v["remaining_note"]
-    assert v["calibration"]["esc_battery_agreement"]["disagree"]
+    # judged on the battery current by default; its 30% holds too few battery samples to
+    # calibrate, so the monitor learns online in the fit window
+    assert v["truth"] == "battery" and v["calibration"] is None
+    assert any("too short to calibrate with --truth battery" in n for n in v["notes"])
     assert plot.stat().st_size > 10_000
-    text = run(capsys, ["validate", str(PX4_LOG), "--fit-fraction", "0.3", "--plot", str(plot)])
+    text = run(
+        capsys,
+        ["validate", str(PX4_LOG), "--fit-fraction", "0.3", "--plot", str(plot), "--truth", "esc"],
+    )
     assert "physics model" in text and "current-only baseline" in text
     assert "consumed charge over the validated part" in text
     assert "DISAGREE" in text

@@ -68,7 +68,9 @@ def test_calibration_through_the_mcap_recovers_the_changed_parameters_within_2_p
     sim_log, tmp_path, capsys
 ):
     profile = tmp_path / "sim.toml"
-    report = run_json(capsys, ["calibrate", str(sim_log), "-o", str(profile), "--json"])
+    report = run_json(
+        capsys, ["calibrate", str(sim_log), "-o", str(profile), "--json", "--truth", "esc"]
+    )
     assert report["truth"] == "esc"
     assert report["electrical_fit"]["source"] == "power balance"
     fitted = load_profile(profile)
@@ -91,12 +93,20 @@ def test_calibration_through_the_mcap_recovers_the_changed_parameters_within_2_p
 
 def test_in_the_papers_accounting_the_battery_current_says_nothing_about_r(tmp_path, capsys):
     """Same flight, paper current mode: i_bat = sum i_r, so R and kappa_E are reported
-    as not identifiable and keep the base values; the current terms are still recovered."""
+    as not identifiable and keep the base values; the current terms are still recovered
+    from the ESC currents (50 Hz; the battery's 2 Hz cannot pin them to 2%), and the
+    default battery fit finds no avionics current (the gap to the ESC sum is 0)."""
     from .conftest import record_sim_log
 
     log = record_sim_log(tmp_path / "paper_mode.mcap", TRUTH, duration_s=30.0, current_mode="paper")
+    default = run_json(capsys, ["calibrate", str(log), "-o", str(tmp_path / "d.toml"), "--json"])
+    assert default["truth"] == "battery" and default["warnings"] == []
+    offset = default["load_offset"]["estimate"]
+    assert not offset["identified"] and offset["value"] == 0.0
     profile = tmp_path / "paper.toml"
-    report = run_json(capsys, ["calibrate", str(log), "-o", str(profile), "--json"])
+    report = run_json(
+        capsys, ["calibrate", str(log), "-o", str(profile), "--json", "--truth", "esc"]
+    )
     assert report["electrical_fit"]["source"] == "none"
     assert "paper's accounting" in report["electrical_fit"]["note"]
     fitted = load_profile(profile)
@@ -116,6 +126,8 @@ def test_the_text_report_lists_each_parameter_with_its_uncertainty(sim_log, tmp_
             str(tmp_path / "p.toml"),
             "--plot",
             str(tmp_path / "f.png"),
+            "--truth",
+            "esc",
         ]
     )
     out = capsys.readouterr().out

@@ -27,9 +27,9 @@ def test_remaining_flight_time_is_compared_with_the_truth_of_a_simulator_log(tmp
             "--json",
         ]
     )
-    out = capsys.readouterr().out
+    cap = capsys.readouterr()
     assert rc == 0
-    v = json.loads(out)
+    v = json.loads(cap.out)
     rem = v["remaining"]
     assert rem is not None and "593.2 s" in v["remaining_note"]
     for who in ("model", "baseline"):
@@ -37,4 +37,18 @@ def test_remaining_flight_time_is_compared_with_the_truth_of_a_simulator_log(tmp
     # KiBaM knows the bound charge is not usable; remaining / 50 s average does not
     assert rem["model"]["mean_abs"] < rem["baseline"]["mean_abs"]
     assert v["consumed"]["model"]["mean_abs"] < v["consumed"]["baseline"]["mean_abs"]
-    assert (tmp_path / "held_out.toml").exists() and (tmp_path / "v.png").exists()
+    assert (tmp_path / "v.png").exists()
+    # judged on the battery current by default: 37 battery samples in the 18 s fit window
+    # are too few to calibrate, the monitor learns online there, and --profile-out says so
+    assert v["truth"] == "battery" and v["calibration"] is None
+    assert not (tmp_path / "held_out.toml").exists()
+    assert "held_out.toml not written: the fit window could not be calibrated" in cap.err
+
+
+def test_the_profile_calibrated_on_the_fit_window_is_written_with_profile_out(tmp_path, capsys):
+    out = tmp_path / "held_out.toml"
+    argv = ["validate", str(PAPER_LOG), "--fit-fraction", "0.3", "--truth", "esc"]
+    rc = main([*argv, "--plot", str(tmp_path / "v.png"), "--profile-out", str(out), "--json"])
+    v = json.loads(capsys.readouterr().out)
+    assert rc == 0 and v["calibration"] is not None
+    assert out.exists()

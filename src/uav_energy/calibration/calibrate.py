@@ -4,7 +4,9 @@
 the same vehicle and a base profile, refuses logs that cannot be fitted
 (:mod:`~uav_energy.calibration.checks`), fits the motor model
 (:mod:`~uav_energy.calibration.fit_motor`) and what the log says about the pack
-(:mod:`~uav_energy.calibration.fit_pack`), and returns a :class:`CalibrationResult` whose
+(:mod:`~uav_energy.calibration.fit_pack`), checks that the measured current can be what
+the rotor speeds draw, with the base profile and with the fitted one
+(:mod:`~uav_energy.calibration.plausibility`), and returns a :class:`CalibrationResult` whose
 ``vehicle`` is the base with every identified value replaced (write it with
 :func:`uav_energy.model.params.dumps_profile`). What the data cannot identify keeps the
 base value and is reported as such.
@@ -19,6 +21,7 @@ from uav_energy.calibration.checks import (
     MIN_SAMPLES,
     CurrentAgreement,
     Truth,
+    TruthChoice,
     VoltageRole,
     current_agreement,
     esc_voltage_role,
@@ -28,6 +31,14 @@ from uav_energy.calibration.checks import (
 from uav_energy.calibration.dataset import FlightData, load_flight
 from uav_energy.calibration.fit_motor import MotorCalibration, calibrate_motor
 from uav_energy.calibration.fit_pack import PackCalibration, calibrate_pack
+from uav_energy.calibration.plausibility import (
+    PowerCheck,
+    RangeCheck,
+    avionics_share_check,
+    back_emf_check,
+    fit_quality_check,
+    power_check,
+)
 from uav_energy.errors import InputError
 from uav_energy.model.params import PHANTOM2_E300, VehicleParams
 
@@ -37,6 +48,7 @@ class CalibrationResult:
     sources: tuple[str, ...]
     truth: Truth
     truth_requested: bool
+    truth_reason: str
     motor: MotorCalibration
     pack: PackCalibration
     agreement: CurrentAgreement | None
@@ -48,13 +60,27 @@ class CalibrationResult:
     window_s: tuple[float, float] | None = None
     """The part of a single log fitted, when only part was (held-out validation)."""
     pack_count_note: str = ""
+    power_check: PowerCheck | None = None
+    """The measured current against the base profile's rotors at the logged speeds."""
+    fitted_power_check: PowerCheck | None = None
+    """The same with the fitted profile (None: no motor term was identified, the fitted
+    motor is the base's)."""
+    range_checks: tuple[RangeCheck, ...] = ()
+    """The fitted model against physical ranges (back-EMF vs supply, avionics share)."""
+
+    @property
+    def warnings(self) -> list[str]:
+        """One line each: what in the log or the fitted model is not physical."""
+        out = [c.sentence() for c in (self.power_check, self.fitted_power_check) if c]
+        out = [line for line in out if line.startswith("WARNING")]
+        return out + [c.message for c in self.range_checks if not c.ok]
 
 
 def calibrate(
     flights: list[FlightData],
     base: VehicleParams = PHANTOM2_E300,
     *,
-    truth: str | None = None,
+    truth: str | TruthChoice | None = None,
     half_window_s: float | None = None,
     name: str | None = None,
     window_s: tuple[float, float] | None = None,
@@ -64,8 +90,11 @@ def calibrate(
         raise InputError("calibration needs at least one log")
     for f in flights:
         require_calibratable(f)
-    chosen = resolve_truth(flights, truth)
-    motor = calibrate_motor(flights, base.motor, chosen, half_window_s)
+    choice = truth if isinstance(truth, TruthChoice) else resolve_truth(flights, truth)
+    chosen = choice.truth
+    motor = calibrate_motor(
+        flights, base.motor, chosen, half_window_s, base_offset_a=base.avionics.current_a
+    )
     if len(motor.points) < MIN_SAMPLES:
         what = "ESC samples of driven rotors" if chosen == "esc" else "battery samples"
         raise InputError(
@@ -82,14 +111,31 @@ def calibrate(
         pack_count = base.pack_count
         pack_note = f"pack count {pack_count}: the base profile's (the log names no battery id)"
     label = name or f"{Path(flights[0].source).stem}-calibrated"
+    avionics = base.avionics
+    offset = motor.offset.estimate
+    if offset is not None and offset.identified:
+        avionics = replace(avionics, current_a=offset.value)
     vehicle = replace(
-        base, name=label, motor=motor.motor, battery=pack.battery, pack_count=pack_count
+        base,
+        name=label,
+        motor=motor.motor,
+        battery=pack.battery,
+        avionics=avionics,
+        pack_count=pack_count,
     )
+    mean_a = float(motor.points.current_a.mean()) if len(motor.points) else 0.0
+    ranges = [
+        fit_quality_check(motor.current.r_squared, motor.current.rms, mean_a),
+        back_emf_check(flights, vehicle),
+    ]
+    if chosen == "battery":
+        ranges.append(avionics_share_check(vehicle.avionics.current_a, mean_a))
     span = sum(f.rotor_span_s[1] - f.rotor_span_s[0] for f in flights)
     return CalibrationResult(
         sources=tuple(f.source for f in flights),
         truth=chosen,
-        truth_requested=truth is not None,
+        truth_requested=choice.requested,
+        truth_reason=choice.reason,
         motor=motor,
         pack=pack,
         agreement=current_agreement(flights),
@@ -99,6 +145,12 @@ def calibrate(
         rotor_data_s=span,
         window_s=window_s,
         pack_count_note=pack_note,
+        power_check=power_check(flights, base, chosen, "base"),
+        # nothing of the motor identified: the fitted check would repeat the base one
+        fitted_power_check=None
+        if vehicle.motor == base.motor
+        else power_check(flights, vehicle, chosen, "fitted", less_avionics=True),
+        range_checks=tuple(ranges),
     )
 
 

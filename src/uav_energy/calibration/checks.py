@@ -34,10 +34,39 @@ def check_truth(truth: str) -> Truth:
     return truth  # type: ignore[return-value]
 
 
-def resolve_truth(flights: list[FlightData], requested: str | None) -> Truth:
-    """``requested``, or the default: the ESC currents where every log has them."""
+@dataclass(frozen=True)
+class TruthChoice:
+    """The current the fit is judged on, and why (the report prints ``reason``)."""
+
+    truth: Truth
+    requested: bool
+    reason: str
+
+
+def resolve_truth(flights: list[FlightData], requested: str | None) -> TruthChoice:
+    """``requested``, or the default: the battery current where every log has one (the
+    monitor predicts the battery current and is judged on it: the motors and whatever else
+    the pack feeds), else the ESC currents (the motors alone)."""
     if requested is None:
-        return "esc" if all(f.rotors.has_current for f in flights) else "battery"
+        if all(f.battery is not None and f.battery.has_current for f in flights):
+            return TruthChoice(
+                "battery",
+                False,
+                "default: the monitor predicts the battery current and is judged on it "
+                "(the motors and the rest of the vehicle); --truth esc fits the motors alone",
+            )
+        if all(f.rotors.has_current for f in flights):
+            return TruthChoice(
+                "esc",
+                False,
+                "default: the log has no battery current, so the ESC currents (the motors "
+                "alone; the avionics current stays the base profile's)",
+            )
+        raise InputError(
+            "the logs have neither a battery current in every log nor ESC currents in every "
+            "log: there is no one current to fit them all to",
+            hint="calibrate the logs separately, or give only logs with the same data",
+        )
     truth = check_truth(requested)
     for f in flights:
         if truth == "esc" and not f.rotors.has_current:
@@ -51,7 +80,12 @@ def resolve_truth(flights: list[FlightData], requested: str | None) -> Truth:
                 f"{f.source}: --truth battery, but the log has no battery current",
                 hint="use --truth esc to fit the ESC currents",
             )
-    return truth
+    reason = (
+        "as asked: the motors alone (the avionics current stays the base profile's)"
+        if truth == "esc"
+        else "as asked: the motors and the rest of the vehicle"
+    )
+    return TruthChoice(truth, True, reason)
 
 
 def require_calibratable(flight: FlightData, what: str = "calibration") -> None:
@@ -117,15 +151,19 @@ class CurrentAgreement:
                 f"ESC and battery currents agree: the ESC currents sum to {self.esc_sum_mean_a:.1f} A "
                 f"on average, the battery reads {self.battery_mean_a:.1f} A (ratio {self.ratio:.2f})"
             )
-        other = "battery" if truth == "esc" else "esc"
-        used = "the ESC currents" if truth == "esc" else "the battery current"
+        used = (
+            "the ESC currents (--truth esc: the motors alone); --truth battery fits the battery "
+            "current, with the gap as the avionics current"
+            if truth == "esc"
+            else "the battery current (--truth battery), with the gap to the ESC sum as the "
+            "avionics current; --truth esc fits the ESC currents (the motors alone)"
+        )
         return (
             f"ESC and battery currents DISAGREE: the ESC currents sum to "
             f"{self.esc_sum_mean_a:.1f} A on average while the battery reads "
             f"{self.battery_mean_a:.1f} A at the same times (ratio {self.ratio:.2f}; battery = "
             f"{self.offset_a:.1f} A + {self.slope:.2f} x ESC sum, R^2 {self.r_squared:.2f}, "
-            f"{self.samples} samples). The fit uses {used} (--truth {truth}); "
-            f"--truth {other} fits the other"
+            f"{self.samples} samples). The fit uses {used}"
         )
 
 

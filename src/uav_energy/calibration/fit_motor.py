@@ -12,19 +12,20 @@ profile's value (from its kV) and the physical constants are the ratios times ka
   model's i_r, as the simulator and the paper define it). Samples with a current <= 0 (a
   rotor not driven, or regenerating: eq. current holds for a driven rotor) and their
   neighbours (the command switched in between) are left out and counted.
-- ``--truth battery``: the paper's accounting i_bat = sum_r i_r + P_U/e_tr at the battery's
-  sample times, with rotor speeds and dv/dt interpolated there; the design columns are sums
-  over the spinning rotors. A constant load (P_U/e_tr, avionics) is collinear with T_f/kT
-  while the same rotors spin throughout, and the profile has no field for it, so T_f/kT
-  absorbs it (the report says so). We use the paper's accounting rather than the power
-  balance here because it is what the monitor computes by default, it is linear in the
+- ``--truth battery`` (the default where the log has a battery current): the paper's
+  accounting plus the avionics current, i_bat = sum_r i_r + I_av (``[avionics] current_a``,
+  what the rest of the vehicle draws), at the battery's sample times, with rotor speeds and
+  dv/dt interpolated there; the design columns are sums over the spinning rotors. I_av is
+  collinear with T_f/kT while the same rotors spin throughout, so the split needs more than
+  the battery current: where the log has ESC currents, I_av is the gap between the battery
+  current and the ESC sum (a one-parameter bounded fit, >= 0, with its standard error) and
+  the motor terms are fitted to i_bat - I_av; without ESC currents, I_av is a fifth column,
+  and when the number of spinning rotors never changes T_f/kT is kept at the base (I_av is
+  then the gap to what the motors draw). We use the paper's accounting rather than the
+  power balance because it is what the monitor computes by default, it is linear in the
   identifiable ratios, and it needs no R and kappa_E, which current alone cannot give.
 
-R and kappa_E (eq. DCmotor, e = R i + kappa_E v) need a voltage: the ESC voltage when it
-is the motor terminal voltage, else the power balance V_pack i_bat = sum_r e_r i_r + P_U =
-R sum i_r^2 + kappa_E sum v_r i_r + P_U with the ESC currents, when the log's battery
-current closes it (R^2 >= 0.99) and is not simply the ESC sum plus a constant (the paper's
-accounting, slope 1 within 5%: then it carries no information on R and kappa_E).
+R and kappa_E (eq. DCmotor) need a voltage: :mod:`~uav_energy.calibration.fit_electrical`.
 """
 
 from __future__ import annotations
@@ -36,18 +37,14 @@ from typing import SupportsInt
 import numpy as np
 from numpy.typing import NDArray
 
-from uav_energy.calibration.checks import Truth, esc_voltage_role
+from uav_energy.calibration.checks import Truth
 from uav_energy.calibration.dataset import FlightData, smoothed_derivative
-from uav_energy.calibration.lsq import LinearFit, ParamSpec, fit_linear
+from uav_energy.calibration.fit_electrical import ElectricalFit, fit_electrical, interp_finite
+from uav_energy.calibration.lsq import Estimate, LinearFit, ParamSpec, fit_linear
 from uav_energy.model.params import MotorParams
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
-
-POWER_BALANCE_MIN_R2 = 0.99
-PAPER_ACCOUNTING_SLOPE = 0.05
-"""i_bat = c + b sum i_esc with |b - 1| <= 5%: the battery current is the ESC sum plus a
-constant load, additive: no information on R and kappa_E (the paper's accounting)."""
 
 MOTOR_FIELDS = (
     "friction_torque_n_m",
@@ -74,30 +71,37 @@ class CurrentPoints:
     """The rotor's speed (ESC) or the mean speed of the spinning rotors (battery)."""
     supply_v: FloatArray
     """Voltage that turns a current into a power for the figures (NaN: unknown)."""
+    esc_sum_a: FloatArray
+    """Battery truth: the ESC currents summed at the battery sample (NaN: the log has none);
+    ESC truth: NaN."""
     left_out: tuple[tuple[str, int], ...]
 
     def __len__(self) -> int:
         return len(self.current_a)
 
 
-def _interp_finite(t: FloatArray, ts: FloatArray, ys: FloatArray) -> FloatArray:
-    ok = np.isfinite(ys)
-    if np.count_nonzero(ok) < 2:
-        return np.full(len(t), np.nan)
-    return np.interp(t, ts[ok], ys[ok])
-
-
 def _supply(f: FlightData, t: FloatArray) -> FloatArray:
     b = f.battery
     if b is None or not b.has_voltage:
         return np.full(len(t), np.nan)
-    return _interp_finite(t, b.time_s, b.voltage_v)
+    return interp_finite(t, b.time_s, b.voltage_v)
+
+
+def _esc_sum(f: FlightData, t: FloatArray) -> FloatArray:
+    """The four ESC currents summed, at times ``t`` (NaN where the log has no ESC current;
+    a rotor with no reading counts as 0, as in the monitor's accounting)."""
+    r = f.rotors
+    if not r.has_current:
+        return np.full(len(t), np.nan)
+    known = np.any(np.isfinite(r.currents_a), axis=1)
+    total = np.nansum(np.where(np.isfinite(r.currents_a), r.currents_a, 0.0), axis=1)
+    return interp_finite(t, r.time_s[known], total[known])
 
 
 def current_points(
     flights: list[FlightData], truth: Truth, half_window_s: float | None = None
 ) -> CurrentPoints:
-    cols: dict[str, list[FloatArray]] = {k: [] for k in ("t", "f", "r", "x", "i", "v", "u")}
+    cols: dict[str, list[FloatArray]] = {k: [] for k in ("t", "f", "r", "x", "i", "v", "u", "e")}
     left: dict[str, int] = {}
 
     def drop(reason: str, n: SupportsInt) -> None:
@@ -137,6 +141,7 @@ def current_points(
             cols["i"].append(i[rows, rotors])
             cols["v"].append(vv)
             cols["u"].append(supply)
+            cols["e"].append(np.full(len(rows), np.nan))
         else:
             b = f.battery
             assert b is not None
@@ -147,9 +152,9 @@ def current_points(
             drop("battery current unknown", np.count_nonzero(inside & ~known))
             t = b.time_s[known]
             v = np.column_stack(
-                [_interp_finite(t, r.time_s, r.speeds_rad_s[:, k]) for k in range(4)]
+                [interp_finite(t, r.time_s, r.speeds_rad_s[:, k]) for k in range(4)]
             )
-            a = np.column_stack([_interp_finite(t, r.time_s, accel[:, k]) for k in range(4)])
+            a = np.column_stack([interp_finite(t, r.time_s, accel[:, k]) for k in range(4)])
             spin = np.isfinite(v) & (v > 0) & np.isfinite(a)
             vs = np.where(spin, v, 0.0)
             as_ = np.where(spin, a, 0.0)
@@ -163,6 +168,7 @@ def current_points(
             cols["i"].append(b.current_a[known][ok])
             cols["v"].append(vs.sum(1)[ok] / n[ok])
             cols["u"].append(_supply(f, t[ok]))
+            cols["e"].append(_esc_sum(f, t[ok]))
         cols["f"].append(np.full(len(cols["t"][-1]), float(fi)))
 
     def cat(k: str, width: int = 0) -> FloatArray:
@@ -179,6 +185,7 @@ def current_points(
         current_a=cat("i"),
         speed_rad_s=cat("v"),
         supply_v=cat("u"),
+        esc_sum_a=cat("e"),
         left_out=tuple(sorted(left.items())),
     )
 
@@ -203,116 +210,74 @@ def current_specs(motor: MotorParams) -> tuple[ParamSpec, ...]:
     )
 
 
-def fit_current(points: CurrentPoints, motor: MotorParams) -> LinearFit:
-    """Eq. current fitted to the points; the estimates are the ratios x/kappa_T."""
-    return fit_linear(points.design, points.current_a, current_specs(motor))
+MIN_GAP_SAMPLES = 10
+"""Battery samples with a known ESC sum needed to take the avionics current from the gap."""
 
 
 @dataclass(frozen=True)
-class ElectricalFit:
-    """R and kappa_E: from the terminal voltage, the power balance, or not at all."""
+class LoadOffset:
+    """The avionics current I_av in i_bat = sum_r i_r + I_av (``[avionics] current_a``)."""
 
+    estimate: Estimate | None
+    """None when it is not fitted (ESC truth: the motors alone)."""
     source: str
-    """"terminal voltage", "power balance" or "none"."""
+    """"gap to the ESC sum", "battery fit" or "none"."""
     note: str
-    fit: LinearFit | None
 
-    def identified(self, name: str) -> bool:
-        if self.fit is None:
-            return False
-        return self.fit.by_name(name).identified
+    @property
+    def identified(self) -> bool:
+        return self.estimate is not None and self.estimate.identified
 
 
-def _electrical_specs(motor: MotorParams) -> tuple[ParamSpec, ParamSpec]:
-    return (
-        ParamSpec("resistance_ohm", "R", "ohm", motor.resistance_ohm),
-        ParamSpec(
-            "back_emf_constant_v_s_rad", "kappa_E", "V.s/rad", motor.back_emf_constant_v_s_rad
-        ),
-    )
+def offset_spec(base_offset_a: float) -> ParamSpec:
+    return ParamSpec("current_a", "I_avionics", "A", base_offset_a)
 
 
-def fit_electrical(flights: list[FlightData], motor: MotorParams) -> ElectricalFit:
-    role = esc_voltage_role(flights)
-    if role.kind == "terminal":
-        return _terminal_voltage_fit(flights, motor, role.detail)
-    why = role.detail
-    pb = _power_balance_fit(flights, motor)
-    if isinstance(pb, str):
-        return ElectricalFit("none", f"{why}; {pb}", None)
-    if not pb.r_squared >= POWER_BALANCE_MIN_R2:
-        return ElectricalFit(
-            "none",
-            f"{why}; the power balance V_pack i_bat = R sum i^2 + kappa_E sum v i + P_U does "
-            f"not close (R^2 {pb.r_squared:.3f} < {POWER_BALANCE_MIN_R2})",
-            None,
+def fit_current(
+    points: CurrentPoints, motor: MotorParams, base_offset_a: float = 0.0
+) -> tuple[LinearFit, LoadOffset]:
+    """Eq. current fitted to the points (the estimates are the ratios x/kappa_T) and, for
+    battery truth, the avionics current (see the module docstring). The returned fit's
+    ``target`` is the measured current and ``fitted`` the model's, offset included."""
+    specs = current_specs(motor)
+    if points.truth == "esc":
+        none = LoadOffset(None, "none", "not fitted with --truth esc (the motors alone)")
+        return fit_linear(points.design, points.current_a, specs), none
+    gap_known = np.isfinite(points.esc_sum_a)
+    if np.count_nonzero(gap_known) >= MIN_GAP_SAMPLES:
+        gap = (points.current_a - points.esc_sum_a)[gap_known]
+        g = fit_linear(np.ones((len(gap), 1)), gap, (offset_spec(base_offset_a),))
+        est = g.estimates[0]
+        mean_gap = float(np.mean(gap))
+        note = (
+            f"the gap between the battery current and the ESC sum (mean {mean_gap:.2f} A over "
+            f"{len(gap)} battery samples, {g.outliers} left out as outliers)"
         )
-    return ElectricalFit(
-        "power balance",
-        f"{why}; R and kappa_E from the power balance V_pack i_bat = R sum i_r^2 + kappa_E "
-        f"sum v_r i_r + P_U with the ESC currents (R^2 {pb.r_squared:.4f})",
-        pb,
-    )
-
-
-def _terminal_voltage_fit(
-    flights: list[FlightData], motor: MotorParams, detail: str
-) -> ElectricalFit:
-    xs, ys = [], []
-    for f in flights:
-        r = f.rotors
-        ok = (
-            np.isfinite(r.voltages_v)
-            & np.isfinite(r.currents_a)
-            & (r.currents_a > 0)
-            & (r.speeds_rad_s > 0)
+        if not est.identified:
+            note += f"; not identifiable ({est.reason}): kept at {est.value:.4g} A (base)"
+        target = points.current_a - est.value
+        fit = fit_linear(points.design, target, specs)
+        fit = replace(fit, target=points.current_a, fitted=fit.fitted + est.value)
+        return fit, LoadOffset(est, "gap to the ESC sum", note)
+    x = np.column_stack([points.design, np.ones(len(points))])
+    n = points.design[:, 0]
+    fixed = None
+    note = "fitted with the motor terms (the log has no ESC current)"
+    if len(n) and float(np.ptp(n)) == 0.0:
+        fixed = {
+            "friction_torque_n_m": "collinear with the avionics current while the same rotors "
+            "spin throughout (no ESC current to split them)"
+        }
+        note += (
+            "; T_f/kappa_T is collinear with it (the same rotors spin throughout) and stays "
+            "the base's, so the avionics current is the gap to what the motors draw"
         )
-        xs.append(np.column_stack([r.currents_a[ok], r.speeds_rad_s[ok]]))
-        ys.append(r.voltages_v[ok])
-    x, y = np.concatenate(xs), np.concatenate(ys)
-    return ElectricalFit("terminal voltage", detail, fit_linear(x, y, _electrical_specs(motor)))
-
-
-def _power_balance_fit(flights: list[FlightData], motor: MotorParams) -> LinearFit | str:
-    xs: list[FloatArray] = []
-    ys: list[FloatArray] = []
-    gaps: list[FloatArray] = []
-    bats: list[FloatArray] = []
-    for f in flights:
-        b, r = f.battery, f.rotors
-        if b is None or not (b.has_current and b.has_voltage) or not r.has_current:
-            return "the log lacks ESC currents or battery voltage and current for a power balance"
-        t0, t1 = f.rotor_span_s
-        m = (
-            np.isfinite(b.current_a)
-            & np.isfinite(b.voltage_v)
-            & (b.time_s >= t0)
-            & (b.time_s <= t1)
-        )
-        t = b.time_s[m]
-        i = np.column_stack(
-            [np.clip(_interp_finite(t, r.time_s, r.currents_a[:, k]), 0, None) for k in range(4)]
-        )
-        v = np.column_stack([_interp_finite(t, r.time_s, r.speeds_rad_s[:, k]) for k in range(4)])
-        i, v = np.nan_to_num(i), np.nan_to_num(v)
-        xs.append(np.column_stack([(i * i).sum(1), (v * i).sum(1), np.ones(len(t))]))
-        ys.append(b.voltage_v[m] * b.current_a[m])
-        gaps.append(b.current_a[m] - i.sum(1))
-        bats.append(b.current_a[m])
-    x, y = np.concatenate(xs), np.concatenate(ys)
-    if len(y) < 10:
-        return f"only {len(y)} battery samples for a power balance"
-    esc_sum = np.concatenate(bats) - np.concatenate(gaps)
-    bat = np.concatenate(bats)
-    slope, offset = np.polyfit(esc_sum, bat, 1)
-    if abs(slope - 1.0) <= PAPER_ACCOUNTING_SLOPE:
-        return (
-            f"the battery current follows the ESC sum plus a constant (battery = {offset:.2f} A "
-            f"+ {slope:.3f} x ESC sum: the paper's accounting), so it carries no information on "
-            "R and kappa_E"
-        )
-    specs = (*_electrical_specs(motor), ParamSpec("aux_power_w", "P_U", "W", 0.0))
-    return fit_linear(x, y, specs)
+    full = fit_linear(x, points.current_a, (*specs, offset_spec(base_offset_a)), fixed=fixed)
+    est = full.estimates[-1]
+    if not est.identified:
+        note += f"; not identifiable ({est.reason}): kept at {est.value:.4g} A (base)"
+    fit = replace(full, estimates=full.estimates[:-1])
+    return fit, LoadOffset(est, "battery fit", note)
 
 
 @dataclass(frozen=True)
@@ -320,6 +285,7 @@ class MotorCalibration:
     truth: Truth
     points: CurrentPoints
     current: LinearFit
+    offset: LoadOffset
     electrical: ElectricalFit
     base: MotorParams
     motor: MotorParams
@@ -349,9 +315,10 @@ def calibrate_motor(
     base: MotorParams,
     truth: Truth,
     half_window_s: float | None = None,
+    base_offset_a: float = 0.0,
 ) -> MotorCalibration:
     points = current_points(flights, truth, half_window_s)
-    current = fit_current(points, base)
+    current, offset = fit_current(points, base, base_offset_a)
     electrical = fit_electrical(flights, base)
     kT = base.torque_constant_n_m_a
     changes: dict[str, float] = {}
@@ -364,7 +331,7 @@ def calibrate_motor(
             if e.identified:
                 changes[name] = e.value
     motor = replace(base, **changes)
-    return MotorCalibration(truth, points, current, electrical, base, motor)
+    return MotorCalibration(truth, points, current, offset, electrical, base, motor)
 
 
 def steady_current_curve_a(cal: MotorCalibration, speeds_rad_s: FloatArray) -> FloatArray:

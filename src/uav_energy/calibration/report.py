@@ -11,6 +11,7 @@ from typing import Any
 from uav_energy.calibration.calibrate import CalibrationResult
 from uav_energy.calibration.fit_motor import MOTOR_FIELDS, describe_torque_constant
 from uav_energy.calibration.lsq import Estimate, LinearFit
+from uav_energy.calibration.plausibility import check_dict
 
 
 def _g(x: float | None, digits: int = 4) -> str:
@@ -43,11 +44,11 @@ def report_lines(result: CalibrationResult) -> list[str]:
     if result.window_s is not None:
         window = f" (fitted on {result.window_s[0]:.1f}-{result.window_s[1]:.1f} s only)"
     truth = "ESC currents" if result.truth == "esc" else "battery current"
-    how = "" if result.truth_requested else "default: "
     out = [
         f"calibration of {where}{window}: {result.rotor_data_s:.1f} s of rotor data, "
-        f"fitted to the {truth} ({how}--truth {result.truth})",
+        f"fitted to the {truth} (--truth {result.truth}; {result.truth_reason})",
     ]
+    out += result.warnings
     if result.agreement is not None:
         out.append(result.agreement.sentence(result.truth))
     out.append(
@@ -55,8 +56,9 @@ def report_lines(result: CalibrationResult) -> list[str]:
         + (
             " per ESC sample"
             if result.truth == "esc"
-            else ", summed over the spinning rotors at each battery sample (the paper's "
-            "i_bat = sum i_r + P_U/e_tr; a constant load is absorbed by T_f/kappa_T)"
+            else ", summed over the spinning rotors at each battery sample, plus the avionics "
+            "current (i_bat = sum i_r + I_avionics, the paper's accounting with what the rest "
+            "of the vehicle draws)"
         )
     )
     if pts.left_out:
@@ -76,6 +78,20 @@ def report_lines(result: CalibrationResult) -> list[str]:
                 f"  {e.label:<16} not identifiable from this log ({e.reason}): {e.name} kept at "
                 f"{_g(value)} (base)"
             )
+    off = m.offset
+    if off.estimate is None:
+        out.append(
+            f"  avionics current {off.note}: kept at {_g(result.vehicle.avionics.current_a)} A "
+            "(base)"
+        )
+    elif off.identified:
+        e = off.estimate
+        out.append(
+            f"  {e.label:<16} = {_g(e.value)} +- {_g(e.std, 2)} A{_pct(e)}  ->  avionics "
+            f"current_a, from {off.note}"
+        )
+    else:
+        out.append(f"  {off.estimate.label:<16} from {off.note}")
     out.append("  " + describe_torque_constant(m))
     el = m.electrical
     if el.fit is None:
@@ -125,6 +141,9 @@ def report_lines(result: CalibrationResult) -> list[str]:
     out.append(f"  {p.kibam_note}")
     out.append(f"  {p.nominal_voltage_note}")
     out.append(f"  {result.pack_count_note}")
+    for check in (result.power_check, result.fitted_power_check):
+        if check is not None and check.plausible:  # the implausible ones lead the report
+            out.append(check.sentence())
     out.append(
         "not calibrated (kept from the base profile): the airframe (mass, inertia, lift "
         "coefficient, v_max), communication and DLC parameters"
@@ -178,6 +197,17 @@ def report_dict(result: CalibrationResult) -> dict[str, Any]:
         "sources": list(result.sources),
         "window_s": None if result.window_s is None else list(result.window_s),
         "truth": result.truth,
+        "truth_requested": result.truth_requested,
+        "truth_reason": result.truth_reason,
+        "warnings": result.warnings,
+        "power_check": None if result.power_check is None else check_dict(result.power_check),
+        "fitted_power_check": None
+        if result.fitted_power_check is None
+        else check_dict(result.fitted_power_check),
+        "range_checks": [
+            {"name": c.name, "value": c.value, "limit": c.limit, "ok": c.ok, "message": c.message}
+            for c in result.range_checks
+        ],
         "rotor_data_s": result.rotor_data_s,
         "esc_battery_agreement": None
         if a is None
@@ -196,6 +226,12 @@ def report_dict(result: CalibrationResult) -> dict[str, Any]:
         "current_fit": {
             **(_fit_dict(m.current) or {}),
             "left_out": dict(m.points.left_out),
+        },
+        "load_offset": {
+            "source": m.offset.source,
+            "note": m.offset.note,
+            "estimate": None if m.offset.estimate is None else _estimate_dict(m.offset.estimate),
+            "avionics_current_a": result.vehicle.avionics.current_a,
         },
         "torque_constant_note": describe_torque_constant(m),
         "electrical_fit": {

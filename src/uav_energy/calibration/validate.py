@@ -98,6 +98,7 @@ class ValidationSeries:
 class ValidationResult:
     source: str
     truth: Truth
+    truth_reason: str
     current_mode: CurrentMode
     fit_window_s: tuple[float, float] | None
     window_s: tuple[float, float]
@@ -226,7 +227,8 @@ def validate(
         raise InputError(f"--fit-fraction {fit_fraction!r}: must be in (0, 1), e.g. 0.3")
     flight = load_flight(path, pole_pairs=pole_pairs)
     require_calibratable(flight, "validation")
-    chosen = resolve_truth([flight], truth)
+    choice = resolve_truth([flight], truth)
+    chosen = choice.truth
     t_a, t_b = flight.rotor_span_s
     notes: list[str] = []
     calibration = None
@@ -238,7 +240,7 @@ def validate(
             calibration = calibrate(
                 [flight.between(t_a, t_fit)],
                 vehicle,
-                truth=chosen,
+                truth=choice,
                 half_window_s=half_window_s,
                 window_s=fit_window,
             )
@@ -369,6 +371,7 @@ def validate(
     return ValidationResult(
         source=str(path),
         truth=chosen,
+        truth_reason=choice.reason,
         current_mode=mode,
         fit_window_s=fit_window,
         window_s=window,
@@ -458,6 +461,7 @@ def result_dict(v: ValidationResult) -> dict[str, Any]:
     return {
         "source": v.source,
         "truth": v.truth,
+        "truth_reason": v.truth_reason,
         "current_mode": v.current_mode,
         "fit_window_s": None if v.fit_window_s is None else list(v.fit_window_s),
         "window_s": list(v.window_s),
@@ -485,7 +489,7 @@ def result_lines(v: ValidationResult) -> list[str]:
     else:
         head = f"validation of {name} with profile {v.vehicle.name!r}: {a:.1f}-{b:.1f} s"
     truth = "the ESC current sum" if v.truth == "esc" else "the battery current"
-    out = [head + f"; measured = {truth} (--truth {v.truth})"]
+    out = [head + f"; measured = {truth} (--truth {v.truth}; {v.truth_reason})"]
     out += [f"  {n}" for n in v.notes]
     out.append(f"{'':<42}{'physics model':>16}{'current-only baseline':>24}")
     for c in (v.current, v.consumed, v.remaining):

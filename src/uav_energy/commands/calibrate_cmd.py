@@ -16,9 +16,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "calibrate",
         help="fit the motor and pack model to a real airframe's logs; write a profile",
         description="Fit the motor model (eqs. current and DCmotor) to the logged rotor speeds "
-        "and ESC or battery currents, and what the log says about the pack; print a fit "
-        "report, write the profile (TOML) and a figure. What the data cannot identify keeps "
-        "the base profile's value and is reported as such.",
+        "and the battery (default) or ESC currents, and what the log says about the pack; "
+        "check that the current can be what the rotor speeds draw; print a fit report, write "
+        "the profile (TOML) and a figure. What the data cannot identify keeps the base "
+        "profile's value and is reported as such.",
     )
     p.add_argument("logs", nargs="+", type=Path, metavar="LOG", help=".mcap, .ulg, .bin or .tlog")
     p.add_argument(
@@ -29,7 +30,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "--truth",
         choices=["esc", "battery"],
         default=None,
-        help="current to fit: the ESC currents (default where the log has them) or the battery's",
+        help="current to fit: the battery's (default where every log has one: the monitor is "
+        "judged on it; the gap to the ESC sum becomes [avionics] current_a) or the ESC currents "
+        "(the motors alone)",
     )
     p.add_argument(
         "--plot",

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from uav_energy.commands.arguments import POLE_PAIRS, number
@@ -36,7 +37,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "--truth",
         choices=["esc", "battery"],
         default=None,
-        help="measured current: the ESC sum (default where the log has it) or the battery's",
+        help="measured current: the battery's (default where the log has it: what the monitor "
+        "is judged on) or the ESC sum (the motors alone)",
     )
     p.add_argument("--current-mode", default="paper", choices=["paper", "power_balance"])
     p.add_argument(
@@ -87,8 +89,16 @@ def run(args: argparse.Namespace) -> int:
         pole_pairs=args.pole_pairs,
     )
     validation_figure(result, plot)
-    if args.profile_out is not None and result.calibration is not None:
-        write_text(args.profile_out, dumps_profile(result.vehicle))
+    if args.profile_out is not None:
+        if result.calibration is not None:
+            write_text(args.profile_out, dumps_profile(result.vehicle))
+        else:
+            print(
+                f"--profile-out: {args.profile_out} not written: the fit window could not be "
+                "calibrated (see the notes; --truth esc fits the ESC currents, which the log "
+                "may have more of)",
+                file=sys.stderr,
+            )
     if args.json:
         out = result_dict(result)
         out["plot"] = str(plot)
