@@ -88,3 +88,32 @@ def test_a_fit_fraction_outside_zero_one_is_refused(tmp_path, capsys):
     )
     err = refused(capsys, ["validate", str(log), "--fit-fraction", "1.5"])
     assert "--fit-fraction" in err
+
+
+def test_without_esc_current_the_avionics_current_is_the_gap_to_what_the_motors_draw(
+    tmp_path, capsys
+):
+    """No ESC current to split the battery's: with the same four rotors spinning throughout
+    T_f/kappa_T and the avionics current are one column, so T_f/kappa_T keeps the base's and
+    the avionics current is the gap to what the motors draw (here none is identifiable: the
+    log's constant 90 A is what the fitted motors draw, and it stays at the base's 0)."""
+    import json
+
+    log = write_synthetic_log(
+        tmp_path / "battery_only.mcap",
+        30.0,
+        10.0,
+        rpm=varying_rpm,
+        esc_current_a=None,
+        battery=True,
+    )
+    rc = main(["calibrate", str(log), "-o", str(tmp_path / "p.toml"), "--json"])
+    report = json.loads(capsys.readouterr().out)
+    assert rc == 0
+    assert report["truth"] == "battery" and "judged on it" in report["truth_reason"]
+    offset = report["load_offset"]
+    assert offset["source"] == "battery fit" and "gap to what the motors draw" in offset["note"]
+    assert not offset["estimate"]["identified"] and offset["avionics_current_a"] == 0.0
+    est = {e["name"]: e for e in report["current_fit"]["estimates"]}
+    assert not est["friction_torque_n_m"]["identified"]
+    assert "collinear with the avionics current" in est["friction_torque_n_m"]["reason"]

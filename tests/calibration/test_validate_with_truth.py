@@ -52,3 +52,14 @@ def test_the_profile_calibrated_on_the_fit_window_is_written_with_profile_out(tm
     v = json.loads(capsys.readouterr().out)
     assert rc == 0 and v["calibration"] is not None
     assert out.exists()
+
+
+def test_a_log_whose_packs_hand_over_is_fitted_to_the_esc_currents_by_default(tmp_path, capsys):
+    """The log's battery current is pack 0's: after the hand-over it is the charging pack's
+    (-4 A), not what the vehicle draws, so the default is not the battery current there."""
+    log = ROOT / "replay_logs" / "survey_drain.mcap"
+    rc = main(["calibrate", str(log), "-o", str(tmp_path / "s.toml"), "--json"])
+    report = json.loads(capsys.readouterr().out)
+    assert rc == 0
+    assert report["truth"] == "esc" and not report["truth_requested"]
+    assert "one pack's of 2" in report["truth_reason"] and "hand over" in report["truth_reason"]

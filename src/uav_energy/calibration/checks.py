@@ -24,6 +24,10 @@ MIN_DURATION_S = 10.0
 MIN_SAMPLES = 50
 MIN_SPEED_VARIATION = 0.01
 """Relative standard deviation of the rotor speed below which nothing can be fitted."""
+ONE_PACK_SHARE = 0.95
+DISCHARGING = 0.1
+"""A multi-pack log's battery current is the vehicle's where its pack discharges (above 10%
+of its median) at >= 95% of the samples: that pack powers the whole flight."""
 DISAGREEMENT = 0.10
 """ESC and battery currents 'disagree' when their means differ by more than 10%."""
 
@@ -43,12 +47,35 @@ class TruthChoice:
     reason: str
 
 
+def not_the_vehicles_current(flight: FlightData) -> str | None:
+    """Why the log's battery current is not what the vehicle draws (None: it is). The
+    battery series is one pack's (BATTERY_STATUS of battery 0): with several packs it is the
+    vehicle's only while that pack powers the whole flight, i.e. while it discharges."""
+    b = flight.battery
+    if b is None or not b.has_current:
+        return "the log has no battery current"
+    if flight.battery_count <= 1:
+        return None
+    t0, t1 = flight.rotor_span_s
+    i = b.current_a[np.isfinite(b.current_a) & (b.time_s >= t0) & (b.time_s <= t1)]
+    if len(i) == 0:
+        return "the log has no battery current while the rotors turn"
+    share = float(np.mean(i > DISCHARGING * np.median(i)))
+    if share >= ONE_PACK_SHARE:
+        return None
+    return (
+        f"the log's battery current is one pack's of {flight.battery_count} and it powers the "
+        f"flight for only {100 * share:.0f}% of the battery samples (the packs hand over)"
+    )
+
+
 def resolve_truth(flights: list[FlightData], requested: str | None) -> TruthChoice:
-    """``requested``, or the default: the battery current where every log has one (the
-    monitor predicts the battery current and is judged on it: the motors and whatever else
-    the pack feeds), else the ESC currents (the motors alone)."""
+    """``requested``, or the default: the battery current where every log has the vehicle's
+    (the monitor predicts the battery current and is judged on it: the motors and whatever
+    else the pack feeds), else the ESC currents (the motors alone)."""
     if requested is None:
-        if all(f.battery is not None and f.battery.has_current for f in flights):
+        why_not = [w for w in (not_the_vehicles_current(f) for f in flights) if w]
+        if not why_not:
             return TruthChoice(
                 "battery",
                 False,
@@ -59,8 +86,15 @@ def resolve_truth(flights: list[FlightData], requested: str | None) -> TruthChoi
             return TruthChoice(
                 "esc",
                 False,
-                "default: the log has no battery current, so the ESC currents (the motors "
-                "alone; the avionics current stays the base profile's)",
+                f"default: {why_not[0]}, so the ESC currents (the motors alone; the "
+                "avionics current stays the base profile's)",
+            )
+        if all(f.battery is not None and f.battery.has_current for f in flights):
+            return TruthChoice(
+                "battery",
+                False,
+                f"default: the log has no ESC current, so the battery current, although "
+                f"{why_not[0]}",
             )
         raise InputError(
             "the logs have neither a battery current in every log nor ESC currents in every "

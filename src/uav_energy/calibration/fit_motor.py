@@ -262,7 +262,7 @@ def fit_current(
     x = np.column_stack([points.design, np.ones(len(points))])
     n = points.design[:, 0]
     fixed = None
-    note = "fitted with the motor terms (the log has no ESC current)"
+    note = "a fifth column of the battery fit (the log has no ESC current)"
     if len(n) and float(np.ptp(n)) == 0.0:
         fixed = {
             "friction_torque_n_m": "collinear with the avionics current while the same rotors "

@@ -185,8 +185,9 @@ class CommParams:
 class AvionicsParams:
     """What the rest of the vehicle draws from the flying pack (not in the paper, which
     counts only the motors and the radio): the flight controller, companion computer,
-    gimbal, and the ESCs' own losses. A constant current on top of the motors'; the
-    monitor learns it from the measured battery current (on a real PX4 log it is ~29 A)."""
+    gimbal, and the ESCs' own losses. A constant current on top of the motors'; ``calibrate``
+    fits it (the gap between the battery current and the ESC sum) and the monitor learns it
+    from the measured battery current (on a real PX4 log it is ~29 A)."""
 
     current_a: float = 0.0
 
