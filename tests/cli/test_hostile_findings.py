@@ -162,7 +162,10 @@ def test_a_log_without_rotor_data_charges_the_packs_with_its_measured_current(tm
         pytest.skip("the real logs in ../shared/logs are not here")
     import json
 
-    s = json.loads(run_cli(["replay", dataflash, "--headless", "--json"]).stdout)
+    # (the log's motor commands are the better rung: asked for the current alone)
+    s = json.loads(
+        run_cli(["replay", dataflash, "--headless", "--json", "--rotor-source", "current"]).stdout
+    )
     assert s["load_source"] == "current only"
     assert s["consumed_measured_as"] == pytest.approx(226.6 * 3.6, rel=0.05)
     # the measured current, integrated, against the vehicle's own counter

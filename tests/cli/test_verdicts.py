@@ -24,11 +24,12 @@ DATAFLASH = (
 
 @pytest.mark.skipif(not DATAFLASH.exists(), reason="the real logs in ../shared/logs are not here")
 def test_a_log_without_rotor_data_gets_a_verdict_from_its_measured_current_and_says_so():
-    r = run_cli(["replay", DATAFLASH, "--headless"])
+    current = ["--rotor-source", "current"]  # the log's motor commands are the better rung
+    r = run_cli(["replay", DATAFLASH, "--headless", *current])
     assert r.code == 0, r.stderr
     row = next(ln for ln in r.stdout.splitlines() if ln.startswith("load from"))
     assert "current only" in row and "measured battery current" in row
-    s = json.loads(run_cli(["replay", DATAFLASH, "--headless", "--json"]).stdout)
+    s = json.loads(run_cli(["replay", DATAFLASH, "--headless", "--json", *current]).stdout)
     assert s["load_source"] == "current only" and s["last"]["load_source"] == "current only"
     # its own 10-item mission, priced with the model's currents scaled to what it draws,
     # against its own 20 Ah: feasible, with a margin
