@@ -171,7 +171,9 @@ def _rotors(flight: BlackboxFlight, report: ReportBuilder, out: list[tuple[int, 
     if flight.motor_commands is not None and flight.motor_output is not None:
         pwm = window_means(command_pwm_us(flight.motor_commands, flight.motor_output), starts)
         for t_us, row in zip(stamps.tolist(), pwm.tolist(), strict=True):
-            out.append((t_us, _SERVO, encode.servo_output_raw(time_usec=t_us, port=0, outputs_us=row[:16])))
+            out.append(
+                (t_us, _SERVO, encode.servo_output_raw(time_usec=t_us, port=0, outputs_us=row[:16]))
+            )
         lo, hi = flight.motor_output
         report.note(
             f"SERVO_OUTPUT_RAW servo1.. = motor[0..]: motorOutput {lo:g}..{hi:g} mapped "
