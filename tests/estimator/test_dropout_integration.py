@@ -48,3 +48,31 @@ def test_idle_ticks_do_not_change_what_a_dropout_costs() -> None:
     _, with_ticks, _, _ = _flown(True)
     _, without, _, _ = _flown(False)
     assert with_ticks == pytest.approx(without, rel=2e-3)
+
+
+def test_a_total_silence_is_charged_as_the_battery_counter_says_once_it_reports():
+    """A log paused while the vehicle was disarmed (ArduPilot logs only while armed): 20 s
+    with no data at all. The averaged load is all the monitor has while it lasts; the
+    flying pack's counter, when it reports again, says the gap drew 5 A s, and the pack
+    gets back what was charged beyond that."""
+    from uav_energy.samples import BatterySample
+
+    nan = float("nan")
+    mon = EnergyMonitor(MonitorConfig(pack_count=1, adapt=False))
+    q, t = 0.0, T0
+    for k in range(500):  # 10 s at 50 Hz, battery at 5 Hz with a counter that follows
+        t = T0 + k * 20 * MS
+        mon.update(RotorSample(t, 1, 0, (950.0,) * 4))
+        if k % 10 == 0:
+            q = mon.consumed_model_as
+            mon.update(BatterySample(t + MS, 1, 0, 15.0, mon.discharge_a, q, nan, nan))
+    load = mon.load.value
+    before = mon.consumed_model_as
+    gap_end = t + 20_000 * MS
+    for k in range(1, 200):
+        mon.tick(t + k * 100 * MS)  # live ticks: the averaged load is charged meanwhile
+    assert mon.consumed_model_as - before > 10.0 * load  # provisional
+    q_end = before + 5.0  # what the counter says the gap drew
+    mon.update(BatterySample(gap_end, 1, 0, 15.0, 0.0, q_end, nan, nan))
+    assert mon.consumed_model_as == pytest.approx(q_end, abs=1.0)
+    assert any(a.kind == "gap_counter" for a in mon.alerts)

@@ -152,6 +152,10 @@ class EnergyMonitor:
         self.load_source = rung.NONE
         """The rung of the load now (:mod:`.load_source`)."""
         self._rung_seen_ns: dict[str, int] = {}
+        self._gap_drawn_as = 0.0
+        """Charged across a rotor-data gap at the averaged load since the last report."""
+        self._flying_counter: tuple[float, float, int] | None = None
+        """The flying pack's last counter report: (A s, the model's consumed then, time)."""
         self.vehicle_low_s: float | None = None
         """When the vehicle first reported its battery low or worse (s since the start)."""
         self._last_current_ns: int | None = None
@@ -307,7 +311,9 @@ class EnergyMonitor:
             self._last_integration_ns = start
             return
         if not self.empty:
-            self._advance_packs(max(self.load.value, 0.0), (t_ns - start) / NS)
+            load = max(self.load.value, 0.0)
+            self._advance_packs(load, (t_ns - start) / NS)
+            self._gap_drawn_as += load * (t_ns - start) / NS  # the next counter corrects it
 
     def _load_stale_from(self) -> int | None:
         """When the load's own input (the rotors, or the measured current when it drives the
@@ -489,6 +495,8 @@ class EnergyMonitor:
             return
         self.measured = s
         self.last_seen_ns["battery"] = s.time_ns
+        if self.load_source != rung.CURRENT_ONLY:
+            self._correct_gap(s)
         if s.charge_state in VEHICLE_LOW_STATES:
             self._on_vehicle_low(s)
         if not math.isfinite(s.current_a):
@@ -505,6 +513,51 @@ class EnergyMonitor:
         self.current_error.update(self.discharge_a - s.current_a, s.current_a)
         if abs(s.time_ns - rotors_at) <= FRESH_ROTORS_NS and not self.empty:
             self._observe_current(s)
+
+    def _correct_gap(self, s: BatterySample) -> None:
+        """A gap in the rotor data was charged at the averaged load (all a live monitor can
+        do while it lasts); the flying pack's counter, once it reports again, says what the
+        gap drew (a log paused while the vehicle was disarmed drew almost nothing). The
+        difference goes back to the pack (from the pack: at most what the gap was charged)."""
+        q = s.consumed_as
+        if not math.isfinite(q):
+            self._flying_counter = None
+            self._gap_drawn_as = 0.0
+            return
+        self._integrate_to(s.time_ns)
+        last = self._flying_counter
+        self._flying_counter = (q, self.consumed_model_as, s.time_ns)
+        gap, self._gap_drawn_as = self._gap_drawn_as, 0.0
+        if gap <= 0.0 or last is None:
+            return
+        q0, m0, t0 = last
+        rise = q - q0
+        if not 0.0 <= rise <= MAX_PLAUSIBLE_A * (s.time_ns - t0) / NS + COUNTER_SLACK_AS:
+            return  # a counter that jumped or was reset says nothing of the gap
+        # the counter rules the interval between its two reports that held the gap (the
+        # second held at the last sample's load before it, too); a counter above the
+        # model's charge adds at most what the gap was charged
+        drawn = self.consumed_model_as - m0
+        correction = min(max(drawn - rise, -gap), drawn)
+        d = self._cells.discharging_index
+        if d is None or correction == 0.0:
+            return
+        packs = list(self.bank.packs)
+        p = packs[d]
+        full = p.battery.splitting_factor * p.battery.capacity_as
+        y1 = min(max(p.state.available_charge_as + correction, 0.0), full)
+        packs[d] = Pack(p.battery, KibamState(y1, p.state.bound_charge_as), p.role)
+        self.bank = PackBank(tuple(packs))
+        given = y1 - p.state.available_charge_as
+        self.consumed_model_as -= given
+        if self.empty and y1 > 0.0:
+            self.empty = False
+        self._alert(
+            "gap_counter",
+            "info",
+            f"a gap in the rotor data was charged as the battery's counter says "
+            f"({-given:+.0f} A s against the averaged load)",
+        )
 
     def _on_vehicle_low(self, s: BatterySample) -> None:
         """The vehicle's own low-battery level (its failsafe): an alert, and the time kept
