@@ -124,3 +124,28 @@ def test_esc_records_without_rotor_speed_are_skipped_saying_so(tmp_path):
     reasons = {s.source: s.reason for s in report.skipped}
     assert "no rotor speed" in reasons["EDT2"] and "no rotor speed" in reasons["ESCX"]
     assert NO_ROTOR_SPEED in report.warnings
+
+
+def test_arducopters_battery_failsafe_error_is_the_charge_state_from_then_on(tmp_path):
+    """ERR subsystem 6 (FAILSAFE_BATT), code 1 at 3 s, resolved (code 0) at 4 s: the
+    BATTERY_STATUS between them says LOW, the others UNDEFINED (the monitor's truth of the
+    vehicle's own low-battery level)."""
+    data = bytearray(fmt_record(0x83, "BAT", "Qfff", "TimeUS,Volt,Curr,CurrTot"))
+    data += fmt_record(0x84, "ERR", "QBB", "TimeUS,Subsys,ECode")
+    for k in range(50):
+        t = 1_000_000 + k * 100_000
+        if t == 3_000_000:
+            data += record(0x84, "QBB", t, 6, 1)
+        if t == 4_000_000:
+            data += record(0x84, "QBB", t, 6, 0)
+        if t == 3_500_000:
+            data += record(0x84, "QBB", t, 5, 1)  # another subsystem: not the battery's
+        data += record(0x83, "Qfff", t, 15.0, 10.0, k * 0.3)
+    (tmp_path / "fs.bin").write_bytes(bytes(data))
+    import_log(tmp_path / "fs.bin", tmp_path / "out.mcap")
+    log = read_back(tmp_path / "out.mcap")
+    states = [m["charge_state"] for m in log.messages("BATTERY_STATUS")]
+    times = [t // 1000 for t in log.times_ns("BATTERY_STATUS")]
+    low = [t for t, s in zip(times, states, strict=True) if s == 2]
+    assert low and min(low) == 3_000_000 and max(low) < 4_000_000
+    assert all(s == 0 for t, s in zip(times, states, strict=True) if t not in low)

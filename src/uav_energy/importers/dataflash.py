@@ -75,6 +75,7 @@ _JUMP_US = 10_000_000  # a TimeUS this far from the previous record's is suspect
 _MAX_LOG_TIME_NS = 2**64 - 1
 _CONFIRM_US = 1_000_000
 _EV_ARMED, _EV_DISARMED = 10, 11  # ArduPilot LogEvent ARMED / DISARMED
+_ERR_FAILSAFE_BATT = 6  # ArduPilot LogErrorSubsystem::FAILSAFE_BATT (ERR Subsys)
 # ArduPilot FRAME_CLASS -> MAV_TYPE
 _FRAME_CLASS_TYPE = {
     1: "QUADROTOR",
@@ -238,6 +239,7 @@ class _Converter:
         self.last_good_us: int | None = None
         self.held: tuple[DataFlashRecord, int] | None = None
         self.last_seen_us = 0
+        self.battery_failsafe = False
         self.handlers = {
             "BAT": self._battery,
             "BAT2": self._battery,
@@ -259,6 +261,7 @@ class _Converter:
             "MSG": self._text,
             "ESC": self._esc,
             "RCOU": self._servo_outputs,
+            "ERR": self._error,
         }
         self.handlers.update({f"ESC{n}": self._esc for n in range(1, 9)})
 
@@ -444,6 +447,16 @@ class _Converter:
         elif event == _EV_DISARMED:
             self.armed = False
 
+    def _error(self, rec: DataFlashRecord, t_us: int) -> None:
+        """ERR: ArduPilot's battery failsafe (subsystem 6; code 1 occurred, 0 resolved) is
+        the battery's charge state from then on, as ArduPilot streams it (LOW: its first
+        failsafe level, the one the monitor's reserve is judged against)."""
+        if rec.fields.get("Subsys") != _ERR_FAILSAFE_BATT:
+            return
+        code = rec.fields.get("ECode")
+        if isinstance(code, int):
+            self.battery_failsafe = code != 0
+
     def _arm(self, rec: DataFlashRecord, t_us: int) -> None:
         state = rec.fields.get("ArmState")
         if isinstance(state, int):
@@ -500,7 +513,11 @@ class _Converter:
                 consumed_mah=used_mah,
                 consumed_energy_j=energy_wh * 3600.0,  # EnrgTot is Wh
                 remaining_pct=remaining,
-                charge_state=mav_enum("MAV_BATTERY_CHARGE_STATE_UNDEFINED"),
+                charge_state=mav_enum(
+                    "MAV_BATTERY_CHARGE_STATE_LOW"
+                    if self.battery_failsafe
+                    else "MAV_BATTERY_CHARGE_STATE_UNDEFINED"
+                ),
                 temperature_c=temp_c,
                 as_logged=True,
             ),
