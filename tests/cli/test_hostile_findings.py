@@ -207,3 +207,20 @@ def test_a_profile_value_the_model_cannot_compute_with_is_refused_in_one_line(
     profile.write_text(f"[{group}]\n{key} = {value}\n", encoding="utf-8")
     line = _one_line(run_cli(["paper", "--profile", profile]), 2)
     assert f"parameter '{group}.{key}'" in line and "to 1e+12 (SI units)" in line
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["calibrate", "LOG", "-o", ""],
+        ["import", "LOG", "-o", " "],
+        ["replay", ""],
+        ["replay", "LOG", "--export", ""],
+        ["validate", "LOG", "--plot", ""],
+    ],
+    ids=["calibrate -o ''", "import -o ' '", "replay ''", "--export ''", "validate --plot ''"],
+)
+def test_an_empty_file_name_is_refused_in_one_line(argv, log):
+    argv = [str(log) if a == "LOG" else a for a in argv]
+    line = _one_line(run_cli(argv), 2)
+    assert "an empty file name" in line

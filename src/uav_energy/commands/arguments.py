@@ -16,6 +16,7 @@ import argparse
 import math
 import sys
 from collections.abc import Callable
+from pathlib import Path
 from typing import NoReturn
 
 
@@ -162,3 +163,11 @@ __all__ = [
     "number",
     "refuse",
 ]
+
+
+def file_path(text: str) -> Path:
+    """A file argument: refused when empty or blank (``-o ''`` would name the current
+    folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty file name (give the name of a file)")
+    return Path(text)

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from uav_energy.commands.arguments import POLE_PAIRS, SECONDS_POSITIVE
+from uav_energy.commands.arguments import POLE_PAIRS, SECONDS_POSITIVE, file_path
 from uav_energy.commands.common import add_profile_arg, vehicle_from
 
 
@@ -21,9 +21,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "the profile (TOML) and a figure. What the data cannot identify keeps the base "
         "profile's value and is reported as such.",
     )
-    p.add_argument("logs", nargs="+", type=Path, metavar="LOG", help=".mcap, .ulg, .bin or .tlog")
     p.add_argument(
-        "-o", "--output", type=Path, required=True, metavar="PROFILE.toml", help="profile to write"
+        "logs", nargs="+", type=file_path, metavar="LOG", help=".mcap, .ulg, .bin or .tlog"
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        type=file_path,
+        required=True,
+        metavar="PROFILE.toml",
+        help="profile to write",
     )
     add_profile_arg(p)
     p.add_argument(
@@ -36,7 +43,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     )
     p.add_argument(
         "--plot",
-        type=Path,
+        type=file_path,
         default=None,
         metavar="FIT.png",
         help="figure of measured vs fitted power (default: next to the profile, *_fit.png)",

@@ -18,10 +18,9 @@ import threading
 import time
 from contextlib import nullcontext
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 from typing import Any
 
-from uav_energy.commands.arguments import SECONDS_POSITIVE, SEED, number
+from uav_energy.commands.arguments import SECONDS_POSITIVE, SEED, file_path, number
 from uav_energy.commands.common import (
     add_profile_arg,
     install_stop_handlers,
@@ -64,7 +63,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--headless", action="store_true", help="no dashboard, even on a terminal")
     p.add_argument(
         "--export",
-        type=Path,
+        type=file_path,
         default=None,
         metavar="FILE.mcap",
         help="export predictions to MCAP (the dashboard's `e` toggles it)",

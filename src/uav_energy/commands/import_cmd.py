@@ -7,9 +7,8 @@ from __future__ import annotations
 import argparse
 import json
 from dataclasses import asdict
-from pathlib import Path
 
-from uav_energy.commands.arguments import FLIGHT, FLIGHT_HELP
+from uav_energy.commands.arguments import FLIGHT, FLIGHT_HELP, file_path
 from uav_energy.commands.common import Progress
 
 
@@ -18,8 +17,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "import",
         help="convert a .tlog, .bin (DataFlash), .ulg (PX4) or .bbl (Betaflight) log to MCAP",
     )
-    p.add_argument("log", type=Path)
-    p.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.mcap")
+    p.add_argument("log", type=file_path)
+    p.add_argument("-o", "--output", type=file_path, required=True, metavar="FILE.mcap")
     p.add_argument("--flight", type=FLIGHT, default=None, metavar="N", help=FLIGHT_HELP)
     p.add_argument("--json", action="store_true", help="print the import report as JSON")
     p.set_defaults(func=run)

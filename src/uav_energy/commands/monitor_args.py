@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from uav_energy.commands.arguments import PACKS, POLE_PAIRS, SYSTEM_ID, number
+from uav_energy.commands.arguments import PACKS, POLE_PAIRS, SYSTEM_ID, file_path, number
 from uav_energy.commands.common import add_profile_arg, vehicle_from
 from uav_energy.estimator.config import MonitorConfig
 
@@ -53,7 +52,11 @@ def add_monitor_args(p: argparse.ArgumentParser) -> None:
         "--sysid", type=SYSTEM_ID, default=None, help="system id to follow (default: first vehicle)"
     )
     p.add_argument(
-        "--export", type=Path, default=None, metavar="FILE.mcap", help="export predictions to MCAP"
+        "--export",
+        type=file_path,
+        default=None,
+        metavar="FILE.mcap",
+        help="export predictions to MCAP",
     )
     p.add_argument(
         "--copy-input", action="store_true", help="also copy the input stream into the export"
@@ -75,7 +78,7 @@ def add_monitor_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--profile-out",
-        type=Path,
+        type=file_path,
         default=None,
         metavar="FILE.toml",
         help="write the learnt vehicle as a profile (--profile loads it)",

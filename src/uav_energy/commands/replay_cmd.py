@@ -15,6 +15,7 @@ from uav_energy.commands.arguments import (
     SECONDS,
     SECONDS_POSITIVE,
     SPEED_FACTOR,
+    file_path,
 )
 from uav_energy.commands.common import Progress, install_stop_handlers, interactive
 from uav_energy.commands.monitor_args import add_monitor_args, monitor_config
@@ -26,7 +27,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p = sub.add_parser(
         "replay", help="replay a log (.mcap, .tlog, .bin, .ulg, .bbl) through the monitor"
     )
-    p.add_argument("log", type=Path)
+    p.add_argument("log", type=file_path)
     p.add_argument("--flight", type=FLIGHT, default=None, metavar="N", help=FLIGHT_HELP)
     p.add_argument("--headless", action="store_true", help="no dashboard: progress, then a summary")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")

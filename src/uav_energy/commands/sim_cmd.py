@@ -6,7 +6,6 @@ import argparse
 import json
 from contextlib import nullcontext
 from dataclasses import asdict
-from pathlib import Path
 
 from uav_energy.commands.arguments import (
     PACKS,
@@ -17,6 +16,7 @@ from uav_energy.commands.arguments import (
     SEED,
     SPEED_FACTOR,
     SYSTEM_ID,
+    file_path,
     number,
 )
 from uav_energy.commands.common import (
@@ -58,7 +58,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "come down and disarmed)",
     )
     p.add_argument(
-        "--record", type=Path, default=None, metavar="FILE.mcap", help="record the emitted stream"
+        "--record",
+        type=file_path,
+        default=None,
+        metavar="FILE.mcap",
+        help="record the emitted stream",
     )
     p.add_argument(
         "--seed",

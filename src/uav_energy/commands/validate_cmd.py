@@ -8,7 +8,7 @@ import json
 import sys
 from pathlib import Path
 
-from uav_energy.commands.arguments import POLE_PAIRS, number
+from uav_energy.commands.arguments import POLE_PAIRS, file_path, number
 from uav_energy.commands.calibrate_cmd import default_plot_path, finite_json
 from uav_energy.commands.common import add_profile_arg, vehicle_from
 
@@ -23,7 +23,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "the current-only estimate a flight stack makes. --fit-fraction F calibrates on the "
         "first F of the log (by time) and validates on the rest.",
     )
-    p.add_argument("log", type=Path, metavar="LOG", help=".mcap, .ulg, .bin or .tlog")
+    p.add_argument("log", type=file_path, metavar="LOG", help=".mcap, .ulg, .bin or .tlog")
     add_profile_arg(p)
     p.add_argument(
         "--fit-fraction",
@@ -43,14 +43,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--current-mode", default="paper", choices=["paper", "power_balance"])
     p.add_argument(
         "--plot",
-        type=Path,
+        type=file_path,
         default=None,
         metavar="VALIDATE.png",
         help="figure (default: next to the profile, *_validate.png, else LOG_validate.png here)",
     )
     p.add_argument(
         "--profile-out",
-        type=Path,
+        type=file_path,
         default=None,
         metavar="FILE.toml",
         help="with --fit-fraction: also write the profile calibrated on the first part",
