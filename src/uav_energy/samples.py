@@ -168,6 +168,39 @@ CAPACITY_PARAMS = ("BATT_CAPACITY", "BAT1_CAPACITY", "BAT_CAPACITY")
 unset). A live link asks for them; the monitor reads them as the pack's drawable charge."""
 
 
+RESERVE_PARAMS = (
+    "BAT_LOW_THR",
+    "BAT_CRIT_THR",
+    "BAT_EMERGEN_THR",
+    "COM_LOW_BAT_ACT",
+    "BATT_LOW_MAH",
+    "BATT_CRT_MAH",
+    "BATT_LOW_VOLT",
+    "BATT_CRT_VOLT",
+    "BATT_FS_LOW_ACT",
+    "BATT_FS_CRT_ACT",
+)
+"""The vehicle's battery failsafe parameters (PX4, ArduPilot): the low threshold is the
+monitor's default reserve (:mod:`uav_energy.estimator.reserve`)."""
+
+MOTOR_OUTPUT_PARAMS = (
+    "MOT_PWM_MIN",
+    "MOT_PWM_MAX",
+    "RC3_MIN",
+    "RC3_MAX",
+    "PWM_MAIN_MIN",
+    "PWM_MAIN_MAX",
+    "PWM_MIN",
+    "PWM_MAX",
+    *(f"SERVO{n}_FUNCTION" for n in range(1, 9)),
+)
+"""Which outputs drive motors and over what range (the motor-command rung,
+:mod:`uav_energy.estimator.command_speeds`)."""
+
+VEHICLE_PARAMS = CAPACITY_PARAMS + RESERVE_PARAMS + MOTOR_OUTPUT_PARAMS
+"""What a live link asks the vehicle for (a log holds them all)."""
+
+
 Sample = (
     RotorSample
     | BatterySample

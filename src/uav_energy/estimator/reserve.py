@@ -17,22 +17,13 @@ from __future__ import annotations
 
 import math
 
+from uav_energy.samples import RESERVE_PARAMS
+
 DEFAULT_FRACTION = 0.10
 MAH_AS = 3.6
 LOW_FRACTION = "BAT_LOW_THR"
 LOW_MAH = "BATT_LOW_MAH"
-REPORTED = (
-    "BAT_LOW_THR",
-    "BAT_CRIT_THR",
-    "BAT_EMERGEN_THR",
-    "COM_LOW_BAT_ACT",
-    "BATT_LOW_MAH",
-    "BATT_CRT_MAH",
-    "BATT_LOW_VOLT",
-    "BATT_CRT_VOLT",
-    "BATT_FS_LOW_ACT",
-    "BATT_FS_CRT_ACT",
-)
+REPORTED = RESERVE_PARAMS
 """The failsafe parameters the summary lists when the log has them."""
 
 

@@ -19,7 +19,7 @@ from uav_energy.mavlink.connection import Link
 from uav_energy.mavlink.decode import Decoder
 from uav_energy.mavlink.dialect import mavlink
 from uav_energy.mavlink.mission_client import MissionClient
-from uav_energy.samples import CAPACITY_PARAMS
+from uav_energy.samples import VEHICLE_PARAMS
 from uav_energy.sources.clock import VehicleClock
 from uav_energy.sources.replay import ReplayItem
 
@@ -134,10 +134,12 @@ class LiveSource:
             self.stats.mission_error = self.client.error
 
     def _request_params(self) -> None:
-        """Ask the vehicle for its pack capacity (a log holds its parameters; a live link
-        must ask, so that both start the monitor from the same statement)."""
+        """Ask the vehicle for what the monitor reads of its parameters: its pack capacity,
+        its low-battery thresholds, its motor outputs and their range (a log holds its
+        parameters; a live link must ask, so that both start the monitor from the same
+        statement)."""
         assert self.system_id is not None
-        for name in CAPACITY_PARAMS:
+        for name in VEHICLE_PARAMS:
             self._send(
                 mavlink.MAVLink_param_request_read_message(
                     self.system_id, self.vehicle_component, name.encode("ascii"), -1
