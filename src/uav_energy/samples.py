@@ -163,6 +163,17 @@ class MotorCommandSample:
     pwm_us: tuple[float, ...]
 
 
+@fast_init
+@dataclass(frozen=True)
+class ImuSample:
+    """The accelerometer's specific force (m/s^2, body frame forward-right-down: about
+    (0, 0, -9.81) in a hover), from HIGHRES_IMU or SCALED_IMU."""
+
+    time_ns: int
+    system_id: int
+    specific_force_m_s2: Vec3
+
+
 CAPACITY_PARAMS = ("BATT_CAPACITY", "BAT1_CAPACITY", "BAT_CAPACITY")
 """A vehicle's first-pack capacity parameter in mAh: ArduPilot, PX4 (newer, older; -1 is
 unset). A live link asks for them; the monitor reads them as the pack's drawable charge."""
@@ -214,4 +225,5 @@ Sample = (
     | TimeSample
     | ParamSample
     | MotorCommandSample
+    | ImuSample
 )

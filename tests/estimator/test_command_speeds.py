@@ -105,3 +105,18 @@ def test_servo_output_raw_decodes_to_a_motor_command_sample():
     assert isinstance(s, MotorCommandSample) and s.port == 1 and s.system_id == 3
     assert s.pwm_us[:2] == (1100.0, 1200.0) and math.isnan(s.pwm_us[2])
     assert len(s.pwm_us) == 16 and math.isnan(s.pwm_us[-1])
+
+
+def test_imu_messages_decode_to_the_specific_force_in_m_s2():
+    from uav_energy.mavlink import encode
+    from uav_energy.samples import ImuSample
+
+    mav = mavlink.MAVLink(None, srcSystem=2)
+    hi = encode.highres_imu(time_usec=5, accel_m_s2=(0.5, -0.25, -9.75))
+    hi.pack(mav)
+    (s,) = Decoder().decode(hi, T0)
+    assert isinstance(s, ImuSample) and s.specific_force_m_s2 == pytest.approx((0.5, -0.25, -9.75))
+    sc = mavlink.MAVLink_scaled_imu_message(5, 100, -50, -1000, 0, 0, 0, 0, 0, 0, 0)
+    sc.pack(mav)
+    (s2,) = Decoder().decode(sc, T0)
+    assert s2.specific_force_m_s2 == pytest.approx((0.980665, -0.4903325, -9.80665))

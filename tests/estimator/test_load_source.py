@@ -161,3 +161,53 @@ def test_a_gap_in_the_reports_is_charged_what_the_counter_rose_by():
     mon.update(BatterySample(gap_end, 1, 0, 16.0, 10.0, q_end, NAN, NAN))
     assert mon.consumed_model_as - before == pytest.approx(q_end - q, rel=1e-6)
     assert mon.consumed_model_as == pytest.approx(q_end, rel=1e-6)
+
+
+def _imu(t: int, fz: float = -9.80665):
+    from uav_energy.samples import ImuSample
+
+    return ImuSample(t, 1, (0.0, 0.0, fz))
+
+
+def _heartbeat(t: int, armed: bool):
+    return HeartbeatSample(t, 1, 1, 2, 12, 4 if armed else 3)
+
+
+def test_the_thrust_rung_holds_the_weight_on_four_rotors_while_armed():
+    from uav_energy.model.hover import rotor_speed_for_thrust_rad_s
+
+    mon = EnergyMonitor(MonitorConfig(pack_count=1, adapt=False))
+    af = mon.vehicle.airframe
+    mon.update(_heartbeat(T0, armed=False))
+    for k in range(25):  # on the ground, disarmed: the accelerometer reads g, no thrust
+        mon.update(_imu(T0 + k * 40 * MS))
+    assert mon.load_source == rung.THRUST and mon.speeds == [0.0] * 4
+    mon.update(_heartbeat(T0 + 10**9, armed=True))
+    for k in range(100):  # hover, then 1.2 g (climbing)
+        mon.update(_imu(T0 + 10**9 + k * 40 * MS, -9.80665 if k < 50 else -1.2 * 9.80665))
+        if k == 49:
+            v_h = rotor_speed_for_thrust_rad_s(af, af.mass_kg * 9.80665)
+            assert mon.speeds == pytest.approx([v_h] * 4, rel=1e-3)
+            assert v_h == pytest.approx(float(mon.hover_speed_rad_s()), rel=1e-6)
+    v = rotor_speed_for_thrust_rad_s(af, 1.2 * af.mass_kg * 9.80665)
+    assert mon.speeds == pytest.approx([v] * 4, rel=1e-3)
+    assert mon.latest.load_source == rung.THRUST
+
+
+def test_motor_commands_are_preferred_to_the_thrust():
+    from uav_energy.samples import MotorCommandSample
+
+    mon = EnergyMonitor(MonitorConfig(pack_count=1, adapt=False))
+    mon.update(_heartbeat(T0, armed=True))
+    for k in range(50):
+        t = T0 + k * 20 * MS
+        mon.update(MotorCommandSample(t, 1, 0, (1500.0,) * 4))
+        mon.update(_imu(t + MS))
+    assert mon.load_source == rung.COMMANDS
+    mon2 = EnergyMonitor(MonitorConfig(pack_count=1, adapt=False, rotor_source="thrust"))
+    mon2.update(_heartbeat(T0, armed=True))
+    for k in range(50):
+        t = T0 + k * 20 * MS
+        mon2.update(MotorCommandSample(t, 1, 0, (1500.0,) * 4))
+        mon2.update(_imu(t + MS))
+    assert mon2.load_source == rung.THRUST

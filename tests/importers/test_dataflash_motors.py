@@ -149,3 +149,22 @@ def test_arducopters_battery_failsafe_error_is_the_charge_state_from_then_on(tmp
     low = [t for t, s in zip(times, states, strict=True) if s == 2]
     assert low and min(low) == 3_000_000 and max(low) < 4_000_000
     assert all(s == 0 for t, s in zip(times, states, strict=True) if t not in low)
+
+
+def test_the_first_accelerometer_goes_out_as_40_ms_means_in_highres_imu(tmp_path):
+    """IMU at 400 Hz (instance 0 and 1): HIGHRES_IMU at 25 Hz from instance 0 alone, each
+    the mean of its window (the thrust rung's input)."""
+    data = bytearray(fmt_record(0x86, "IMU", "QBfff", "TimeUS,I,AccX,AccY,AccZ"))
+    for k in range(400):  # 1 s
+        t = 1_000_000 + k * 2_500
+        data += record(0x86, "QBfff", t, 0, 0.1, -0.2, -9.8 + (0.5 if k % 2 else -0.5))
+        data += record(0x86, "QBfff", t, 1, 5.0, 5.0, 5.0)  # the second IMU: not used
+    (tmp_path / "imu.bin").write_bytes(bytes(data))
+    import_log(tmp_path / "imu.bin", tmp_path / "out.mcap")
+    imu = read_back(tmp_path / "out.mcap").messages("HIGHRES_IMU")
+    assert 24 <= len(imu) <= 25
+    for m in imu:
+        assert m["xacc"] == pytest.approx(0.1, abs=1e-6)
+        assert m["yacc"] == pytest.approx(-0.2, abs=1e-6)
+        assert m["zacc"] == pytest.approx(-9.8, abs=0.05)  # the vibration averaged out
+        assert m["fields_updated"] == 0b111

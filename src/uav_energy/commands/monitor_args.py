@@ -70,10 +70,11 @@ def add_monitor_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--rotor-source",
-        choices=["auto", "commands", "current"],
+        choices=["auto", "commands", "thrust", "current"],
         default="auto",
-        help="what drives the load: auto (ESC rpm, else motor commands, else the measured "
-        "current), commands (ignore ESC rpm), current (the measured current only, as a "
+        help="what drives the load: auto (ESC rpm, else motor commands, else the thrust the "
+        "accelerometer measures, else the measured current), commands (ignore ESC rpm), "
+        "thrust (ignore rpm and commands), current (the measured current only, as a "
         "flight stack does)",
     )
     p.add_argument(

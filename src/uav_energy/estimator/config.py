@@ -61,14 +61,15 @@ class MonitorConfig:
 
     rotor_source: str = "auto"
     """Which rung of rotor-speed sources may drive the load: "auto" (the best the data
-    has), "commands" (no ESC rpm), "current" (the measured current only, as a flight
-    stack)."""
+    has), "commands" (no ESC rpm), "thrust" (neither rpm nor commands), "current" (the
+    measured current only, as a flight stack)."""
 
     def __post_init__(self) -> None:
         check_current_mode(self.current_mode)
-        if self.rotor_source not in ("auto", "commands", "current"):
+        if self.rotor_source not in ("auto", "commands", "thrust", "current"):
             raise ParameterError(
-                "rotor_source", f"must be auto, commands or current, got {self.rotor_source!r}"
+                "rotor_source",
+                f"must be auto, commands, thrust or current, got {self.rotor_source!r}",
             )
         for name in (
             "safety_factor",

@@ -58,6 +58,7 @@ from uav_energy.samples import (
     BatterySample,
     HeartbeatSample,
     HomeSample,
+    ImuSample,
     MissionItemSample,
     MissionListSample,
     MissionProgressSample,
@@ -78,6 +79,12 @@ COUNTER_SLACK_AS = 36.0
 """A counter's rise within this of what the current explains is a rise (10 mAh: resolution
 and timing)."""
 MODEL_PERIOD_NS = NS
+DERIVED_RUNGS = {"commands": rung.COMMANDS, "thrust": rung.THRUST}
+"""Rotor samples the monitor made itself, by the rung they came from."""
+ARMED_STATES = (4, 5, 6)
+"""MAV_STATE_ACTIVE, CRITICAL, EMERGENCY: the vehicle is armed (its motors may lift)."""
+THRUST_TAU_S = 0.25
+"""The accelerometer's thrust is averaged over about this (vibration)."""
 VEHICLE_LOW_STATES = {2: "low", 3: "critical", 4: "emergency"}
 """MAV_BATTERY_CHARGE_STATE levels that are the vehicle's own low-battery failsafe."""
 FRESH_ROTORS_NS = NS // 2
@@ -149,6 +156,8 @@ class EnergyMonitor:
         self.commands = CommandSpeeds(c.vehicle.motor)
         self.reserve = Reserve(c.reserve_fraction)
         self.load_spread = LoadSpread()
+        self.thrust = Ema(THRUST_TAU_S)
+        self._last_imu_ns: int | None = None
         self.load_source = rung.NONE
         """The rung of the load now (:mod:`.load_source`)."""
         self._rung_seen_ns: dict[str, int] = {}
@@ -274,6 +283,8 @@ class EnergyMonitor:
             self.last_seen_ns["heartbeat"] = t
         elif isinstance(sample, MotorCommandSample):
             self._on_commands(sample)
+        elif isinstance(sample, ImuSample):
+            self._on_imu(sample)
         elif isinstance(sample, ParamSample):
             self.commands.observe_param(sample.name, sample.value)
             self.reserve.observe_param(sample.name, sample.value)
@@ -370,7 +381,7 @@ class EnergyMonitor:
 
     def _on_rotors(self, s: RotorSample) -> None:
         t = s.time_ns
-        if not self._take_rung(rung.COMMANDS if s.source == "commands" else rung.ESC_RPM, t):
+        if not self._take_rung(DERIVED_RUNGS.get(s.source, rung.ESC_RPM), t):
             return
         self._integrate_to(t)
         prev_t = self._last_rotor_ns
@@ -414,6 +425,29 @@ class EnergyMonitor:
         speeds = self.commands.speeds(s, volts)
         if speeds is not None:
             self._on_rotors(RotorSample(s.time_ns, s.system_id, 0, speeds, source="commands"))
+
+    def _on_imu(self, s: ImuSample) -> None:
+        """The thrust rung: while the vehicle says it is armed (its heartbeat's state
+        active or worse), the thrust along the body axis is m times the specific force's
+        upward part (on the ground the accelerometer reads the ground's push as well, so a
+        disarmed vehicle's rotors are at rest); the rotors share it."""
+        t = s.time_ns
+        if rung.better(self.load_source, rung.THRUST) and not self._rung_stale(t):
+            return  # a better rung flows: the thrust is not needed
+        hb = self.heartbeat
+        armed = hb is not None and hb.system_status in ARMED_STATES
+        af = self.vehicle.airframe
+        dt = 0.0 if self._last_imu_ns is None else (t - self._last_imu_ns) / NS
+        self._last_imu_ns = t
+        self.thrust.update(af.mass_kg * max(-s.specific_force_m_s2[2], 0.0) if armed else 0.0, dt)
+        v = hover.rotor_speed_for_thrust_rad_s(af, self.thrust.value) if armed else 0.0
+        self._on_rotors(RotorSample(t, s.system_id, 0, (v,) * 4, source="thrust"))
+
+    def _rung_stale(self, t_ns: int) -> bool:
+        """Whether the rung in use has gone stale by ``t_ns``."""
+        seen = self._rung_seen_ns.get(self.load_source)
+        limit = self.config.stale_after_s.get("rotors", 1.0)
+        return seen is None or (t_ns - seen) / NS > limit
 
     def _recompute_load(self, dt: float) -> None:
         """Per-motor current = steady part at the sampled speed + the inertial part of the

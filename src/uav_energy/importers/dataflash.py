@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from uav_energy.errors import InputError
+from uav_energy.importers.decimate import WindowMean
 from uav_energy.importers.report import Progress, ReportBuilder
 from uav_energy.mavlink import encode
 from uav_energy.mavlink.dataflash_reader import DataFlashDamage, DataFlashLog, DataFlashRecord
@@ -240,6 +241,7 @@ class _Converter:
         self.held: tuple[DataFlashRecord, int] | None = None
         self.last_seen_us = 0
         self.battery_failsafe = False
+        self.imu = WindowMean()
         self.handlers = {
             "BAT": self._battery,
             "BAT2": self._battery,
@@ -262,6 +264,7 @@ class _Converter:
             "ESC": self._esc,
             "RCOU": self._servo_outputs,
             "ERR": self._error,
+            "IMU": self._imu,
         }
         self.handlers.update({f"ESC{n}": self._esc for n in range(1, 9)})
 
@@ -446,6 +449,16 @@ class _Converter:
             self.armed = True
         elif event == _EV_DISARMED:
             self.armed = False
+
+    def _imu(self, rec: DataFlashRecord, t_us: int) -> None:
+        """IMU (the first accelerometer: instance 0) -> HIGHRES_IMU, 40 ms means (the thrust
+        rung reads the specific force; AccX..Z in m/s^2, body frame)."""
+        f = rec.fields
+        if clamp_int(f.get("I", f.get("Instance", 0)), 0, 255, unknown=0) != 0:
+            return
+        got = self.imu.add(t_us, [float(f.get(k, math.nan)) for k in ("AccX", "AccY", "AccZ")])
+        if got is not None:
+            self.emit(encode.highres_imu(time_usec=got[0], accel_m_s2=got[1]), got[0])
 
     def _error(self, rec: DataFlashRecord, t_us: int) -> None:
         """ERR: ArduPilot's battery failsafe (subsystem 6; code 1 occurred, 0 resolved) is

@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from uav_energy.errors import InputError
+from uav_energy.importers.decimate import WindowMean
 from uav_energy.importers.report import Progress, ReportBuilder
 from uav_energy.mavlink import encode
 from uav_energy.mavlink.dialect import mav_enum
@@ -65,6 +66,7 @@ TOPICS = (
     "vehicle_status",
     "position_setpoint_triplet",
     "actuator_outputs",
+    "sensor_combined",
 )
 ALL_INSTANCES = frozenset({"actuator_outputs"})  # topics converted instance by instance
 # looked at, not converted
@@ -411,6 +413,7 @@ class _Converter:
             "home_position": self._home_position,
             "wind_estimate": self._wind,
             "vehicle_status": self._status,
+            "sensor_combined": self._imu,
             "__text__": self._text,
             "__params__": self._param,
         }
@@ -418,6 +421,7 @@ class _Converter:
             if name.partition("[")[0] == "actuator_outputs":
                 self.handlers[name] = self._actuator_outputs
         self.early = 0
+        self.imu = WindowMean()
 
     # --- time ---
     def _time_base(self) -> int:
@@ -510,6 +514,17 @@ class _Converter:
     # --- topics ---
     def _param(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
         self.emit(encode.param_value(tp.col("name")[i], tp.col("value")[i], i, len(tp)), t_ns)
+
+    def _imu(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
+        """sensor_combined's accelerometer -> HIGHRES_IMU, 40 ms means (the thrust rung)."""
+        cols = [f"accelerometer_m_s2[{k}]" for k in range(3)]
+        if not all(tp.has(c) for c in cols):
+            return
+        got = self.imu.add(t_us, [tp.col(c)[i] for c in cols])
+        if got is not None:
+            t_out = self.unix_ns(got[0])
+            if t_out is not None:
+                self.emit(encode.highres_imu(time_usec=got[0], accel_m_s2=got[1]), t_out)
 
     def _actuator_outputs(self, tp: _Topic, i: int, t_us: int, t_ns: int) -> None:
         """The outputs ``output[0..noutputs-1]`` as PX4 streams them (SERVO_OUTPUT_RAW_N

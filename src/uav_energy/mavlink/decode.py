@@ -23,6 +23,7 @@ from uav_energy.samples import (
     BatterySample,
     HeartbeatSample,
     HomeSample,
+    ImuSample,
     MissionItemSample,
     MissionProgressSample,
     MotorCommandSample,
@@ -38,6 +39,8 @@ NAN = float("nan")
 UINT16_MAX = 65535
 INT16_MAX = 32767
 RAD_S_PER_RPM = 2.0 * math.pi / 60.0
+MILLI_G_M_S2 = 9.80665e-3
+"""SCALED_IMU's accelerations are in mG."""
 MAV_TYPE_GCS = 6
 
 
@@ -123,6 +126,8 @@ class Decoder:
             "SYSTEM_TIME": self._system_time,
             "PARAM_VALUE": self._param_value,
             "SERVO_OUTPUT_RAW": self._servo_output,
+            "HIGHRES_IMU": self._highres_imu,
+            "SCALED_IMU": self._scaled_imu,
         }
         # message id -> samples from a frame's unpacked values (decode_wire); None: a type
         # the monitor does not use (ATTITUDE...), whose frames give no samples
@@ -469,6 +474,16 @@ class Decoder:
             for k in range(1, n + 1)
         )
         return [MotorCommandSample(t, m.get_srcSystem(), int(m.port), pwm)]
+
+    def _highres_imu(self, m: Any, t: int) -> list[Sample]:
+        f = (float(m.xacc), float(m.yacc), float(m.zacc))
+        if not all(math.isfinite(x) for x in f):
+            raise ValueError("an acceleration that is not a number")
+        return [ImuSample(t, m.get_srcSystem(), f)]
+
+    def _scaled_imu(self, m: Any, t: int) -> list[Sample]:
+        g = MILLI_G_M_S2
+        return [ImuSample(t, m.get_srcSystem(), (m.xacc * g, m.yacc * g, m.zacc * g))]
 
     def _system_time(self, m: Any, t: int) -> list[Sample]:
         return [TimeSample(t, m.get_srcSystem(), int(m.time_unix_usec), int(m.time_boot_ms))]

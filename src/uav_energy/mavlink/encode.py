@@ -371,6 +371,19 @@ def gps_raw_int(
     )
 
 
+HIGHRES_IMU_ACCEL = 0b111
+"""HIGHRES_IMU fields_updated: the accelerations (bits 0-2) only."""
+
+
+def highres_imu(*, time_usec: int, accel_m_s2: Sequence[float]) -> mavlink.MAVLink_message:
+    """HIGHRES_IMU with the accelerometer's specific force (body frame, m/s^2; about
+    (0, 0, -9.81) at rest) and nothing else (``fields_updated`` says so)."""
+    x, y, z = (float(a) for a in accel_m_s2)
+    return mavlink.MAVLink_highres_imu_message(
+        time_usec, x, y, z, *([0.0] * 10), HIGHRES_IMU_ACCEL, 0
+    )
+
+
 def attitude(
     *, time_boot_ms: int, roll_rad: float, pitch_rad: float, yaw_rad: float = 0.0
 ) -> mavlink.MAVLink_message:

@@ -8,6 +8,8 @@ E_hov = Delta * 4 * sum_{k=1..5} c_k v_h^(k-1) (eq. Ehv).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -54,6 +56,15 @@ def hover_rotor_speed_rad_s(airframe: AirframeParams, external_force: ArrayLike)
     fe = np.linalg.norm(np.asarray(external_force, dtype=float), axis=-1)
     check_can_hold(airframe, fe)
     return np.sqrt(fe / (4.0 * airframe.lift_coefficient_n_s2_rad2))
+
+
+def rotor_speed_for_thrust_rad_s(airframe: AirframeParams, thrust_n: float) -> float:
+    """The speed at which four rotors give ``thrust_n`` together: sqrt(T / (4 rho)) (eq. sub6
+    for a measured thrust: the thrust rung of the load ladder, T = m |a - g| along the body
+    axis from the accelerometer). 0 for no thrust."""
+    if not thrust_n > 0.0:
+        return 0.0
+    return math.sqrt(thrust_n / (4.0 * airframe.lift_coefficient_n_s2_rad2))
 
 
 def check_can_hold(airframe: AirframeParams, external_force_magnitude_n: ArrayLike) -> None:
