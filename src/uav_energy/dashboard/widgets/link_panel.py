@@ -10,6 +10,9 @@ from uav_energy.dashboard.levels import age, autopilot_name
 from uav_energy.dashboard.state import NEEDED_KINDS, Snapshot
 from uav_energy.dashboard.widgets.panel import Panel
 
+RUNG_TAGS = {"motor commands": "from cmds", "thrust": "from thrust"}
+"""Rotor speeds the monitor derived, not the ESCs' (the load's rung)."""
+
 
 class LinkPanel(Panel):
     DEFAULT_CSS = """
@@ -40,7 +43,11 @@ class LinkPanel(Panel):
             t.append("\n")
             t.append(f"{kind:<10}", style="dim")
             seen = snap.age_s(kind)
+            source = snap.prediction.load_source if snap.prediction is not None else ""
             if kind not in snap.last_seen_ns:
+                if kind == "rotors" and source == "current only":
+                    t.append("current only", style="bold yellow")  # the battery's current
+                    continue
                 t.append("NO DATA", style="bold reverse red" if kind == "rotors" else "bold yellow")
                 continue
             t.append(f"{age(seen):>7} ")
@@ -48,6 +55,8 @@ class LinkPanel(Panel):
                 t.append("STALE", style="bold reverse yellow")
             else:
                 t.append("ok", style="green")
+            if kind == "rotors" and source in RUNG_TAGS:
+                t.append(f" {RUNG_TAGS[source]}", style="yellow")  # speeds the monitor derived
         t.append("\n")
         if link.problem:
             t.append(link.problem, style="bold red")

@@ -38,6 +38,9 @@ class RotorsPanel(Panel):
         m = snap.motors
         if m is None or not m.speeds_rad_s:
             return waiting("no rotor data yet")
+        p = snap.prediction
+        if p is not None and p.load_source == "current only" and not any(m.speeds_rad_s):
+            return waiting("no rotor speeds: the measured current drives the packs")
         hover = m.hover_speed_rad_s
         top = max([*m.speeds_rad_s, 0.0])
         full = max(1.4 * hover if math.isfinite(hover) else 0.0, 1.05 * top, 1.0)
