@@ -69,6 +69,32 @@ def test_a_port_without_the_motors_gives_no_speeds():
     assert c.speeds(_cmd((1500.0, NAN, 1500.0, 1500.0)), 16.0) is None  # output 2 unused
 
 
+def test_px4_uavcan_escs_take_the_raw_command_of_the_port_that_carries_it():
+    """UAVCAN_ENABLE >= 3: the motors take the UAVCAN ESC raw command 0..8191 (duty raw/8191)
+    on the UAVCAN driver's port, known by outputs no PWM pulse reaches; the PWM ports drive
+    no motors (in the real PX4 log: port 0 all zero, port 1 raw 2457-6158, port 2 aux PWM)."""
+    c = CommandSpeeds(MOTOR)
+    c.observe_param("UAVCAN_ENABLE", 3)
+    assert c.speeds(_cmd((1450.0, 1008.0, 1000.0, 1500.0), port=2), 22.0) is None
+    assert c.speeds(_cmd((NAN,) * 4, port=1), 22.0) is None  # disarmed: not yet known
+    raw = (4096.0, 2457.0, 6158.0, 8191.0, 4095.5, 4095.5)
+    got = c.speeds(_cmd(raw, port=1), 22.0)
+    expected = tuple(steady_speed_rad_s(MOTOR, x / 8191 * 22.0) for x in raw[:4])
+    assert got == pytest.approx(expected, rel=1e-12)
+    assert c.uavcan_port == 1 and "port 1" in c.describe() and "UAVCAN" in c.describe()
+    assert c.speeds(_cmd((1500.0,) * 4, port=0), 22.0) is None
+    # 0 on the bus (NaN here) is the stop command once the port is known
+    assert c.speeds(_cmd((NAN, 4096.0, 4096.0, 4096.0), port=1), 22.0)[0] == 0.0
+
+
+def test_uavcan_enable_below_3_keeps_the_pwm_reading():
+    c = CommandSpeeds(MOTOR)
+    c.observe_param("UAVCAN_ENABLE", 2)  # sensors only
+    assert c.speeds(_cmd((1500.0,) * 4), 16.0) == pytest.approx(
+        [steady_speed_rad_s(MOTOR, 8.0)] * 4
+    )
+
+
 def test_the_monitor_flies_on_the_commands_and_says_so():
     mon = EnergyMonitor(MonitorConfig(pack_count=1, adapt=False))
     mon.update(ParamSample(T0, 1, "PWM_MIN", 1000.0))

@@ -381,10 +381,15 @@ class EnergyMonitor:
 
     def _on_rotors(self, s: RotorSample) -> None:
         t = s.time_ns
-        if not self._take_rung(DERIVED_RUNGS.get(s.source, rung.ESC_RPM), t):
+        source = DERIVED_RUNGS.get(s.source, rung.ESC_RPM)
+        switched = self.load_source != source
+        if not self._take_rung(source, t):
             return
         self._integrate_to(t)
-        prev_t = self._last_rotor_ns
+        # speeds of another rung are not the same signal: no dv/dt across the switch
+        prev_t = None if switched else self._last_rotor_ns
+        if switched:
+            self.accels[:] = [0.0] * len(self.accels)
         dt = (t - prev_t) / NS if prev_t is not None else 0.0
         a = dt / (self.config.accel_tau_s + dt) if dt > 0 else 0.0
         speeds, accels = self.speeds, self.accels
