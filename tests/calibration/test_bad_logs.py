@@ -19,10 +19,9 @@ def refused(capsys, argv) -> str:
 
 
 @pytest.mark.skipif(not DATAFLASH_LOG.exists(), reason="the shared real logs are not here")
-@pytest.mark.parametrize("command", ["calibrate", "validate"])
-def test_the_dataflash_log_has_no_rotor_speed(command, tmp_path, capsys):
-    extra = ["-o", str(tmp_path / "p.toml")] if command == "calibrate" else []
-    err = refused(capsys, [command, str(DATAFLASH_LOG), *extra])
+def test_the_dataflash_log_has_no_rotor_speed_to_calibrate(tmp_path, capsys):
+    """(validate runs on it, on the motor-commands rung: tests/calibration/test_validate_rungs.py)"""
+    err = refused(capsys, ["calibrate", str(DATAFLASH_LOG), "-o", str(tmp_path / "p.toml")])
     assert "no rotor speed in this log" in err
     assert not (tmp_path / "p.toml").exists()
 

@@ -7,7 +7,10 @@ and keeps the samples that carry electrical data:
 - :class:`RotorSeries`: one row per ESC message of the first group (rotors 1-4), speeds in
   mechanical rad/s and, where the ESC reports them, its current (A) and voltage (V);
 - :class:`BatterySeries`: the pack as the vehicle measures it (BATTERY_STATUS of battery 0,
-  else SYS_STATUS): voltage, current, consumed charge, remaining fraction.
+  else SYS_STATUS): voltage, current, consumed charge, remaining fraction;
+- the times of the motor commands (SERVO_OUTPUT_RAW with an output in use): where the
+  commands rung can drive the load. What they mean in rotor speed the monitor says
+  (:mod:`uav_energy.estimator.command_speeds`), not this module.
 
 Times are seconds since the log's first message. NaN means "not in the log". Nothing here
 fits anything; :func:`smoothed_derivative` gives the dv/dt the motor fit needs.
@@ -16,14 +19,14 @@ fits anything; :func:`smoothed_derivative` gives the dv/dt the motor fit needs.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
 from uav_energy.mavlink.decode import Decoder
-from uav_energy.samples import BatterySample, RotorSample
+from uav_energy.samples import BatterySample, MotorCommandSample, RotorSample
 from uav_energy.sources.replay import ReplaySource
 
 FloatArray = NDArray[np.float64]
@@ -121,10 +124,23 @@ class FlightData:
     simulated: bool = False
     """A recording of this project's simulator (it has the /truth/state topic): its
     remaining fraction is the available well's fill y1/(omega B), not 1 - consumed/B."""
+    command_time_s: FloatArray = field(default_factory=lambda: np.zeros(0))
+    """When the log has motor commands (SERVO_OUTPUT_RAW with an output in use)."""
 
     @property
     def rotor_span_s(self) -> tuple[float, float]:
         t = self.rotors.time_s
+        return (float(t[0]), float(t[-1])) if len(t) else (0.0, 0.0)
+
+    @property
+    def command_span_s(self) -> tuple[float, float]:
+        t = self.command_time_s
+        return (float(t[0]), float(t[-1])) if len(t) else (0.0, 0.0)
+
+    @property
+    def battery_current_span_s(self) -> tuple[float, float]:
+        b = self.battery
+        t = b.time_s[np.isfinite(b.current_a)] if b is not None else np.zeros(0)
         return (float(t[0]), float(t[-1])) if len(t) else (0.0, 0.0)
 
     def between(self, start_s: float, end_s: float) -> FlightData:
@@ -133,6 +149,9 @@ class FlightData:
             self,
             rotors=self.rotors.between(start_s, end_s),
             battery=None if self.battery is None else self.battery.between(start_s, end_s),
+            command_time_s=self.command_time_s[
+                (self.command_time_s >= start_s) & (self.command_time_s <= end_s)
+            ],
         )
 
 
@@ -150,6 +169,7 @@ def load_flight(path: str | Path, *, pole_pairs: int = 1) -> FlightData:
     rotor_rows: list[RotorSample] = []
     batt: dict[int, list[BatterySample]] = {}
     sys_status: list[BatterySample] = []
+    commands: list[int] = []
     try:
         for item in src:
             for s in item.samples:
@@ -160,6 +180,8 @@ def load_flight(path: str | Path, *, pole_pairs: int = 1) -> FlightData:
                         sys_status.append(s)
                     else:
                         batt.setdefault(s.battery_id, []).append(s)
+                elif isinstance(s, MotorCommandSample) and any(math.isfinite(x) for x in s.pwm_us):
+                    commands.append(s.time_ns)
     finally:
         src.close()
     rotors = _rotor_series(rotor_rows, t0)
@@ -180,6 +202,7 @@ def load_flight(path: str | Path, *, pole_pairs: int = 1) -> FlightData:
         truth_empty_time_s=float(truth) if truth not in (None, "None", "") else None,
         mission_name=meta.get("mission"),
         simulated=simulated,
+        command_time_s=np.unique(np.array([(t - t0) / NS for t in commands], dtype=float)),
     )
 
 

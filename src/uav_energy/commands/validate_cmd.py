@@ -42,6 +42,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     )
     p.add_argument("--current-mode", default="paper", choices=["paper", "power_balance"])
     p.add_argument(
+        "--rotor-source",
+        choices=["auto", "commands", "current"],
+        default="auto",
+        help="what drives the load: auto (ESC rpm, else motor commands, else the measured "
+        "current), commands (ignore ESC rpm), current (the measured current only, as a "
+        "flight stack does); the result says which rung was used",
+    )
+    p.add_argument(
         "--plot",
         type=file_path,
         default=None,
@@ -87,6 +95,7 @@ def run(args: argparse.Namespace) -> int:
         truth=args.truth,
         current_mode=args.current_mode,
         pole_pairs=args.pole_pairs,
+        rotor_source=args.rotor_source,
     )
     validation_figure(result, plot)
     if args.profile_out is not None:
