@@ -217,10 +217,20 @@ def test_a_profile_value_the_model_cannot_compute_with_is_refused_in_one_line(
         ["replay", ""],
         ["replay", "LOG", "--export", ""],
         ["validate", "LOG", "--plot", ""],
+        ["calibrate", "LOG", "-o", "/"],
+        ["import", "LOG", "-o", "."],
     ],
-    ids=["calibrate -o ''", "import -o ' '", "replay ''", "--export ''", "validate --plot ''"],
+    ids=[
+        "calibrate -o ''",
+        "import -o ' '",
+        "replay ''",
+        "--export ''",
+        "validate --plot ''",
+        "calibrate -o /",
+        "import -o .",
+    ],
 )
-def test_an_empty_file_name_is_refused_in_one_line(argv, log):
+def test_an_empty_file_name_or_a_folder_is_refused_in_one_line(argv, log):
     argv = [str(log) if a == "LOG" else a for a in argv]
     line = _one_line(run_cli(argv), 2)
-    assert "an empty file name" in line
+    assert "an empty file name" in line or "names a folder, not a file" in line

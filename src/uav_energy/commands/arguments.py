@@ -167,7 +167,10 @@ __all__ = [
 
 def file_path(text: str) -> Path:
     """A file argument: refused when empty or blank (``-o ''`` would name the current
-    folder)."""
+    folder) or when it names no file at all (``/``, ``.``, ``..``)."""
     if not text.strip():
         raise argparse.ArgumentTypeError("an empty file name (give the name of a file)")
-    return Path(text)
+    path = Path(text)
+    if path.name in ("", ".", ".."):
+        raise argparse.ArgumentTypeError(f"{text!r} names a folder, not a file")
+    return path
