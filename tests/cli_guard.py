@@ -5,7 +5,7 @@ its inputs). In-process runs (:func:`main`, :func:`run_cli`) and whole processes
 ``subprocess.Popen``, for a test that signals or kills it) and checks once it has ended.
 
 An input is a file the command reads, as its own parser finds it in the arguments (the log
-or logs, ``--profile``, ``--mission``), plus the files given with ``inputs=``.
+or logs, ``--profile``, ``--mission``, ``--field-map``), plus the files given with ``inputs=``.
 """
 
 from __future__ import annotations
@@ -33,14 +33,14 @@ def _digest(path: Path) -> str:
 
 
 def input_files(argv: Sequence[str], extra: Iterable[str | os.PathLike[str]] = ()) -> list[Path]:
-    """The files the command reads (its log or logs, --profile, --mission), as the CLI's own
+    """The files the command reads (its log or logs, --profile, --mission, --field-map), as the CLI's own
     parser reads ``argv``; plus ``extra``. None when the arguments do not parse."""
     from uav_energy.cli import build_parser
 
     named: list[object] = []
     with contextlib.redirect_stderr(io.StringIO()), contextlib.suppress(SystemExit):
         ns, _ = build_parser().parse_known_args(list(argv))
-        for key in ("log", "logs", "profile", "mission"):
+        for key in ("log", "logs", "profile", "mission", "field_map"):
             value = getattr(ns, key, None)
             named += value if isinstance(value, list) else [value]
     out: list[Path] = []

@@ -14,7 +14,7 @@ import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from uav_energy import not_available
 from uav_energy.errors import InputError, LogFormatError
@@ -31,6 +31,9 @@ from uav_energy.sinks.base import Sink
 from uav_energy.sinks.export import PredictionExporter
 from uav_energy.sources.factory import ReplaySpec, open_replay
 from uav_energy.sources.replay import ReplayItem, ReplaySource
+
+if TYPE_CHECKING:
+    from uav_energy.importers.field_map import FieldMap
 
 CHECKPOINTS = (0.2, 0.5, 0.8)
 MODEL_FIELDS = (
@@ -110,10 +113,15 @@ def is_mcap(path: Path) -> bool:
 
 
 def open_log(
-    path: str | Path, work_dir: Path | None = None, *, flight: int | None = None
+    path: str | Path,
+    work_dir: Path | None = None,
+    *,
+    flight: int | None = None,
+    field_map: FieldMap | Path | None = None,
 ) -> tuple[Path, str | None]:
     """The MCAP to replay: the file itself, or an import of it (.tlog, .bin, .ulg, .bbl;
-    ``flight``: one of the flights of a Betaflight blackbox file, None the longest)."""
+    ``flight``: one of the flights of a Betaflight blackbox file, None the longest;
+    ``field_map``: a ULog's own topics, :mod:`uav_energy.importers.field_map`)."""
     p = Path(path)
     if not p.exists():
         raise InputError(f"{p}: no such file", hint="give a .mcap, .tlog, .bin, .ulg or .bbl log")
@@ -127,6 +135,12 @@ def open_log(
                 f"{p}: there is no flight {flight}: an MCAP log holds one flight",
                 hint="--flight picks one of the flights of a Betaflight blackbox file",
             )
+        if field_map is not None:
+            raise InputError(
+                f"{p}: an MCAP log is read as it is: a field map reads the topics of a ULog "
+                "being imported",
+                hint="give --field-map with the .ulg, not with its MCAP import",
+            )
         return p, None
     from uav_energy.importers import import_log
 
@@ -134,7 +148,7 @@ def open_log(
         work_dir = Path(tempfile.mkdtemp(prefix="uav-energy-"))
         atexit.register(shutil.rmtree, work_dir, ignore_errors=True)  # the import is ours to remove
     out = work_dir / (p.stem + ".mcap")
-    report = import_log(p, out, flight=flight)
+    report = import_log(p, out, flight=flight, field_map=field_map)
     return out, report.format
 
 

@@ -93,6 +93,10 @@ FLIGHT = integer(1, 100_000)
 FLIGHT_HELP = (
     "which flight of a Betaflight blackbox file holding several (1-based; default: the longest)"
 )
+FIELD_MAP_HELP = (
+    "a TOML field map: which field of which of the log's own topics holds the battery, "
+    'rotor speeds, motor commands, position (a ULog; docs/importers.md, "Field maps")'
+)
 MAX_SECONDS = 1e7
 """About four months: longer than any flight, short enough that nothing overflows."""
 SECONDS_POSITIVE = number(0, MAX_SECONDS, lo_open=True, unit="s")
@@ -148,6 +152,7 @@ class OneLineParser(argparse.ArgumentParser):
 
 
 __all__ = [
+    "FIELD_MAP_HELP",
     "FLIGHT",
     "FLIGHT_HELP",
     "PACKS",

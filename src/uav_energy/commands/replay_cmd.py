@@ -10,6 +10,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from uav_energy.commands.arguments import (
+    FIELD_MAP_HELP,
     FLIGHT,
     FLIGHT_HELP,
     SECONDS,
@@ -29,6 +30,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     )
     p.add_argument("log", type=file_path)
     p.add_argument("--flight", type=FLIGHT, default=None, metavar="N", help=FLIGHT_HELP)
+    p.add_argument("--field-map", type=Path, default=None, metavar="FILE.toml", help=FIELD_MAP_HELP)
     p.add_argument("--headless", action="store_true", help="no dashboard: progress, then a summary")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument(
@@ -241,10 +243,15 @@ def run(args: argparse.Namespace) -> int:
 
     check_outputs(
         {"--export": args.export, "--profile-out": args.profile_out},
-        [args.log, args.profile, args.mission],
+        [args.log, args.profile, args.mission, args.field_map],
     )
+    field_map = None
+    if args.field_map is not None:
+        from uav_energy.importers import load_field_map
+
+        field_map = load_field_map(args.field_map)  # before any work: a bad map is one line
     stop = install_stop_handlers()
-    mcap_path, imported_from = open_log(args.log, flight=args.flight)
+    mcap_path, imported_from = open_log(args.log, flight=args.flight, field_map=field_map)
     with LogReader(mcap_path) as r:
         mission_name = r.summary().metadata.get("mission")
         system_known = check_system(args.log, r, args.sysid)  # before any replay

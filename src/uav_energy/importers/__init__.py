@@ -22,6 +22,7 @@ from pathlib import Path
 
 from uav_energy.errors import InputError
 from uav_energy.importers import betaflight, dataflash, tlog, ulog
+from uav_energy.importers.field_map import FieldMap, load_field_map
 from uav_energy.importers.report import (
     FORMATS,
     REPORT_SCHEMA_NAME,
@@ -95,22 +96,34 @@ def import_log(
     *,
     progress: Callable[[float], None] | None = None,
     flight: int | None = None,
+    field_map: FieldMap | str | os.PathLike[str] | None = None,
 ) -> ImportReport:
     """Convert ``src_path`` into the MCAP log ``out_path`` (replaced once complete; never
     the source itself); see the module.
 
     ``progress`` is called with the fraction done, rising from 0 to 1. ``flight`` (1-based)
     picks one of the flights of a Betaflight blackbox file (None: the longest); the other
-    formats hold one flight, so only 1 (or None) is accepted for them.
+    formats hold one flight, so only 1 (or None) is accepted for them. ``field_map`` (a
+    :class:`FieldMap` or the path of its TOML file) reads a ULog's own topics
+    (``docs/importers.md``, "Field maps"); it is an input, never written.
     """
     src, out = Path(src_path), Path(out_path)
     kind, how = detect_format(src)
+    fmap = None
+    if field_map is not None:
+        fmap = field_map if isinstance(field_map, FieldMap) else load_field_map(field_map)
+        if kind != "ulog":
+            raise InputError(
+                f"{src}: a field map reads a ULog's topics; this is a {kind} log, which the "
+                f"importer reads without one",
+                hint="give --field-map only with a PX4 ULog (.ulg)",
+            )
     if flight is not None and kind != "betaflight" and flight != 1:
         raise InputError(
             f"{src}: there is no flight {flight}: a {kind} log holds one flight",
             hint="--flight picks one of the flights of a Betaflight blackbox file",
         )
-    check_outputs({"output": out}, [src])
+    check_outputs({"output": out}, [src, None if fmap is None else fmap.path])
     report = ReportBuilder(source=str(src), format=kind, output=str(out))
     if how == "extension":
         report.warn(
@@ -124,6 +137,8 @@ def import_log(
         "import_format": kind,
         "import_detected_by": how,
     }
+    if fmap is not None:
+        metadata["import_field_map"] = str(fmap.path.resolve())
     steps = Progress(progress)
     pending = PendingFile(out)  # written beside, renamed into place once complete
     try:
@@ -136,6 +151,8 @@ def import_log(
             recorder = FrameRecorder(writer)
             if kind == "betaflight":
                 betaflight.convert(src, recorder, report, steps, flight=flight)
+            elif kind == "ulog":
+                ulog.convert(src, recorder, report, steps, field_map=fmap)
             else:
                 _CONVERTERS[kind](src, recorder, report, steps)
             for why, count in recorder.failed.items():
@@ -166,10 +183,12 @@ __all__ = [
     "REPORT_SCHEMA_NAME",
     "REPORT_TOPIC",
     "ULOG_MAGIC",
+    "FieldMap",
     "ImportReport",
     "Problem",
     "Skipped",
     "detect_format",
     "import_log",
+    "load_field_map",
     "report_json_schema",
 ]

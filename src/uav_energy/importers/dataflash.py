@@ -33,7 +33,7 @@ from typing import Any
 
 from uav_energy.errors import InputError
 from uav_energy.importers.decimate import WindowMean
-from uav_energy.importers.report import Progress, ReportBuilder
+from uav_energy.importers.report import Progress, ReportBuilder, name_list
 from uav_energy.mavlink import encode
 from uav_energy.mavlink.dataflash_reader import DataFlashDamage, DataFlashLog, DataFlashRecord
 from uav_energy.mavlink.dialect import mav_enum
@@ -89,6 +89,12 @@ _FRAME_CLASS_TYPE = {
 # DataFlash CMD Frame (MAV_FRAME) -> its _INT variant for MISSION_ITEM_INT
 _INT_FRAME = {0: 5, 3: 6, 10: 11, 5: 5, 6: 6, 11: 11}
 _STRUCTURE = ("FMT", "FMTU", "UNIT", "MULT")
+MONITOR_MESSAGES = (
+    *("BAT", "BAT2", "CURR", "ESC", *(f"ESC{n}" for n in range(1, 9)), "RPM", "RCOU"),
+    *("POS", "GPS", "GPS2"),
+)
+"""The messages whose conversions the monitor uses (battery, rotor speed, motor commands,
+position): a log with none of them is refused."""
 _INTEGER_FORMATS = frozenset("bBhHiIqQ")  # DataFlash format characters DFReader leaves unscaled
 _SERVO_PREFIXES = ("C", "Ch", "Chan")  # RCOU output columns: 3.5+ C1, 3.3-3.4 Ch1, older Chan1
 _USED = {
@@ -141,6 +147,15 @@ def convert(src: Path, recorder: FrameRecorder, report: ReportBuilder, progress:
     offset_us = _time_base(log, report, progress)
     progress.span(0.1, 1.0)
     _Converter(log, offset_us, recorder, report, progress).run()
+    if recorder.written and not set(MONITOR_MESSAGES) & set(report.read):
+        held = [k for k in report.read if k not in _STRUCTURE]
+        raise InputError(
+            f"{src}: dataflash: none of the messages the importer converts for the monitor "
+            f"(BAT, CURR, ESC, RPM, RCOU, POS, GPS) is in this log; it holds "
+            f"{name_list(held, 'message type')}",
+            hint="the importer reads ArduPilot's own messages; a field map (--field-map) "
+            'reads only ULog topics so far (docs/importers.md, "Field maps")',
+        )
     if not recorder.written:
         first = report.problems[0] if report.problems else None
         where = first.offset if first and first.offset is not None else 0

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import copy
 from collections import Counter
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -129,6 +129,17 @@ class ImportReport:
         lines += [f"problem: {p}" for p in self.problems]
         lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
+
+
+def name_list(names: Iterable[str], noun: str = "topic", limit: int = 10) -> str:
+    """What a log holds, for a one-line error: ``"3 topics: a, b, c"``, sorted; beyond
+    ``limit`` names ``"... and 13 more"``."""
+    ordered = sorted(set(names))
+    if not ordered:
+        return f"no {noun} with data"
+    more = f" and {len(ordered) - limit} more" if len(ordered) > limit else ""
+    plural = noun if len(ordered) == 1 else f"{noun}s"
+    return f"{len(ordered)} {plural}: {', '.join(ordered[:limit])}{more}"
 
 
 def _count_map(description: str) -> dict[str, Any]:

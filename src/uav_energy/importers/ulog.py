@@ -31,14 +31,16 @@ import math
 import os
 import struct
 from collections import Counter
-from collections.abc import Iterator
+from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import IO, Any
 
 from uav_energy.errors import InputError
+from uav_energy.importers import ulog_mapped
 from uav_energy.importers.decimate import WindowMean
+from uav_energy.importers.field_map import FieldMap, Section
 from uav_energy.importers.report import Progress, ReportBuilder
 from uav_energy.mavlink import encode
 from uav_energy.mavlink.dialect import mav_enum
@@ -68,6 +70,16 @@ TOPICS = (
     "actuator_outputs",
     "sensor_combined",
 )
+MONITOR_TOPICS = (
+    "esc_status",
+    "battery_status",
+    "actuator_outputs",
+    "vehicle_local_position",
+    "vehicle_global_position",
+    "vehicle_gps_position",
+)
+"""The topics whose messages the monitor uses (rotor speed, battery, motor commands,
+position): a log with none of them is refused, unless a field map reads its own topics."""
 ALL_INSTANCES = frozenset({"actuator_outputs"})  # topics converted instance by instance
 # looked at, not converted
 _NOT_CONVERTED = {
@@ -78,6 +90,9 @@ NO_ESC_STATUS = (
     "no esc_status: rotor speed unavailable (rotor speed from actuator_outputs commands)"
 )
 NO_ROTOR_DATA = "no esc_status and no actuator_outputs: rotor speed unavailable"
+NO_ESC_MAPPED_COMMANDS = (
+    "no esc_status: rotor speed unavailable (rotor speed from the field map's [commands])"
+)
 _PWM_CEILING_US = 2500  # no PWM pulse is longer; larger outputs are another unit
 NAN = math.nan
 _MAX_ESCS = 8
@@ -253,8 +268,15 @@ class _Topic:
 # --- conversion --------------------------------------------------------------------------------
 
 
-def convert(src: Path, recorder: FrameRecorder, report: ReportBuilder, progress: Progress) -> None:
-    """Convert the PX4 ULog ``src`` (see the module)."""
+def convert(
+    src: Path,
+    recorder: FrameRecorder,
+    report: ReportBuilder,
+    progress: Progress,
+    field_map: FieldMap | None = None,
+) -> None:
+    """Convert the PX4 ULog ``src`` (see the module), and the topics ``field_map`` names
+    (:mod:`.ulog_mapped`)."""
     try:
         import pyulog  # noqa: F401
     except ImportError:
@@ -268,8 +290,14 @@ def convert(src: Path, recorder: FrameRecorder, report: ReportBuilder, progress:
             structure.stopped_at,
             f"{structure.why}; data after this point is lost unless pyulog re-synchronised",
         )
-    progress.span(0.0, 0.6)
-    topics, last_us = _read_topics(src, structure, report, progress)
+    mapped: dict[str, tuple[_Topic, Section]] = {}
+    replaced: dict[str, str] = {}
+    if field_map is not None:
+        progress.span(0.0, 0.3)
+        mapped, mapped_log = _read_mapped(src, field_map, structure, report, progress)
+        replaced = ulog_mapped.replaced_topics(field_map)
+    progress.span(0.3 if mapped else 0.0, 0.6)
+    topics, last_us = _read_topics(src, structure, report, progress, exclude=replaced)
     progress.span(0.6, 1.0)
     if not topics and not structure.messages:
         raise InputError(
@@ -277,10 +305,20 @@ def convert(src: Path, recorder: FrameRecorder, report: ReportBuilder, progress:
             f" ({structure.why or 'the log holds no data'})",
             hint="check that this is a PX4 ULog (.ulg) file",
         )
+    held = {name.partition("[")[0] for name in [*structure.messages, *topics]}
+    if not mapped and not held & set(MONITOR_TOPICS):
+        raise ulog_mapped.refusal(src, MONITOR_TOPICS, structure.messages)
+    if field_map is not None:
+        last_us = max(last_us, int(mapped_log.last_timestamp))
+        topics = _with_mapped(topics, mapped, mapped_log, report)
+        report.note(ulog_mapped.describe(field_map))
+    mapped_names = {tp.name for tp, _ in mapped.values()}
     for name, count in sorted(structure.messages.items()):
-        if name not in topics:
+        if name not in topics and name not in mapped_names:
             base = name.partition("[")[0]
-            if base in _NOT_CONVERTED:
+            if base in replaced:
+                reason = f"replaced by the field map's [{replaced[base]}]"
+            elif base in _NOT_CONVERTED:
                 reason = _NOT_CONVERTED[base]
             elif base in TOPICS and base != name:
                 reason = "only instance 0 is converted"
@@ -290,6 +328,10 @@ def convert(src: Path, recorder: FrameRecorder, report: ReportBuilder, progress:
                 reason = "no MAVLink mapping in the importer"
             report.skip(name, reason, count)
     converter = _Converter(src, topics, recorder, report, progress)
+    if field_map is not None:
+        messages = ulog_mapped.MappedMessages(field_map, converter.emit)
+        converter.handlers.update({k: messages.handler(sec) for k, (_, sec) in mapped.items()})
+        converter.global_from_gps = "vehicle_global_position" not in replaced
     offset_us = converter.offset_us
     report.source_span(
         (structure.start_us + offset_us) * 1000,
@@ -306,10 +348,15 @@ def convert(src: Path, recorder: FrameRecorder, report: ReportBuilder, progress:
 
 
 def _read_topics(
-    src: Path, structure: Structure, report: ReportBuilder, progress: Progress
+    src: Path,
+    structure: Structure,
+    report: ReportBuilder,
+    progress: Progress,
+    exclude: Collection[str] = (),
 ) -> tuple[dict[str, _Topic], int]:
-    """The converted topics pyulog could read, and the last timestamp it saw (us)."""
-    wanted = list(TOPICS)
+    """The converted topics (but ``exclude``: a field map's) pyulog could read, and the
+    last timestamp it saw (us)."""
+    wanted = [t for t in TOPICS if t not in exclude]
     try:
         attempts = [(wanted, *_load(src, wanted, progress))]
     except Exception as exc:  # pyulog raises anything its parsing hits on a damaged file
@@ -336,7 +383,7 @@ def _read_topics(
             report.problem(None, "pyulog found corrupt data and skipped it (it re-synchronises)")
         for data in log.data_list:
             wanted_instance = data.multi_id == 0 or data.name in ALL_INSTANCES
-            if wanted_instance and data.name in TOPICS and "timestamp" in data.data:
+            if wanted_instance and data.name in wanted and "timestamp" in data.data:
                 name = data.name if data.multi_id == 0 else f"{data.name}[{data.multi_id}]"
                 topics[name] = _Topic(name, data.data, report, instance=data.multi_id)
                 report.read[name] += len(data.data["timestamp"])
@@ -345,9 +392,11 @@ def _read_topics(
             report.read["logged text"] += len(log.logged_messages)
         if n == 0 and getattr(log, "initial_parameters", None):
             first_log = log
-    for missing in (t for t in TOPICS if t not in topics):
+    for missing in (t for t in wanted if t not in topics):
         report.skip(missing, "not in this log", 0)
-    if "esc_status" not in topics:
+    if "actuator_outputs" in exclude and "esc_status" not in exclude | topics.keys():
+        report.warn(NO_ESC_MAPPED_COMMANDS)
+    elif "esc_status" not in exclude | topics.keys():
         commands = any(name.startswith("actuator_outputs") for name in topics)
         report.warn(NO_ESC_STATUS if commands else NO_ROTOR_DATA)
     starts = [
@@ -360,6 +409,59 @@ def _read_topics(
         topics = {"__params__": params, **topics}
         report.read["parameters"] += len(params)
     return topics, last_us
+
+
+def _read_mapped(
+    src: Path, fmap: FieldMap, structure: Structure, report: ReportBuilder, progress: Progress
+) -> tuple[dict[str, tuple[_Topic, Section]], Any]:
+    """The field map's topics, checked against the log (:mod:`.ulog_mapped`), keyed
+    ``[section] topic`` for the merge; and the pyulog log they came from."""
+    ulog_mapped.check_topics(fmap, src, structure.messages)
+    names = sorted({section.topic for section in fmap.sections.values()})
+    try:
+        log, printed = _load(src, names, progress)
+    except Exception as exc:  # pyulog raises anything its parsing hits on a damaged file
+        raise InputError(
+            f"{src}: ulog: pyulog could not read the mapped topics {', '.join(names)} "
+            f"({type(exc).__name__}: {str(exc)[:80]})",
+            hint="check that this is a whole PX4 ULog (.ulg) file",
+        ) from None
+    for line in dict.fromkeys(printed.splitlines()):
+        if line.strip():
+            report.problem(None, f"pyulog: {line.strip()[:160]}")
+    datasets = {(d.name, d.multi_id): d for d in log.data_list}
+    out: dict[str, tuple[_Topic, Section]] = {}
+    for section in fmap.sections.values():
+        d = datasets.get((section.topic, section.instance))
+        if d is None:
+            raise InputError(
+                f"{src}: ulog: pyulog read no data of the mapped topic {section.topic_name}",
+                hint="check that this is a whole PX4 ULog (.ulg) file",
+            )
+        fields = {f.field_name: f.type_str for f in d.field_data}
+        columns = ulog_mapped.columns(fmap, section, fields, d.data)
+        tp = _Topic(section.topic_name, columns, report, instance=section.instance)
+        out[f"{section.where()} {section.topic_name}"] = (tp, section)
+    for name, rows in {tp.name: len(tp) for tp, _ in out.values()}.items():
+        report.read[name] += rows
+    return out, log
+
+
+def _with_mapped(
+    topics: dict[str, _Topic],
+    mapped: dict[str, tuple[_Topic, Section]],
+    log: Any,
+    report: ReportBuilder,
+) -> dict[str, _Topic]:
+    """``topics`` and the mapped ones; the log's parameters first, at the first row's time,
+    when no built-in topic brought them."""
+    out = {**topics, **{key: tp for key, (tp, _) in mapped.items()}}
+    starts = [tp.t_us[0] for tp, _ in mapped.values() if len(tp)]
+    if "__params__" not in out and starts and getattr(log, "initial_parameters", None):
+        params = _params_topic(log, min(starts), report)
+        out = {"__params__": params, **out}
+        report.read["parameters"] += len(params)
+    return out
 
 
 def _params_topic(log: Any, start_us: int, report: ReportBuilder) -> _Topic:
@@ -404,7 +506,7 @@ class _Converter:
         self.offset_us = self._time_base()
         self.sensors: tuple[int, int, int] = (0, 0, 0)
         self.home_alt_m = self._initial_home_alt()
-        self.handlers = {
+        self.handlers: dict[str, Callable[[_Topic, int, int, int], None]] = {
             "esc_status": self._esc_status,
             "battery_status": self._battery_status,
             "vehicle_local_position": self._local_position,
@@ -422,6 +524,7 @@ class _Converter:
                 self.handlers[name] = self._actuator_outputs
         self.early = 0
         self.imu = WindowMean()
+        self.global_from_gps = True  # False: a field map's [position] gives GLOBAL_POSITION_INT
 
     # --- time ---
     def _time_base(self) -> int:
@@ -711,7 +814,7 @@ class _Converter:
         utc = tp.col("time_utc_usec")[i]
         if isinstance(utc, int) and utc > _PLAUSIBLE_UTC_US:
             self.emit(encode.system_time(time_unix_us=utc, time_boot_ms=t_us // 1000), t_ns)
-        if "vehicle_global_position" not in self.topics:
+        if "vehicle_global_position" not in self.topics and self.global_from_gps:
             vel = (tp.col("vel_n_m_s")[i], tp.col("vel_e_m_s")[i], tp.col("vel_d_m_s")[i])
             self._emit_global(t_us, t_ns, lat, lon, alt_m, vel, NAN)
 
