@@ -289,3 +289,14 @@ def test_a_dataflash_log_of_none_of_arducopters_messages_is_refused_naming_them(
     assert "dataflash: none of the messages the importer converts for the monitor" in line
     assert "it holds 2 message types: PARM, SHOW" in line and "--field-map" in line
     assert not out.exists()
+
+
+@pytest.mark.parametrize("command", ["calibrate", "validate"])
+def test_calibrate_and_validate_read_the_log_through_the_map_too(show, tmp_path, command):
+    outputs = ["-o", str(tmp_path / "p.toml")] if command == "calibrate" else []
+    argv = [command, str(show), *outputs, "--plot", str(tmp_path / "f.png")]
+    assert f"it holds {SHOW_TOPICS}" in _one_error_line(run_cli(argv))
+    fmap = _map(tmp_path, BATTERY, ROTORS)
+    line = _one_error_line(run_cli([*argv, "--field-map", str(fmap)]))
+    # the mapped rotor speeds got there: the show log's hover is too steady to fit
+    assert "the rotor speed is constant (628.3 rad/s" in line

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from uav_energy.calibration.checks import (
     MIN_SAMPLES,
@@ -40,6 +41,9 @@ from uav_energy.calibration.plausibility import (
     power_check,
 )
 from uav_energy.errors import InputError
+
+if TYPE_CHECKING:
+    from uav_energy.importers.field_map import FieldMap
 from uav_energy.model.params import PHANTOM2_E300, VehicleParams
 
 
@@ -161,7 +165,9 @@ def calibrate_logs(
     truth: str | None = None,
     half_window_s: float | None = None,
     pole_pairs: int = 1,
+    field_map: FieldMap | None = None,
 ) -> CalibrationResult:
-    """:func:`calibrate` on logs given by path (any format the project reads)."""
-    flights = [load_flight(p, pole_pairs=pole_pairs) for p in paths]
+    """:func:`calibrate` on logs given by path (any format the project reads; ULogs' own
+    topics through ``field_map``)."""
+    flights = [load_flight(p, pole_pairs=pole_pairs, field_map=field_map) for p in paths]
     return calibrate(flights, base, truth=truth, half_window_s=half_window_s)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,6 +29,9 @@ from numpy.typing import NDArray
 from uav_energy.mavlink.decode import Decoder
 from uav_energy.samples import BatterySample, MotorCommandSample, RotorSample
 from uav_energy.sources.replay import ReplaySource
+
+if TYPE_CHECKING:
+    from uav_energy.importers.field_map import FieldMap
 
 FloatArray = NDArray[np.float64]
 NS = 1_000_000_000
@@ -155,11 +159,14 @@ class FlightData:
         )
 
 
-def load_flight(path: str | Path, *, pole_pairs: int = 1) -> FlightData:
-    """Read ``path`` (any format :func:`uav_energy.pipeline.open_log` accepts)."""
+def load_flight(
+    path: str | Path, *, pole_pairs: int = 1, field_map: FieldMap | None = None
+) -> FlightData:
+    """Read ``path`` (any format :func:`uav_energy.pipeline.open_log` accepts; a ULog's own
+    topics through ``field_map``)."""
     from uav_energy.pipeline import open_log
 
-    mcap_path, _ = open_log(path)
+    mcap_path, _ = open_log(path, field_map=field_map)
     decoder = Decoder(pole_pairs=pole_pairs)
     src = ReplaySource(mcap_path, decoder=decoder)
     t0 = src.summary.start_log_time_ns or 0

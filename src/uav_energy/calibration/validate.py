@@ -41,7 +41,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -61,6 +61,9 @@ from uav_energy.errors import InputError
 from uav_energy.estimator import load_source as rung
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.monitor import EnergyMonitor
+
+if TYPE_CHECKING:
+    from uav_energy.importers.field_map import FieldMap
 from uav_energy.model.kibam import KibamState
 from uav_energy.model.load import CurrentMode, check_current_mode
 from uav_energy.model.pack import PackBank, PackRole
@@ -327,6 +330,7 @@ def validate(
     half_window_s: float | None = None,
     pole_pairs: int = 1,
     rotor_source: str = "auto",
+    field_map: FieldMap | None = None,
 ) -> ValidationResult:
     """See the module docstring. ``vehicle`` is the profile to validate, or with
     ``fit_fraction`` the base profile of the calibration on the first part;
@@ -338,7 +342,7 @@ def validate(
         raise InputError(
             f"--rotor-source {rotor_source!r}: must be one of {', '.join(rung.CHOICES)}"
         )
-    flight = load_flight(path, pole_pairs=pole_pairs)
+    flight = load_flight(path, pole_pairs=pole_pairs, field_map=field_map)
     planned = planned_rung(flight, rotor_source)
     if planned == rung.NONE:
         raise InputError(

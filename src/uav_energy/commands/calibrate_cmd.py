@@ -8,7 +8,12 @@ import sys
 from pathlib import Path
 
 from uav_energy.commands.arguments import POLE_PAIRS, SECONDS_POSITIVE, file_path
-from uav_energy.commands.common import add_profile_arg, vehicle_from
+from uav_energy.commands.common import (
+    add_field_map_arg,
+    add_profile_arg,
+    field_map_from,
+    vehicle_from,
+)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -33,6 +38,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         help="profile to write",
     )
     add_profile_arg(p)
+    add_field_map_arg(p)
     p.add_argument(
         "--truth",
         choices=["esc", "battery"],
@@ -87,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.outputs import check_figure_name, check_outputs, write_text
 
     plot = args.plot or default_plot_path(args.output, "fit")
-    check_outputs({"-o": args.output, "--plot": plot}, [*args.logs, args.profile])
+    check_outputs({"-o": args.output, "--plot": plot}, [*args.logs, args.profile, args.field_map])
     check_figure_name("--plot", plot)
     base = vehicle_from(args)
     result = calibrate_logs(
@@ -96,6 +102,7 @@ def run(args: argparse.Namespace) -> int:
         truth=args.truth,
         half_window_s=args.accel_window,
         pole_pairs=args.pole_pairs,
+        field_map=field_map_from(args),
     )
     text = dumps_profile(result.vehicle)
     loads_profile(text, source=str(args.output))  # what sim, replay and live will read

@@ -7,9 +7,13 @@ import signal
 import sys
 import threading
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from uav_energy.commands.arguments import FIELD_MAP_HELP
 from uav_energy.model.params import PHANTOM2_E300, VehicleParams, load_profile
+
+if TYPE_CHECKING:
+    from uav_energy.importers.field_map import FieldMap
 
 
 def add_profile_arg(p: argparse.ArgumentParser) -> None:
@@ -18,6 +22,20 @@ def add_profile_arg(p: argparse.ArgumentParser) -> None:
 
 def vehicle_from(args: argparse.Namespace) -> VehicleParams:
     return load_profile(args.profile) if getattr(args, "profile", None) else PHANTOM2_E300
+
+
+def add_field_map_arg(p: argparse.ArgumentParser) -> None:
+    """``--field-map FILE.toml``, on every command that imports a log."""
+    p.add_argument("--field-map", type=Path, default=None, metavar="FILE.toml", help=FIELD_MAP_HELP)
+
+
+def field_map_from(args: argparse.Namespace) -> FieldMap | None:
+    """The checked ``--field-map``, read before any work (a bad map is one line), or None."""
+    if getattr(args, "field_map", None) is None:
+        return None
+    from uav_energy.importers.field_map import load_field_map
+
+    return load_field_map(args.field_map)
 
 
 def interactive() -> bool:

@@ -8,8 +8,8 @@ import argparse
 import json
 from dataclasses import asdict
 
-from uav_energy.commands.arguments import FIELD_MAP_HELP, FLIGHT, FLIGHT_HELP, file_path
-from uav_energy.commands.common import Progress
+from uav_energy.commands.arguments import FLIGHT, FLIGHT_HELP, file_path
+from uav_energy.commands.common import Progress, add_field_map_arg, field_map_from
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -20,20 +20,20 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("log", type=file_path)
     p.add_argument("-o", "--output", type=file_path, required=True, metavar="FILE.mcap")
     p.add_argument("--flight", type=FLIGHT, default=None, metavar="N", help=FLIGHT_HELP)
-    p.add_argument("--field-map", type=Path, default=None, metavar="FILE.toml", help=FIELD_MAP_HELP)
+    add_field_map_arg(p)
     p.add_argument("--json", action="store_true", help="print the import report as JSON")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from uav_energy.errors import InputError
-    from uav_energy.importers import import_log, load_field_map
+    from uav_energy.importers import import_log
     from uav_energy.outputs import check_outputs
 
     if not args.log.exists():
         raise InputError(f"{args.log}: no such file", hint="give a .tlog, .bin, .ulg or .bbl log")
     check_outputs({"-o": args.output}, [args.log, args.field_map])
-    field_map = None if args.field_map is None else load_field_map(args.field_map)
+    field_map = field_map_from(args)
     progress = Progress(enabled=not args.json)
     try:
         report = import_log(

@@ -10,7 +10,6 @@ from dataclasses import asdict
 from pathlib import Path
 
 from uav_energy.commands.arguments import (
-    FIELD_MAP_HELP,
     FLIGHT,
     FLIGHT_HELP,
     SECONDS,
@@ -18,7 +17,13 @@ from uav_energy.commands.arguments import (
     SPEED_FACTOR,
     file_path,
 )
-from uav_energy.commands.common import Progress, install_stop_handlers, interactive
+from uav_energy.commands.common import (
+    Progress,
+    add_field_map_arg,
+    field_map_from,
+    install_stop_handlers,
+    interactive,
+)
 from uav_energy.commands.monitor_args import add_monitor_args, monitor_config
 from uav_energy.errors import one_line
 from uav_energy.estimator import load_source
@@ -30,7 +35,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     )
     p.add_argument("log", type=file_path)
     p.add_argument("--flight", type=FLIGHT, default=None, metavar="N", help=FLIGHT_HELP)
-    p.add_argument("--field-map", type=Path, default=None, metavar="FILE.toml", help=FIELD_MAP_HELP)
+    add_field_map_arg(p)
     p.add_argument("--headless", action="store_true", help="no dashboard: progress, then a summary")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument(
@@ -245,11 +250,7 @@ def run(args: argparse.Namespace) -> int:
         {"--export": args.export, "--profile-out": args.profile_out},
         [args.log, args.profile, args.mission, args.field_map],
     )
-    field_map = None
-    if args.field_map is not None:
-        from uav_energy.importers import load_field_map
-
-        field_map = load_field_map(args.field_map)  # before any work: a bad map is one line
+    field_map = field_map_from(args)
     stop = install_stop_handlers()
     mcap_path, imported_from = open_log(args.log, flight=args.flight, field_map=field_map)
     with LogReader(mcap_path) as r:

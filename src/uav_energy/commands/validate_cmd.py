@@ -10,7 +10,12 @@ from pathlib import Path
 
 from uav_energy.commands.arguments import POLE_PAIRS, file_path, number
 from uav_energy.commands.calibrate_cmd import default_plot_path, finite_json
-from uav_energy.commands.common import add_profile_arg, vehicle_from
+from uav_energy.commands.common import (
+    add_field_map_arg,
+    add_profile_arg,
+    field_map_from,
+    vehicle_from,
+)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -25,6 +30,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     )
     p.add_argument("log", type=file_path, metavar="LOG", help=".mcap, .ulg, .bin or .tlog")
     add_profile_arg(p)
+    add_field_map_arg(p)
     p.add_argument(
         "--fit-fraction",
         type=number(0, 1, lo_open=True, hi_open=True),
@@ -86,7 +92,10 @@ def run(args: argparse.Namespace) -> int:
         plot = default_plot_path(Path(args.profile), "validate")
     else:
         plot = Path(f"{args.log.stem}_validate.png")
-    check_outputs({"--plot": plot, "--profile-out": args.profile_out}, [args.log, args.profile])
+    check_outputs(
+        {"--plot": plot, "--profile-out": args.profile_out},
+        [args.log, args.profile, args.field_map],
+    )
     check_figure_name("--plot", plot)
     result = validate(
         args.log,
@@ -96,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
         current_mode=args.current_mode,
         pole_pairs=args.pole_pairs,
         rotor_source=args.rotor_source,
+        field_map=field_map_from(args),
     )
     validation_figure(result, plot)
     if args.profile_out is not None:
