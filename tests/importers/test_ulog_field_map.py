@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from tests.cli_guard import run_cli
-from tests.importers import read_back
+from tests.importers import ULOG_NAME, read_back, real_log
 from tests.importers.dataflash_synth import PARM_FMT, fmt_record, parm, record
 from tests.importers.ulog_synth import SHOW_BATTERY, Topic, ULogWriter, drone_show_log
 from uav_energy.importers import import_log
@@ -300,3 +300,36 @@ def test_calibrate_and_validate_read_the_log_through_the_map_too(show, tmp_path,
     line = _one_error_line(run_cli([*argv, "--field-map", str(fmap)]))
     # the mapped rotor speeds got there: the show log's hover is too steady to fit
     assert "the rotor speed is constant (628.3 rad/s" in line
+
+
+def test_on_the_real_px4_log_a_map_of_its_own_fields_gives_the_builtin_values(tmp_path):
+    """A map naming PX4's own fields (array elements as pyulog names them) reproduces the
+    built-in conversion of the real v1.9 log: the same battery and rotor values, per row."""
+    src = real_log(ULOG_NAME)
+    fmap = _map(
+        tmp_path,
+        '[battery]\ntopic = "battery_status"\nvoltage = { field = "voltage_v", unit = "V" }\n'
+        'current = { field = "current_a", unit = "A" }\n'
+        'consumed = { field = "discharged_mah", unit = "mAh" }\n'
+        '[rotors]\ntopic = "esc_status"\nspeed = { fields = '
+        '["esc[0].esc_rpm", "esc[1].esc_rpm", "esc[2].esc_rpm", "esc[3].esc_rpm"], unit = "rpm" }\n',
+    )
+    builtin = read_back(_imported(src, tmp_path / "builtin.mcap"))
+    report = import_log(src, tmp_path / "mapped.mcap", field_map=fmap)
+    mapped = read_back(tmp_path / "mapped.mcap")
+    assert report.written["BATTERY_STATUS"] == 73 and report.written["ESC_STATUS"] == 127
+    for kind, keys in (
+        ("BATTERY_STATUS", ("voltages", "current_battery", "current_consumed")),
+        ("ESC_STATUS", ("rpm", "time_usec")),
+    ):
+        ours = [tuple(str(m[k]) for k in keys) for m in mapped.messages(kind)]
+        assert ours == [tuple(str(m[k]) for k in keys) for m in builtin.messages(kind)], kind
+    assert mapped.times_ns("ESC_STATUS") == builtin.times_ns("ESC_STATUS")
+    skipped = {s.source for s in report.skipped}
+    assert "esc_status" not in skipped and report.read["esc_status"] == 127  # read by the map
+    assert "ESC_INFO" not in report.written  # the built-in's extra message: not from a map
+
+
+def _imported(src: Path, out: Path) -> Path:
+    import_log(src, out)
+    return out
