@@ -9,7 +9,7 @@ import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from uav_energy.commands.arguments import FIELD_MAP_HELP
+from uav_energy.commands.arguments import FIELD_MAP_HELP, file_path
 from uav_energy.model.params import PHANTOM2_E300, VehicleParams, load_profile
 
 if TYPE_CHECKING:
@@ -26,7 +26,9 @@ def vehicle_from(args: argparse.Namespace) -> VehicleParams:
 
 def add_field_map_arg(p: argparse.ArgumentParser) -> None:
     """``--field-map FILE.toml``, on every command that imports a log."""
-    p.add_argument("--field-map", type=Path, default=None, metavar="FILE.toml", help=FIELD_MAP_HELP)
+    p.add_argument(
+        "--field-map", type=file_path, default=None, metavar="FILE.toml", help=FIELD_MAP_HELP
+    )
 
 
 def field_map_from(args: argparse.Namespace) -> FieldMap | None:

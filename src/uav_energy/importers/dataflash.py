@@ -91,10 +91,10 @@ _INT_FRAME = {0: 5, 3: 6, 10: 11, 5: 5, 6: 6, 11: 11}
 _STRUCTURE = ("FMT", "FMTU", "UNIT", "MULT")
 MONITOR_MESSAGES = (
     *("BAT", "BAT2", "CURR", "ESC", *(f"ESC{n}" for n in range(1, 9)), "RPM", "RCOU"),
-    *("POS", "GPS", "GPS2"),
+    *("POS", "GPS", "GPS2", "IMU"),
 )
 """The messages whose conversions the monitor uses (battery, rotor speed, motor commands,
-position): a log with none of them is refused."""
+position, the accelerometer's thrust): a log with none of them is refused."""
 _INTEGER_FORMATS = frozenset("bBhHiIqQ")  # DataFlash format characters DFReader leaves unscaled
 _SERVO_PREFIXES = ("C", "Ch", "Chan")  # RCOU output columns: 3.5+ C1, 3.3-3.4 Ch1, older Chan1
 _USED = {
@@ -151,7 +151,7 @@ def convert(src: Path, recorder: FrameRecorder, report: ReportBuilder, progress:
         held = [k for k in report.read if k not in _STRUCTURE]
         raise InputError(
             f"{src}: dataflash: none of the messages the importer converts for the monitor "
-            f"(BAT, CURR, ESC, RPM, RCOU, POS, GPS) is in this log; it holds "
+            f"(BAT, CURR, ESC, RPM, RCOU, POS, GPS, IMU) is in this log; it holds "
             f"{name_list(held, 'message type')}",
             hint="the importer reads ArduPilot's own messages; a field map (--field-map) "
             'reads only ULog topics so far (docs/importers.md, "Field maps")',

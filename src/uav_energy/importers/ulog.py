@@ -71,6 +71,7 @@ TOPICS = (
     "sensor_combined",
 )
 MONITOR_TOPICS = (
+    "sensor_combined",
     "esc_status",
     "battery_status",
     "actuator_outputs",
