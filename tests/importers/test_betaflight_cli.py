@@ -92,7 +92,7 @@ def test_a_blackbox_header_with_nothing_readable_after_it_is_one_line(tmp_path, 
     line = _one_error_line(
         run_cli(["import", str(tmp_path / name), "-o", str(tmp_path / "o.mcap")])
     )
-    assert f"{tmp_path / name}: betaflight: byte " in line and "no frame could be read" in line
+    assert f"{tmp_path / name}: betaflight: byte " in line and "no flight could be read" in line
     assert not (tmp_path / "o.mcap").exists()
 
 
@@ -119,3 +119,36 @@ def test_flipped_bytes_lose_frames_not_the_import(tmp_path):
     assert report.written["ESC_STATUS"] >= 1200
     dropped = [s for s in report.skipped if s.reason == "damaged: dropped by orangebox"]
     assert dropped and 0 < dropped[0].count < 1000
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_a_header_followed_by_random_bytes_is_no_flight(tmp_path, seed):
+    """The first log's header, then 50 kB of noise: orangebox parses a few frames of
+    nonsense (negative or tiny spans), which are no flight (found by a hostile run)."""
+    import random
+
+    data = real_log(BETAFLIGHT_NAME).read_bytes()
+    header_end = data.index(b"\nI", 0) + 1  # the header lines end before the first frame
+    rng = random.Random(seed)
+    (tmp_path / "noise.bbl").write_bytes(data[:header_end] + rng.randbytes(50_000))
+    line = _one_error_line(run_cli(["import", tmp_path / "noise.bbl", "-o", tmp_path / "o.mcap"]))
+    assert "betaflight: byte" in line and "no flight could be read" in line
+    assert not (tmp_path / "o.mcap").exists()
+
+
+def test_import_json_prints_the_report(tmp_path):
+    r = run_cli(["import", real_log(BETAFLIGHT_NAME), "-o", tmp_path / "o.mcap", "--json"])
+    assert r.code == 0, r.stderr
+    report = json.loads(r.stdout)
+    assert report["format"] == "betaflight" and report["written"]["ESC_STATUS"] > 1000
+
+
+def test_a_replay_of_a_cut_log_says_the_log_is_damaged(tmp_path):
+    data = real_log(BETAFLIGHT_NAME).read_bytes()
+    (tmp_path / "cut.bbl").write_bytes(data[:300_000])
+    r = run_cli(["replay", tmp_path / "cut.bbl", "--headless"])
+    assert r.code == 0, r.stderr
+    assert any("log damage" in ln and "byte 300000" in ln for ln in r.stdout.splitlines())
+    assert "the log is damaged" in r.stderr
+    s = json.loads(run_cli(["replay", tmp_path / "cut.bbl", "--headless", "--json"]).stdout)
+    assert s["import_problems"] and "byte 300000" in s["import_problems"][0]

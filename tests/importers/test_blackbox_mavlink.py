@@ -159,7 +159,12 @@ def test_frames_going_back_in_time_are_dropped_and_counted():
     rows[100] = (rows[100][0] - 50_000, *rows[100][1:])
     report, msgs, _ = _convert(rows)
     skipped = {(s.source, s.reason): s.count for s in report.build({}).skipped}
-    assert skipped[("main frames (I, P)", "time not after the previous frame's (damaged)")] == 1
+    assert (
+        skipped[
+            ("main frames (I, P)", "time not after the previous frame's, or before boot (damaged)")
+        ]
+        == 1
+    )
     assert len(msgs["ESC_STATUS"]) == 25
 
 

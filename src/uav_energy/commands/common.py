@@ -49,11 +49,16 @@ def install_stop_handlers() -> threading.Event:
     """SIGINT/SIGTERM set an event that loops check at a safe point (so writers finish their
     files between records, never in the middle of one); a second signal exits at once."""
     stop = threading.Event()
+    asked = [False]
 
     def _handler(signum: int, _frame: Any) -> None:
-        if stop.is_set():
+        if asked[0] or stop.is_set():
             raise SystemExit(128 + signum)
-        stop.set()
+        asked[0] = True
+        # Event.set takes the event's lock, which this very thread may hold (the signal can
+        # arrive inside Event.wait, a paced replay's sleep): a deadlock if set here. Set it
+        # from another thread, which takes the lock once the wait lets it go.
+        threading.Thread(target=stop.set, name="stop-on-signal", daemon=True).start()
 
     signal.signal(signal.SIGTERM, _handler)
     signal.signal(signal.SIGINT, _handler)

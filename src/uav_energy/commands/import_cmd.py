@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import asdict
 
 from uav_energy.commands.arguments import FLIGHT, FLIGHT_HELP, file_path
 from uav_energy.commands.common import Progress, add_field_map_arg, field_map_from
@@ -46,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     finally:
         progress.done()
     if args.json:
-        print(json.dumps(asdict(report), indent=2, default=str))
+        print(json.dumps(report.to_json(), indent=2))
         return 0
     total = sum(report.written.values())
     span = ((report.end_unix_ns or 0) - (report.start_unix_ns or 0)) / 1e9

@@ -182,6 +182,10 @@ def print_summary(s, stream=None) -> None:  # type: ignore[no-untyped-def]
     rows.extend(_model_rows(s.model_fit))
     for a in s.alerts:
         rows.append((f"alert at {a['elapsed_s']:.1f} s", f"[{a['severity']}] {a['message']}"))
+    for k, problem in enumerate(s.import_problems[:5]):
+        rows.append(("log damage" if k == 0 else "", problem))
+    if len(s.import_problems) > 5:
+        rows.append(("", f"... {len(s.import_problems) - 5} more (uav-energy import LOG)"))
     for k, v in s.rejects.items():
         rows.append(("rejected: " + k, str(v)))
     if s.problem:
@@ -308,6 +312,16 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(asdict(summary), indent=2, default=str))
     else:
         print_summary(summary)
+    if summary.import_problems and not args.json:
+        n = len(summary.import_problems)
+        print(
+            one_line(
+                f"uav-energy: warning: {args.log}: the log is damaged ({n} place"
+                f"{'s' if n > 1 else ''}; first: {summary.import_problems[0]}): the replay "
+                "covers what could be read"
+            ),
+            file=sys.stderr,
+        )
     if summary.interrupted:
         print(one_line(f"uav-energy: {summary.problem}"), file=sys.stderr)
         return 130

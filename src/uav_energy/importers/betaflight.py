@@ -137,10 +137,10 @@ def select_flight(
                 hint=f"give --flight 1 to {count}" if count > 1 else "leave out --flight",
             )
         log = parse_log(src, flight, on_progress=part(flight))
-        if not log.rows:
+        if not _usable(log):
             raise InputError(
-                f"{src}: betaflight: byte {log.stopped_at or 0}: flight {flight}: no frame "
-                f"could be read ({_unreadable(log)})",
+                f"{src}: betaflight: byte {log.stopped_at or 0}: flight {flight}: no usable "
+                f"frames ({_unreadable(log)})",
                 hint="check that this is a Betaflight blackbox log (.bbl, .bfl)",
             )
         return log, [], count
@@ -148,7 +148,7 @@ def select_flight(
     seen: list[ParsedLog] = []
     for k in range(1, count + 1):
         log = parse_log(src, k, on_progress=part(k))
-        if log.rows and (best is None or log.duration_s > seen[best].duration_s):
+        if _usable(log) and (best is None or log.duration_s > seen[best].duration_s):
             if best is not None:
                 seen[best] = _without_rows(seen[best])
             best = len(seen)
@@ -158,7 +158,7 @@ def select_flight(
     if best is None:
         where = next((g.stopped_at for g in seen if g.stopped_at is not None), 0)
         raise InputError(
-            f"{src}: betaflight: byte {where}: no frame could be read ("
+            f"{src}: betaflight: byte {where}: no flight could be read ("
             + "; ".join(f"flight {g.number}: {_unreadable(g)}" for g in seen)
             + ")",
             hint="check that this is a Betaflight blackbox log (.bbl, .bfl)",
@@ -166,11 +166,26 @@ def select_flight(
     return seen[best], seen[:best] + seen[best + 1 :], count
 
 
+MIN_FRAMES = 20
+MAX_FLIGHT_S = 86_400.0
+
+
+def _usable(log: ParsedLog) -> bool:
+    """A flight worth converting: at least ``MIN_FRAMES`` frames over a positive span of
+    less than a day (a header followed by garbage parses as a few frames of nonsense)."""
+    return len(log.rows) >= MIN_FRAMES and 0.0 < log.duration_s < MAX_FLIGHT_S
+
+
 def _unreadable(log: ParsedLog) -> str:
     """Why a log gave no frame."""
     if not log.fields:
         why = "its header defines no frame fields (cut short or damaged)"
         return f"{why}; {log.stopped}" if log.stopped and "header" in log.stopped else why
+    if log.rows:
+        return (
+            f"{len(log.rows)} frame{'s' if len(log.rows) != 1 else ''} over "
+            f"{log.duration_s:.3g} s: no flight (garbage after the header?)"
+        )
     return "none of its frames could be decoded" + (f"; {log.stopped}" if log.stopped else "")
 
 

@@ -76,11 +76,11 @@ def flight_columns(
     table = {name: _column(rows, k) for k, name in enumerate(columns)}
     t = table["time"]
     before = np.maximum.accumulate(np.r_[-np.inf, t[:-1]])
-    keep = np.isfinite(t) & (t > before)
+    keep = np.isfinite(t) & (t > before) & (t >= 0)
     if not keep.all():
         report.skip(
             "main frames (I, P)",
-            "time not after the previous frame's (damaged)",
+            "time not after the previous frame's, or before boot (damaged)",
             int((~keep).sum()),
         )
         table = {name: col[keep] for name, col in table.items()}

@@ -11,6 +11,7 @@ import copy
 from collections import Counter
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
@@ -340,3 +341,23 @@ __all__ = [
     "Skipped",
     "report_json_schema",
 ]
+
+
+def recorded_problems(path: str | Path) -> list[str]:
+    """The damage an import found in its source, from the imported log's
+    :data:`REPORT_TOPIC` (empty for a log that is no import, or reports none): a replay of
+    an imported log says what the import could not read."""
+    from uav_energy.errors import LogFormatError
+    from uav_energy.logfile.reader import LogReader
+
+    out: list[str] = []
+    try:
+        with LogReader(path) as reader:
+            for _, _, value in reader.json_messages(REPORT_TOPIC):
+                if isinstance(value, dict):
+                    for p in value.get("problems") or []:
+                        where = "" if p.get("offset") is None else f"byte {p['offset']}: "
+                        out.append(f"{where}{p.get('reason', '')}")
+    except LogFormatError:
+        pass
+    return out
