@@ -79,6 +79,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     calibrate_cmd.add_parser(sub)
     validate_cmd.add_parser(sub)
+    from uav_energy.commands import plan_cmd
+
+    plan_cmd.add_parser(sub)
     return parser
 
 

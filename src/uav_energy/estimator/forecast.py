@@ -18,7 +18,13 @@ from uav_energy.errors import InfeasibleError
 from uav_energy.estimator.adaptation import Adaptation
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.load_spread import LoadSpread
-from uav_energy.estimator.mission_cost import Cost, FixedPartCache, RouteSpec, price_routes
+from uav_energy.estimator.mission_cost import (
+    Cost,
+    FixedPartCache,
+    RouteSpec,
+    price_routes,
+    return_spec,
+)
 from uav_energy.estimator.prediction import Band
 from uav_energy.estimator.route import Route, RouteTracker
 from uav_energy.estimator.stats import Ema, ErrorStats
@@ -187,26 +193,10 @@ class Forecaster:
         c = mon.config
         specs = []
         if route is not None:
-            specs.append(
-                RouteSpec(
-                    route.points_m,
-                    route.holds_s,
-                    route.hold_comm_w,
-                    route.travel_comm_w,
-                    route.rotor_speed_rad_s,
-                    route.first_hold_s,
-                )
-            )
+            specs.append(route.spec())
         target = mon.route.return_point(c.return_target, mon.dlc_source())
         if target is not None:
-            specs.append(
-                RouteSpec(
-                    np.array([target], dtype=float),
-                    np.zeros(1),
-                    np.zeros(1),
-                    mon.route.travel_comm(c),
-                )
-            )
+            specs.append(return_spec(target, mon.route.travel_comm(c)))
         force = mon.external_force_n()
         position = mon.position
 

@@ -177,6 +177,13 @@ class RouteSpec:
     first_hold_s: float | None = None
 
 
+def return_spec(target_m: Vec3, travel_comm_w: float) -> RouteSpec:
+    """The way home (or to the DLC source) as a route: one leg to ``target_m``, no hold, the
+    travel comm load: what the monitor's safe-return check and the planner's point of no
+    return both price."""
+    return RouteSpec(np.array([target_m], dtype=float), np.zeros(1), np.zeros(1), travel_comm_w)
+
+
 def price_route(
     vehicle: VehicleParams,
     coeffs: MotorCoefficients,

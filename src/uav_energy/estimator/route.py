@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uav_energy.errors import UavEnergyError
+from uav_energy.estimator.mission_cost import RouteSpec
 from uav_energy.missions.geo import GeoOrigin
 from uav_energy.missions.items import MissionItem
 from uav_energy.missions.mission import Mission
@@ -30,6 +31,17 @@ class Route:
     first_hold_s: float | None
     rotor_speed_rad_s: float | None
     target_index: int
+
+    def spec(self) -> RouteSpec:
+        """What :func:`~uav_energy.estimator.mission_cost.price_routes` prices."""
+        return RouteSpec(
+            self.points_m,
+            self.holds_s,
+            self.hold_comm_w,
+            self.travel_comm_w,
+            self.rotor_speed_rad_s,
+            self.first_hold_s,
+        )
 
 
 class RouteTracker:

@@ -1,4 +1,5 @@
-"""Built-in missions, and :func:`load_mission`: a built-in name or a .plan/.toml file.
+"""Built-in missions, and :func:`load_mission`: a built-in name or a .plan, .waypoints or
+.toml file.
 
 Built-ins are TOML files in ``uav_energy/data/missions`` (read with importlib.resources):
 
@@ -22,6 +23,7 @@ from uav_energy.errors import MissionError
 from uav_energy.missions.mission import Mission
 from uav_energy.missions.plan import load_plan
 from uav_energy.missions.toml_file import load_toml, loads_toml
+from uav_energy.missions.waypoints_file import load_waypoints
 
 _BUILTINS = ("paper", "survey")
 
@@ -32,7 +34,7 @@ def builtin_names() -> tuple[str, ...]:
 
 
 def _choices() -> str:
-    return f"built-in missions: {', '.join(_BUILTINS)}; or a .plan or .toml file"
+    return f"built-in missions: {', '.join(_BUILTINS)}; or a .plan, .waypoints or .toml file"
 
 
 def builtin_mission(name: str) -> Mission:
@@ -47,22 +49,33 @@ def builtin_mission(name: str) -> Mission:
 
 
 def load_mission(spec: str | Path) -> Mission:
-    """A mission from a built-in name ("paper", "survey") or a path ending in .plan or .toml.
+    """A mission from a built-in name ("paper", "survey") or a path ending in .plan,
+    .waypoints or .toml.
 
     An unknown name or a missing file raises :class:`MissionError` listing the built-ins.
     """
+    return load_mission_with_notes(spec)[0]
+
+
+def load_mission_with_notes(spec: str | Path) -> tuple[Mission, tuple[str, ...]]:
+    """:func:`load_mission`, with one line for each thing the file holds that is not flown
+    (ignored items, speeds, fences: a .plan's or a .waypoints file's notes)."""
     path = Path(spec)
     suffix = path.suffix.lower()
     if isinstance(spec, str) and spec in _BUILTINS:
-        return builtin_mission(spec)
-    if suffix not in (".plan", ".toml"):
+        return builtin_mission(spec), ()
+    if suffix not in (".plan", ".toml", ".waypoints"):
         raise MissionError(
             f"mission '{spec}'",
-            f"not a built-in mission nor a .plan/.toml file ({_choices()})",
+            f"not a built-in mission nor a .plan/.waypoints/.toml file ({_choices()})",
             hint=_choices(),
         )
     if not path.is_file():
         raise MissionError(str(path), f"no such file ({_choices()})", hint=_choices())
     if suffix == ".plan":
-        return load_plan(path).mission
-    return load_toml(path)
+        plan = load_plan(path)
+        return plan.mission, plan.notes
+    if suffix == ".waypoints":
+        wp = load_waypoints(path)
+        return wp.mission, wp.notes
+    return load_toml(path), ()

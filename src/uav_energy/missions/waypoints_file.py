@@ -1,0 +1,144 @@
+"""Mission Planner / ArduPilot ``.waypoints`` files (the ``QGC WPL 110`` text format).
+
+The first line is ``QGC WPL 110``; then one mission item per line, its 12 fields separated
+by tabs (any whitespace is accepted)::
+
+    INDEX  CURRENT  FRAME  COMMAND  PARAM1  PARAM2  PARAM3  PARAM4  LAT  LON  ALT  AUTOCONTINUE
+
+Item 0 is home (Mission Planner and MAVProxy write it there: NAV_WAYPOINT, usually in the
+absolute frame with the altitude AMSL): its latitude, longitude and altitude are the
+origin. The items are read with float-degree coordinates by the same rules as a .plan and
+as MAVLink items (:mod:`uav_energy.missions.commands`): waypoint, loiter time, takeoff,
+land, RTL; DO_* and CONDITION_* listed as ignored. Like a .plan, the file has no start
+position, forces, communication or DLC: the vehicle starts hovering above home at the
+altitude of the first waypoint (or takeoff or loiter).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from uav_energy.errors import MissionError
+from uav_energy.missions.commands import GeoItem, IgnoredItem, first_altitude_m
+from uav_energy.missions.geo import GeoOrigin
+from uav_energy.missions.items import MAV_CMD_NAV_WAYPOINT
+from uav_energy.missions.mission import Mission, import_geo_items
+from uav_energy.missions.waypoint import Waypoint
+
+HEADER = "QGC WPL 110"
+FIELDS = 12
+
+
+@dataclass(frozen=True)
+class WaypointsFile:
+    """What a .waypoints file gives: the mission, and a note for each item not flown."""
+
+    mission: Mission
+    ignored: tuple[IgnoredItem, ...]
+    notes: tuple[str, ...]
+
+
+def _number(src: str, line: int, column: str, text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise MissionError(src, f"{column} must be a number, got {text!r}", line=line) from None
+
+
+def _integer(src: str, line: int, column: str, text: str) -> int:
+    try:
+        return int(text, 10)
+    except ValueError:
+        raise MissionError(
+            src, f"{column} must be a whole number, got {text!r}", line=line
+        ) from None
+
+
+def _items(text: str, src: str) -> tuple[list[GeoItem], list[str]]:
+    lines = text.splitlines()
+    if not lines or lines[0].strip() != HEADER:
+        first = lines[0].strip() if lines else ""
+        raise MissionError(
+            src, f"not a .waypoints file: the first line must be {HEADER!r}, got {first!r}", line=1
+        )
+    items: list[GeoItem] = []
+    notes: list[str] = []
+    for n, raw in enumerate(lines[1:], start=2):
+        if not raw.strip():
+            continue
+        cols = raw.split()
+        if len(cols) != FIELDS:
+            raise MissionError(
+                src,
+                f"a mission item has {FIELDS} fields (index, current, frame, command, "
+                f"param1..4, lat, lon, alt, autocontinue), got {len(cols)}",
+                line=n,
+            )
+        index = _integer(src, n, "the index", cols[0])
+        if index != len(items):
+            raise MissionError(
+                src,
+                f"items must be numbered 0, 1, 2 ... in order: expected {len(items)}, got {index}",
+                line=n,
+            )
+        frame = _integer(src, n, "the frame", cols[2])
+        command = _integer(src, n, "the command", cols[3])
+        p = [_number(src, n, f"param{k}", cols[3 + k]) for k in range(1, 5)]
+        lat, lon, alt = (
+            _number(src, n, name, c)
+            for name, c in zip(("lat", "lon", "alt"), cols[8:11], strict=True)
+        )
+        if _integer(src, n, "autocontinue", cols[11]) == 0:
+            notes.append(
+                f"item {index}: autocontinue is 0 (the vehicle would wait there); flown as if 1"
+            )
+        items.append(GeoItem(index, index, command, frame, p[0], lat, lon, alt))
+    if not items:
+        raise MissionError(src, "no mission items (not even home in item 0)")
+    return items, notes
+
+
+def _origin(src: str, home: GeoItem) -> GeoOrigin:
+    if home.command != MAV_CMD_NAV_WAYPOINT:
+        raise MissionError(
+            src,
+            f"item 0 must be home (a NAV_WAYPOINT, as Mission Planner writes it), got command {home.command}",
+            item=0,
+        )
+    if not all(math.isfinite(v) for v in (home.lat_deg, home.lon_deg, home.alt_m)):
+        raise MissionError(
+            src, "home (item 0) must have a finite latitude, longitude and altitude", item=0
+        )
+    try:
+        return GeoOrigin(home.lat_deg, home.lon_deg, home.alt_m)
+    except MissionError as err:
+        raise MissionError(src, f"home: {err.reason}", item=0) from None
+
+
+def loads_waypoints(text: str, *, source: str = "<string>") -> WaypointsFile:
+    """A mission from .waypoints text; ``source`` names it in errors (see the module)."""
+    src = source
+    items, notes = _items(text, src)
+    origin = _origin(src, items[0])
+    up = first_altitude_m(items, origin=origin, source=src, home=True)
+    if up is None:
+        raise MissionError(src, "no waypoint, loiter or takeoff to start from (only home)")
+    start = (0.0, 0.0, up)
+    template = Mission(Path(src).stem or "waypoints", origin, start, (Waypoint(start),))
+    result = import_geo_items(items, template=template, source=src, home=True)
+    notes += [f"ignored {ig.describe()}" for ig in result.ignored]
+    return WaypointsFile(result.mission, result.ignored, tuple(notes))
+
+
+def load_waypoints(path: str | Path) -> WaypointsFile:
+    """A mission from a .waypoints file; errors name the file and the line or item."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as err:
+        raise MissionError(str(p), f"cannot read file: {err.strerror}") from None
+    except UnicodeDecodeError:
+        raise MissionError(str(p), "not a .waypoints file: not UTF-8 text") from None
+    return loads_waypoints(text, source=str(p))

@@ -1,0 +1,73 @@
+"""The plan as a PNG (matplotlib, no pyplot state): the route seen from above coloured by
+the packs' state of charge, with the point of no return marked; and the charge against
+time."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from uav_energy.outputs import save_figure
+from uav_energy.planner.mission_plan import MissionPlan
+
+
+def plan_figure(plan: MissionPlan, path: str | os.PathLike[str]) -> Path:
+    """Write the figure of ``plan`` to ``path`` through the output guard."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9, 10))
+    ax_map, ax_t = fig.subplots(2, 1, gridspec_kw={"height_ratios": [3, 2]})
+    pts = plan.route_points
+    east = [q.position_m[0] for q in pts]
+    north = [q.position_m[1] for q in pts]
+    soc = [100.0 * q.state_of_charge for q in pts]
+    ax_map.plot(east, north, "-", color="0.7", lw=0.8, zorder=1)
+    sc = ax_map.scatter(east, north, c=soc, cmap="viridis", vmin=0, vmax=100, s=14, zorder=2)
+    fig.colorbar(sc, ax=ax_map, label="state of charge (%), reserve kept")
+    ax_map.plot([0.0], [0.0], "k^", ms=9, label="home")
+    q = plan.point_of_no_return
+    if q is not None:
+        ax_map.plot(
+            [q.position_m[0]],
+            [q.position_m[1]],
+            "rX",
+            ms=13,
+            label=f"point of no return (leg {q.leg}, {q.distance_m:.0f} m, {q.time_s:.0f} s)",
+        )
+    bad = [p for p in pts if not p.can_return]
+    if bad:
+        ax_map.scatter(
+            [p.position_m[0] for p in bad],
+            [p.position_m[1] for p in bad],
+            facecolors="none",
+            edgecolors="tab:red",
+            s=40,
+            lw=0.8,
+            label="cannot return home with the reserve",
+            zorder=3,
+        )
+    ax_map.set_xlabel("east (m)")
+    ax_map.set_ylabel("north (m)")
+    ax_map.set_aspect("equal", adjustable="datalim")
+    verdict = "feasible" if plan.feasible else "NOT feasible"
+    ax_map.set_title(
+        f"{plan.mission.name}: {plan.total_time_s:.0f} s, {plan.total_charge_as:.0f} As on "
+        f"{plan.packs} pack(s): {verdict}"
+    )
+    ax_map.legend(loc="best", fontsize=8)
+
+    t = [x.time_s for x in plan.trace]
+    for k in range(plan.packs):
+        ax_t.plot(t, [x.available_as[k] for x in plan.trace], lw=1.2, label=f"pack {k + 1}")
+    ax_t.axhline(plan.reserve_as, color="tab:purple", ls="--", lw=0.9, label="reserve (a pack)")
+    if q is not None:
+        ax_t.axvline(q.time_s, color="tab:red", ls=":", label="point of no return")
+    if plan.empty_time_s is not None:
+        ax_t.axvline(plan.empty_time_s, color="k", ls="--", lw=0.9, label="packs run dry")
+    ax_t.axvline(plan.total_time_s, color="0.5", lw=0.9, label="mission end")
+    ax_t.set_xlabel("time since the start (s)")
+    ax_t.set_ylabel("available charge y1 (A s), flown to empty")
+    ax_t.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, path, dpi=110)
+    return Path(path)

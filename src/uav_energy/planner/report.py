@@ -1,0 +1,138 @@
+"""A :class:`~.mission_plan.MissionPlan` as a table for people and as JSON for tools."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from uav_energy.planner.mission_plan import MissionPlan
+from uav_energy.planner.no_return import RoutePoint
+
+
+def _finite(x: float | None) -> float | None:
+    return x if x is not None and math.isfinite(x) else None
+
+
+def _point_dict(plan: MissionPlan, q: RoutePoint) -> dict[str, Any]:
+    lat, lon, alt = plan.mission.origin.to_global(*q.position_m)
+    leg = plan.legs[q.leg]
+    return {
+        "leg": q.leg,
+        "waypoint_seq": leg.seq,
+        "leg_progress": q.progress,
+        "distance_m": q.distance_m,
+        "time_s": q.time_s,
+        "position_m": list(q.position_m),
+        "lat_deg": lat,
+        "lon_deg": lon,
+        "alt_m": alt,
+        "state_of_charge": q.state_of_charge,
+        "return_time_s": q.return_time_s,
+        "return_charge_as": q.return_charge_as,
+    }
+
+
+def plan_dict(plan: MissionPlan) -> dict[str, Any]:
+    """The JSON object of ``plan`` (SI, units in the keys; null where there is no value:
+    an unbounded margin, no point of no return, packs that never run dry)."""
+    w = plan.wind
+    pnr = plan.point_of_no_return
+    return {
+        "mission": plan.mission.name,
+        "packs": plan.packs,
+        "reserve_as": plan.reserve_as,
+        "wind": None
+        if w is None
+        else {"speed_m_s": w.speed_m_s, "from_deg": w.from_deg, "velocity_m_s": w.velocity_m_s},
+        "external_force_n": list(plan.external_force_n),
+        "total_time_s": plan.total_time_s,
+        "total_energy_j": plan.total_energy_j,
+        "total_charge_as": plan.total_charge_as,
+        "total_distance_m": sum(leg.distance_m for leg in plan.legs),
+        "feasible": plan.feasible,
+        "margin_s": _finite(plan.margin_s),
+        "batteries_required": plan.batteries_required,
+        "batteries_searched": plan.max_packs,
+        "point_of_no_return": None if pnr is None else _point_dict(plan, pnr),
+        "empty_time_s": plan.empty_time_s,
+        "legs": [
+            {
+                "leg": leg.index,
+                "waypoint_seq": leg.seq,
+                "start_m": list(leg.start_m),
+                "end_m": list(leg.end_m),
+                "distance_m": leg.distance_m,
+                "travel_time_s": leg.travel_time_s,
+                "hold_s": leg.hold_s,
+                "time_s": leg.time_s,
+                "energy_j": leg.energy_j,
+                "charge_as": leg.charge_as,
+                "end_time_s": leg.end_time_s,
+                "dlc_charge_current_a": leg.travel_charge_a,
+                "state_of_charge_end": leg.state_of_charge_end,
+            }
+            for leg in plan.legs
+        ],
+    }
+
+
+def _margin_text(plan: MissionPlan) -> str:
+    m = plan.margin_s
+    if not math.isfinite(m):
+        return "unbounded (the DLC harvest outlasts the hover)"
+    if m >= 0:
+        return f"{m:.1f} s of hover left at the end, with the reserve"
+    return f"short by {-m:.1f} s (the last pack reaches the reserve {-m:.1f} s before the end)"
+
+
+def plan_lines(plan: MissionPlan) -> list[str]:
+    """The plan as a readable table: the totals, the verdict, then one line per leg."""
+    m = plan.mission
+    w = plan.wind
+    wind = (
+        f"{w.speed_m_s:g} m/s from {w.from_deg:g} deg"
+        if w is not None
+        else "the mission's (" + ", ".join(f"{f:g}" for f in m.wind_force_n) + ") N"
+    )
+    if m.external_force_n is not None:
+        wind = (
+            "F_e given by the mission (" + ", ".join(f"{f:g}" for f in m.external_force_n) + ") N"
+        )
+    need = plan.batteries_required
+    out = [
+        f"mission {m.name}: {len(plan.legs)} legs, "
+        f"{sum(leg.distance_m for leg in plan.legs):.0f} m, from {tuple(round(x, 1) for x in m.start_m)} m",
+        f"packs {plan.packs}, reserve {plan.reserve_as:.0f} As a pack, wind {wind}",
+        "",
+        f"total time          {plan.total_time_s:10.1f} s",
+        f"total energy        {plan.total_energy_j / 1e3:10.1f} kJ",
+        f"total charge        {plan.total_charge_as:10.1f} As",
+        f"feasible            {'yes' if plan.feasible else 'NO'}: {_margin_text(plan)}",
+        "batteries required  " + (f"{need}" if need is not None else f"more than {plan.max_packs}"),
+        "packs run dry       "
+        + ("never" if plan.empty_time_s is None else f"at {plan.empty_time_s:.1f} s"),
+    ]
+    q = plan.point_of_no_return
+    if q is None:
+        out.append("point of no return  none: home is within reach from every point of the route")
+    else:
+        lat, lon, alt = m.origin.to_global(*q.position_m)
+        out.append(
+            f"point of no return  leg {q.leg} ({q.progress:.3f}), {q.distance_m:.0f} m flown, "
+            f"t = {q.time_s:.1f} s, at ({q.position_m[0]:.1f}, {q.position_m[1]:.1f}, "
+            f"{q.position_m[2]:.1f}) m = {lat:.6f}, {lon:.6f}, {alt:.1f} m"
+        )
+    out += [
+        "",
+        f"{'leg':>4} {'to E,N,U (m)':>22} {'dist m':>8} {'time s':>8} {'hold s':>7} "
+        f"{'energy kJ':>10} {'charge As':>10} {'end s':>8} {'SoC end':>8}",
+    ]
+    for leg in plan.legs:
+        e = leg.end_m
+        to = f"{e[0]:.0f}, {e[1]:.0f}, {e[2]:.0f}"
+        out.append(
+            f"{leg.index:>4} {to:>22} {leg.distance_m:8.1f} {leg.time_s:8.1f} {leg.hold_s:7.1f} "
+            f"{leg.energy_j / 1e3:10.2f} {leg.charge_as:10.1f} {leg.end_time_s:8.1f} "
+            f"{100 * leg.state_of_charge_end:7.1f}%"
+        )
+    return out
