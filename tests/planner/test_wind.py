@@ -69,3 +69,14 @@ def test_wind_replaces_the_missions_wind_and_is_refused_with_a_verbatim_force():
     assert calm.external_force_n[:2] == (0.0, 0.0)
     with pytest.raises(InputError, match="verbatim"):
         plan_mission(load_mission("paper"), V, wind=Wind(3.0, 90.0))
+
+
+def test_a_tail_wind_costs_what_the_same_head_wind_costs():
+    """The six-stage model takes a constant force, not an airspeed: a wind along a leg swaps
+    the accelerating and braking forces (A2 <-> A4), and so the two stages' times, whose sum
+    and energy stay (docs/planning.md states it)."""
+    mission = _mission_with_a_longest_leg()
+    head = plan_mission(mission, V, packs=1, wind=Wind(6.0, 0.0))
+    tail = plan_mission(mission, V, packs=1, wind=Wind(6.0, 180.0))
+    assert head.legs[0].time_s == pytest.approx(tail.legs[0].time_s, rel=1e-9)
+    assert head.legs[0].charge_as == pytest.approx(tail.legs[0].charge_as, rel=1e-9)

@@ -14,7 +14,7 @@ def add_monitor_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--mission",
         default=None,
-        help="mission file (.plan/.toml) or built-in name giving waypoints and comm loads",
+        help="mission file (.plan/.waypoints/.toml) or built-in name giving waypoints and comm loads",
     )
     p.add_argument("--current-mode", default="paper", choices=["paper", "power_balance"])
     p.add_argument(

@@ -43,7 +43,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="pymavlink connection string (udpout:, udpin:, tcp:, tcpin:); default %(default)s",
     )
     p.add_argument(
-        "--mission", default="paper", help="a .plan or .toml file, or a built-in: paper, survey"
+        "--mission",
+        default="paper",
+        help="a .plan, .waypoints or .toml file, or a built-in: paper, survey",
     )
     add_profile_arg(p)
     p.add_argument(

@@ -110,7 +110,11 @@ def plan_lines(plan: MissionPlan) -> list[str]:
         f"feasible            {'yes' if plan.feasible else 'NO'}: {_margin_text(plan)}",
         "batteries required  " + (f"{need}" if need is not None else f"more than {plan.max_packs}"),
         "packs run dry       "
-        + ("never" if plan.empty_time_s is None else f"at {plan.empty_time_s:.1f} s"),
+        + (
+            "not during the mission"
+            if plan.empty_time_s is None
+            else f"at {plan.empty_time_s:.1f} s"
+        ),
     ]
     q = plan.point_of_no_return
     if q is None:
