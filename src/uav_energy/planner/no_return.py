@@ -52,17 +52,17 @@ class RoutePoint:
 
 def point_at(plan: LegPlan, leg: int, s: float) -> tuple[Vec3, float, PackState]:
     """Where the vehicle is at progress ``s`` of ``leg``, the distance flown, the packs."""
-    L = plan.legs[leg]
+    this = plan.legs[leg]
     start = plan.leg_starts[leg]
     before = sum(x.distance_m for x in plan.legs[:leg])
     pr = plan.priced
     if s <= 0.0:
-        return L.start_m, before, start
+        return this.start_m, before, start
     f = min(s, 1.0)
-    a, b = L.start_m, L.end_m
+    a, b = this.start_m, this.end_m
     p: Vec3 = (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]), a[2] + f * (b[2] - a[2]))
     if f == 1.0:
-        travel, holding = split_hold(L.cost, L.hold_s)
+        travel, holding = split_hold(this.cost, this.hold_s)
         p = b
     else:
         r = plan.route
@@ -74,7 +74,7 @@ def point_at(plan: LegPlan, leg: int, s: float) -> tuple[Vec3, float, PackState]
     if s > 1.0 and holding:
         ((i_hold, hold),) = holding
         state = fly(state, [(i_hold, (s - 1.0) * hold)], pr.harvest_a(b), plan.reserve_as)
-    return p, before + f * L.distance_m, state
+    return p, before + f * this.distance_m, state
 
 
 def evaluate(plan: LegPlan, leg: int, s: float) -> RoutePoint:
