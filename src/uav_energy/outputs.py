@@ -44,6 +44,22 @@ def _identity(path: Path) -> tuple[int, int] | None:
     return st.st_dev, st.st_ino
 
 
+def check_distinct_inputs(label: str, paths: Iterable[str | os.PathLike[str]]) -> None:
+    """Refuse, in one line, the same file given twice (by name, a link or another path):
+    a fit that counts one flight twice is sure of what it saw once."""
+    seen: dict[tuple[int, int], str] = {}
+    for p in paths:
+        ident = _identity(Path(p))
+        if ident is None:
+            continue
+        if ident in seen:
+            raise InputError(
+                f"{label}: {os.fspath(p)} is the same file as {seen[ident]}",
+                hint="give each log once",
+            )
+        seen[ident] = os.fspath(p)
+
+
 def real_path(path: str | os.PathLike[str]) -> Path:
     """The file a path names once every symlink on the way is followed."""
     return Path(os.path.realpath(os.fspath(path)))

@@ -370,11 +370,19 @@ def _finish_summary(
     summary.load_source = mon.load_source
     summary.reserve = {
         "as": mon.reserve_as,
-        "origin": mon.reserve.origin(),
+        "origin": mon.reserve.origin(
+            mon.vehicle.battery.splitting_factor, mon.vehicle.battery.capacity_as
+        ),
         "failsafe": dict(mon.reserve.thresholds),
     }
+    notes = []
+    if mon.config.rotor_source != "auto":
+        notes.append(f"as asked (--rotor-source {mon.config.rotor_source})")
+    elif mon.load_source == "current only":
+        notes.append("the log has no rotor speeds, motor commands or accelerometer")
     if mon.load_source == "motor commands":
-        summary.load_note = mon.commands.describe()
+        notes.append(mon.commands.describe())
+    summary.load_note = "; ".join(notes)
     if no_model:
         summary.verdict_note = NO_MODEL_CURRENT
     elif mon.route.mission is None:

@@ -234,3 +234,11 @@ def test_an_empty_file_name_or_a_folder_is_refused_in_one_line(argv, log):
     argv = [str(log) if a == "LOG" else a for a in argv]
     line = _one_line(run_cli(argv), 2)
     assert "an empty file name" in line or "names a folder, not a file" in line
+
+
+def test_calibrate_refuses_the_same_log_twice(log, tmp_path):
+    """(a hostile run: the same log twice doubled the data and shrank the uncertainties)"""
+    link = tmp_path / "again.mcap"
+    link.symlink_to(log)
+    line = _one_line(run_cli(["calibrate", log, link, "-o", tmp_path / "p.toml"]), 2)
+    assert "is the same file as" in line

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from contextlib import nullcontext
+from collections.abc import Iterator
+from contextlib import contextmanager, nullcontext
 from dataclasses import asdict
 from pathlib import Path
 
@@ -25,7 +26,7 @@ from uav_energy.commands.common import (
     interactive,
 )
 from uav_energy.commands.monitor_args import add_monitor_args, monitor_config
-from uav_energy.errors import one_line
+from uav_energy.errors import UavEnergyError, one_line
 from uav_energy.estimator import load_source
 
 
@@ -228,6 +229,18 @@ def _model_rows(fit: dict | None) -> list[tuple[str, str]]:  # type: ignore[type
     return rows
 
 
+@contextmanager
+def _named_as(log: Path, mcap_path: Path, imported_from: str | None) -> Iterator[None]:
+    """An error about the temporary import of ``log`` names ``log``, the file the user gave."""
+    try:
+        yield
+    except UavEnergyError as err:
+        if imported_from is None or str(mcap_path) not in str(err):
+            raise
+        err.args = (str(err).replace(str(mcap_path), str(log)), *err.args[1:])
+        raise
+
+
 def _settle_export(exporter, summary) -> Path | None:  # type: ignore[no-untyped-def]
     """Put the export in place only for a run that did its work (or was stopped by the
     user: what it wrote is a finished file). A damaged log's export stays under its
@@ -287,7 +300,7 @@ def run(args: argparse.Namespace) -> int:
         else None
     )
     try:
-        with exporter or nullcontext():
+        with exporter or nullcontext(), _named_as(args.log, mcap_path, imported_from):
             summary = replay_log(
                 mcap_path,
                 config,

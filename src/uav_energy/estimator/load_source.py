@@ -34,7 +34,7 @@ WHY = {
     COMMANDS: "rotor speeds from the motor commands and the battery voltage (no ESC rpm)",
     THRUST: "rotor speeds from the thrust the accelerometer measures (no ESC rpm, no motor "
     "outputs)",
-    CURRENT_ONLY: "no rotor speeds: the measured battery current drives the packs",
+    CURRENT_ONLY: "the measured battery current drives the packs",
     NONE: "no rotor speeds and no measured battery current: log ESC rpm (ESC_STATUS, "
     "ESC telemetry), motor outputs (SERVO_OUTPUT_RAW, RCOU, actuator_outputs) or the "
     "battery current",

@@ -35,52 +35,60 @@ class Reserve:
         self.thresholds: dict[str, float] = {}
 
     def observe_param(self, name: str, value: float) -> bool:
-        """Take a vehicle parameter; True when it changes the reserve."""
-        if name not in REPORTED or not math.isfinite(value):
+        """Take a vehicle parameter (kept even when it is no usable threshold, so the
+        summary can say why it was not used); True when it may change the reserve."""
+        if name not in REPORTED:
             return False
-        before = self._from_log()
-        self.thresholds[name] = value
-        return self.user_fraction is None and self._from_log() != before
+        self.thresholds[name] = float(value)
+        return self.user_fraction is None and name in (LOW_MAH, LOW_FRACTION)
 
-    def _from_log(self) -> tuple[str, float] | None:
+    def _choice(self, drawable_as: float) -> tuple[float, str]:
+        """(the reserve in A s, where it came from) for a pack of ``drawable_as``."""
+        if self.user_fraction is not None:
+            return self.user_fraction * drawable_as, f"--reserve {self.user_fraction:g} (yours)"
+        unusable = []
         mah = self.thresholds.get(LOW_MAH)
-        if mah is not None and mah > 0:
-            return LOW_MAH, mah
+        if mah is not None and mah != 0.0:  # 0: ArduPilot's "disabled"
+            if math.isfinite(mah) and 0.0 < mah * MAH_AS < drawable_as:
+                return (
+                    mah * MAH_AS,
+                    f"{LOW_MAH} = {mah:g} mAh (the vehicle's low-battery threshold)",
+                )
+            unusable.append(
+                f"{LOW_MAH} = {mah:g} mAh is no reserve of a pack of {drawable_as / MAH_AS:.0f} mAh"
+            )
         frac = self.thresholds.get(LOW_FRACTION)
-        if frac is not None and 0 < frac < 1:
-            return LOW_FRACTION, frac
-        return None
+        if frac is not None:
+            if math.isfinite(frac) and 0.0 < frac < 1.0:
+                return frac * drawable_as, (
+                    f"{LOW_FRACTION} = {frac:g} of a pack (the vehicle's low-battery threshold)"
+                )
+            unusable.append(f"{LOW_FRACTION} = {frac:g} is no fraction in (0, 1)")
+        default = DEFAULT_FRACTION * drawable_as
+        if unusable:
+            return default, f"default {DEFAULT_FRACTION:g} of a pack ({'; '.join(unusable)})"
+        volts = [
+            f"{k} = {v:g} V"
+            for k in ("BATT_LOW_VOLT", "BATT_CRT_VOLT")
+            if (v := self.thresholds.get(k, 0.0)) > 0
+        ]
+        if volts:
+            return default, (
+                f"default {DEFAULT_FRACTION:g} of a pack (the vehicle's threshold is a "
+                f"voltage, {', '.join(volts)}: the model has no voltage curve to turn it "
+                "into a charge)"
+            )
+        return default, (
+            f"default {DEFAULT_FRACTION:g} of a pack (the log sets no low-battery threshold)"
+        )
 
     def reserve_as(self, splitting_factor: float, capacity_as: float) -> float:
-        """The reserve in A s for a pack whose drawable charge is omega B (at most all of
-        it)."""
-        if self.user_fraction is not None:
+        """The reserve in A s for a pack whose drawable charge is omega B."""
+        if self.user_fraction is not None:  # (the product in the order it always was)
             return self.user_fraction * splitting_factor * capacity_as
-        got = self._from_log()
-        if got is None:
+        if not self.thresholds:
             return DEFAULT_FRACTION * splitting_factor * capacity_as
-        name, value = got
-        if name == LOW_MAH:
-            return min(value * MAH_AS, splitting_factor * capacity_as)
-        return value * splitting_factor * capacity_as
+        return self._choice(splitting_factor * capacity_as)[0]
 
-    def origin(self) -> str:
-        if self.user_fraction is not None:
-            return f"--reserve {self.user_fraction:g} (yours)"
-        got = self._from_log()
-        if got is None:
-            volts = [
-                f"{k} = {v:g} V"
-                for k in ("BATT_LOW_VOLT", "BATT_CRT_VOLT")
-                if (v := self.thresholds.get(k, 0.0)) > 0
-            ]
-            if volts:
-                return (
-                    f"default {DEFAULT_FRACTION:g} of a pack (the vehicle's threshold is a "
-                    f"voltage, {', '.join(volts)}: the model has no voltage curve to turn it "
-                    "into a charge)"
-                )
-            return f"default {DEFAULT_FRACTION:g} of a pack (the log sets no low-battery threshold)"
-        name, value = got
-        unit = " mAh" if name == LOW_MAH else " of a pack"
-        return f"{name} = {value:g}{unit} (the vehicle's low-battery threshold)"
+    def origin(self, splitting_factor: float, capacity_as: float) -> str:
+        return self._choice(splitting_factor * capacity_as)[1]
