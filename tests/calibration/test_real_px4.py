@@ -241,10 +241,13 @@ def test_several_logs_of_one_vehicle_are_fitted_together(tmp_path, capsys):
     one = json.loads(
         run(capsys, ["calibrate", str(PX4_LOG), "-o", str(tmp_path / "1.toml"), "--json"])
     )
+    # (a copy: the same file twice is refused, the same flight in two files is two logs)
+    copy = tmp_path / "again.ulg"
+    copy.write_bytes(PX4_LOG.read_bytes())
     two = json.loads(
         run(
             capsys,
-            ["calibrate", str(PX4_LOG), str(PX4_LOG), "-o", str(tmp_path / "2.toml"), "--json"],
+            ["calibrate", str(PX4_LOG), str(copy), "-o", str(tmp_path / "2.toml"), "--json"],
         )
     )
     assert two["rotor_data_s"] == pytest.approx(2 * one["rotor_data_s"])
