@@ -27,14 +27,20 @@ GOLDEN = {
     # vehicle profile holds the new [avionics] group). Taken on the final filters (the
     # current filter's covariance update P - k s k^T moved the last digits). Issue 18 adds
     # one field, load_source ("esc rpm" on both logs): every other field of every message
-    # was compared with the export before it and is the same.
+    # was compared with the export before it and is the same. Issue 18 (the current filter
+    # compares window means): the filter learns from windows of reports, so fewer
+    # /energy/model messages (survey 540 -> 393, paper 57 -> 54), two new fields there
+    # (current.windows, current.start_scale), and the predictions move: remaining_flight_time_s
+    # by at most 0.63 s on either log (of up to ~900-990 s), consumed_model_as by at most
+    # 21.6 As (survey, of 58915 As) and 1.1 As (paper), the time to the reserve by at most
+    # 2.8 s and 3.8 s, the band's ends by at most 1.8 s (survey) and 6.5 s (paper).
     "survey_drain.mcap": (
         "survey",
-        ("fe8d4130d0a075a3516fb98bfe3aed45ead6edc6169b9916551c1b66723fa7bd", 18773),
+        ("6dc0a6a6fbba17d2561f17d45f9dfd0a611cce8313fbe16843a4f1f3e2f02903", 18626),
     ),
     "paper_experiment.mcap": (
         "paper",
-        ("5a8ecafc5a7e297d7ff04ef9c5a60dfd602b3f45c7e1e24aeb7ec7c58a233ace", 1860),
+        ("03438705ef09df08b396d16ab571e8a1d0aa5ab6a3b707b5a6315b0449876dc4", 1857),
     ),
 }
 

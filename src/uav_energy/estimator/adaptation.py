@@ -16,17 +16,26 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from uav_energy.errors import ParameterError
+from uav_energy.estimator.coarse_scale import RANGE, CoarseScale
 from uav_energy.estimator.current_fit import INERTIA_INDEX, CurrentFit, CurrentFitState
+from uav_energy.estimator.current_window import CurrentWindow, Segment, WindowAccumulator
 from uav_energy.estimator.pack_fit import PackFit, PackFitState
+from uav_energy.model.load import paper_current_from_regressor_sums
 from uav_energy.model.params import VehicleParams
 from uav_energy.samples import CAPACITY_PARAMS
 
 REBUILD_REL = 0.002
-TRANSIENT_REL = 0.03
+TRANSIENT_REL = 0.3
+"""A window whose halves' model currents differ by more than this (of the larger) holds a
+real transient (a take-off, a climb started): left out, counted in ``transients``."""
 INERTIAL_REL = 0.01
-MAX_GAP_NS = 2_000_000_000
-"""Rotor samples further apart than this around a report: the load between them is not
-known well enough to interpolate (2 s: rotor data at 1 Hz still teach)."""
+LAG_S = 0.1
+"""A window's halves that differ by less are weighted down as if the sensor lagged the model
+by this: the noise gains (LAG_S x the model's rate of change)^2."""
+NOISE_CORRELATION_S = 0.5
+"""What the model leaves out does not average away over reports closer than this: a window
+counts as one independent report per this much of its length at most (the simulator's
+2 Hz reports: each; a real log's 10 Hz: one in five)."""
 
 
 @dataclass(frozen=True)
@@ -63,7 +72,12 @@ class Adaptation:
         self._applied_current = self.current.x.copy()
         self._applied_drawable = self.pack.drawable_as
         self._h: np.ndarray | None = None
-        self._pending: tuple[int, float, int, np.ndarray, float, float, float | None] | None = None
+        self._windows = WindowAccumulator(per_rotor=mode != "paper")
+        self._coarse = CoarseScale()
+        self._rebuild_now = False
+        self._last_comm_a = 0.0
+        """The coarse scale changed, or the first update came: the vehicle is rebuilt at once,
+        not at the next period (the model's current until then is charge drawn for good)."""
         self.transients = 0
         self._sigma_cache: tuple[int, float] | None = None
         self.rejected = 0
@@ -73,81 +87,174 @@ class Adaptation:
         """What the monitor concluded of the vehicle beside the filters (its pack count)."""
 
     @property
-    def pending(self) -> bool:
-        return self._pending is not None
-
-    @property
     def on(self) -> bool:
         return self.setting is not False
 
-    def hold_current(
+    @property
+    def pending(self) -> bool:
+        """A report waits for the next rotor sample."""
+        return self._windows.pending
+
+    @property
+    def rebuild_now(self) -> bool:
+        """The coarse scale moved or the filter learnt for the first time: the vehicle is
+        worth rebuilding before the next period."""
+        return self._rebuild_now
+
+    def on_rotors(
+        self,
+        t_ns: int,
+        speeds: Sequence[float],
+        accels: Sequence[float],
+        spinning: Sequence[bool],
+    ) -> None:
+        """A rotor sample: nothing to do unless a report waits for it (the hot path)."""
+        windows = self._windows
+        if windows.pending:
+            self._after(windows.rotor(t_ns, speeds, accels, spinning))
+
+    def observe_current(
         self,
         t_ns: int,
         measured_a: float,
+        comm_a: float,
+        pack_v: float | None,
         rotors_ns: int,
         speeds: Sequence[float],
         accels: Sequence[float],
         spinning: Sequence[bool],
-        comm_a: float,
-        pack_v: float | None,
     ) -> None:
-        """A battery report at ``t_ns``, after the rotor sample of ``rotors_ns``: it is
-        compared with the model at its own instant once the next rotor sample arrives
-        (:meth:`resolve_current`), the rotors interpolated in between. Compared with the
-        rotors of an earlier instant instead, every change of load shows as a residual and
-        the fit leans on it (measured on the bundled survey: 1 A of bias in 100 A)."""
+        """A battery report with fresh rotor speeds (those of ``rotors_ns``): into its window
+        with the rotors of its instant, and the window (its means) into the filter when it
+        is complete (:mod:`.current_window`)."""
         if not self.on or self.frozen or not self.current.usable(t_ns, measured_a):
             return
-        if self._accelerating(accels, spinning, measured_a):
-            self.transients += 1
-            return
-        h, model = self.current.design(speeds, accels, spinning, pack_v)
-        if t_ns == rotors_ns:  # the rotors of this very instant: nothing to interpolate
-            if self.current.update(t_ns, measured_a, h, model + comm_a, sum(speeds)):
-                self._h = h
-            return
-        self._pending = (t_ns, measured_a, rotors_ns, h, model + comm_a, sum(speeds), pack_v)
+        self._last_comm_a = comm_a
+        windows = self._windows
+        stale = self.current.check_stale(measured_a, sum(speeds))
+        self._after(
+            windows.report(
+                t_ns, measured_a, stale, comm_a, pack_v, rotors_ns, speeds, accels, spinning
+            )
+        )
 
-    def _accelerating(
-        self, accels: Sequence[float], spinning: Sequence[bool], measured_a: float
-    ) -> bool:
-        """The rotors' inertial current (J dv/dt / kappa_T, dv/dt a low-pass that lags the
-        current) is more than ``INERTIAL_REL`` of the current: the report says more about
-        that lag than about the steady model."""
-        j = self.current.x[INERTIA_INDEX]
-        inertial = j * sum(abs(a) for a, on in zip(accels, spinning, strict=True) if on)
-        return inertial > max(INERTIAL_REL * abs(measured_a), 0.2)
+    def _after(self, window: CurrentWindow | None) -> None:
+        if self._windows.closed is not None:
+            self._on_segment()
+        if window is not None:
+            self._take(window)
 
-    def resolve_current(
-        self,
-        t_ns: int,
-        speeds: Sequence[float],
-        accels: Sequence[float],
-        spinning: Sequence[bool],
-        comm_a: float,
-    ) -> None:
-        """The rotor sample after a held report: interpolate, then update the filter. A
-        report across a change of more than ``TRANSIENT_REL`` in the rotor speeds is left
-        out (the interpolation is not the load then)."""
-        held = self._pending
-        if held is None or t_ns < held[0]:
+    def _design(self, w: CurrentWindow) -> tuple[np.ndarray, float]:
+        """(H, model): the window's mean regressors as the filter's Jacobian (J/kappa_T's
+        entry 0, ``INERTIA_INDEX``) and the model's mean current, comm load included."""
+        fit = self.current
+        if fit.mode == "paper":
+            model, grad = paper_current_from_regressor_sums(
+                fit.x[:4].tolist(), float(fit.x[4]), w.regressors
+            )
+            h = np.array(grad)
+            h[INERTIA_INDEX] = 0.0
+        else:
+            speeds, accels, spinning = w.rotors()
+            h, model = fit.design(speeds, accels, spinning, w.pack_v)
+        return h, model + w.comm_a
+
+    def _halves_a(self, w: CurrentWindow) -> tuple[float, float]:
+        """The model's motor current in each half of the window (the paper's accounting: a
+        transient's measure, not the measurement)."""
+        x = self.current.x[:4].tolist()
+        return (
+            paper_current_from_regressor_sums(x, 0.0, w.first.regressors)[0],
+            paper_current_from_regressor_sums(x, 0.0, w.second.regressors)[0],
+        )
+
+    def _take(self, w: CurrentWindow) -> None:
+        """A complete window: left out when stale or across a real transient (the halves'
+        model currents more than ``TRANSIENT_REL`` apart: a take-off; a rotor that stopped
+        or started in it: a step in the load that reports at 2 Hz cannot place), weighted
+        down by how
+        much they differ otherwise (a sensor that lags the model by ``LAG_S`` would leave
+        that much), and held back while the coarse scale is being decided."""
+        if w.stale:
+            self.current.stale += w.intervals
             return
-        self._pending = None
-        t_r, measured, t1, h1, m1, sum1, pack_v = held
-        sum2 = sum(speeds)
+        a, b = self._halves_a(w)
+        n = w.regressors[0]
         if (
-            abs(sum2 - sum1) > TRANSIENT_REL * max(sum1, sum2, 1.0)
-            or t_ns - t1 > MAX_GAP_NS
-            or self._accelerating(accels, spinning, measured)
+            abs(b - a) > TRANSIENT_REL * max(abs(a), abs(b), 1.0)
+            or abs(n - round(n)) > 1e-6
+            or self._accelerating(w.first)
+            or self._accelerating(w.second)
         ):
-            self.transients += 1
+            self.transients += w.intervals
             return
-        h2, m2 = self.current.design(speeds, accels, spinning, pack_v)
-        w = (t_r - t1) / (t_ns - t1) if t_ns > t1 else 1.0
-        h = h1 + w * (h2 - h1)
-        model = m1 + w * (m2 + comm_a - m1)
-        if self.current.update(t_r, measured, h, model, sum1 + w * (sum2 - sum1)):
+        motors = 0.5 * (a + b)
+        if motors > 0.0 and w.measured_a - w.comm_a - self.current.x[4] < RANGE[0] * motors:
+            # a sensor that reads nothing while the rotors turn: not a motor to learn
+            self.current.outliers += w.intervals
+            return
+        coarse = self._coarse
+        if not coarse.decided:
+            if coarse.hold(w):
+                if coarse.ready:
+                    self._decide_scale()
+                return
+            if coarse.decided:  # nothing to wait for: the profile's scale
+                self._decide_scale()
+        self._update(w)
+
+    def _accelerating(self, seg: Segment) -> bool:
+        """The rotors' mean inertial current over a half-window (J dv/dt / kappa_T, the
+        signed dv/dt at the reports' instants averaged: a jitter's cancels, a climb's does
+        not) is more than ``INERTIAL_REL`` of the current: the sensor lags it, and the
+        half-window says more about that lag than about the steady model."""
+        inertial = self.current.x[INERTIA_INDEX] * seg.regressors[3]
+        return abs(inertial) > max(INERTIAL_REL * abs(seg.measured_a), 0.2)
+
+    def _update(self, w: CurrentWindow) -> None:
+        a, b = self._halves_a(w)
+        h, model = self._design(w)
+        lag = LAG_S * (b - a) / (0.5 * w.duration_s)
+        used = self.current.update(
+            w.end_ns,
+            w.measured_a,
+            h,
+            model,
+            w.regressors[1],
+            reports=w.intervals,
+            independent=min(w.intervals, w.duration_s / NOISE_CORRELATION_S),
+            extra_var=lag * lag,
+            check_stale=False,
+        )
+        if used:
+            if self._h is None:
+                self._rebuild_now = True
             self._h = h
+
+    # --- the coarse scale (:mod:`.coarse_scale`) ------------------------------------------
+    def _on_segment(self) -> None:
+        seg = self._windows.closed
+        self._windows.closed = None
+        coarse = self._coarse
+        if seg is None or coarse.decided:
+            return
+        fit = self.current
+        motors = paper_current_from_regressor_sums(fit.prior[:4].tolist(), 0.0, seg.regressors)
+        other = float(fit.x[4]) + self._last_comm_a
+        coarse.segment(seg, self._windows.rotors, motors[0], other)
+        scale = coarse.scale()
+        if scale != fit.scale and fit.rescale(scale):
+            self._rebuild_now = True
+        if coarse.ready:
+            self._decide_scale()
+
+    def _decide_scale(self) -> None:
+        coarse = self._coarse
+        note = coarse.note(self.current.scale)
+        if note is not None:
+            self.notes.append(note)
+        for w in coarse.decide():
+            self._update(w)
 
     def observe_param(self, name: str, value: float) -> bool:
         """A vehicle parameter: the first pack's capacity (mAh; PX4's -1 is unset) is the
@@ -164,7 +271,8 @@ class Adaptation:
         last one (None otherwise)."""
         if not self.on:
             return None
-        moved = False
+        moved = self._rebuild_now
+        self._rebuild_now = False
         h = self._h
         if h is not None and self.current.updates:
             before = float(h @ self._applied_current)
@@ -184,7 +292,8 @@ class Adaptation:
         what ``--profile-out`` writes). Values the model cannot take (a parameter pushed
         out of its range) leave the profile's in place, counted in ``rejected``."""
         try:
-            v = self.current.vehicle() if self.current.updates else self.base
+            fit = self.current
+            v = fit.vehicle() if fit.updates or fit.scale != 1.0 else self.base
         except ParameterError:
             self.rejected += 1
             v = self.base

@@ -415,10 +415,7 @@ class EnergyMonitor:
         self._recompute_load(dt)
         ad = self.adaptation
         if ad.pending:
-            speeds, spinning = self._rotors_now()
-            m = self.measured
-            pack_v = m.voltage_v if m is not None and m.voltage_v > 0 else None
-            ad.resolve_current(t, speeds, self.accels, spinning, self._comm_current_a(pack_v))
+            ad.on_rotors(t, self._prev_speeds, self.accels, self._spinning)
 
     def _on_commands(self, s: MotorCommandSample) -> None:
         """Motor commands: rotor speeds at duty x battery voltage (the measured one, else
@@ -668,28 +665,23 @@ class EnergyMonitor:
             self.charge_a = self._measured_charge_a = max(-s.current_a, 0.0)
 
     def _observe_current(self, s: BatterySample) -> None:
-        """The measured current against the current model at the rotors of this instant."""
+        """The measured current into the current filter's window (its time mean against
+        the model's over the same window: :mod:`.current_window`)."""
         pack_v = s.voltage_v if math.isfinite(s.voltage_v) and s.voltage_v > 0 else None
-        comm_a = self._comm_current_a(pack_v)
-        speeds, spinning = self._rotors_now()
-        self.adaptation.hold_current(
+        self.adaptation.observe_current(
             s.time_ns,
             s.current_a,
-            self._last_rotor_ns or s.time_ns,
-            speeds,
-            self.accels,
-            spinning,
-            comm_a,
+            self._comm_current_a(pack_v),
             pack_v,
+            self._last_rotor_ns or s.time_ns,
+            self._prev_speeds,
+            self.accels,
+            self._spinning,
         )
 
     def _comm_current_a(self, pack_v: float | None) -> float:
         c = self.config
         return comm_current_a(self.vehicle, self.route.comm_power_w(c), c.current_mode, pack_v)
-
-    def _rotors_now(self) -> tuple[list[float], list[bool]]:
-        """The speeds and which rotors turn, as :meth:`_recompute_load` last took them."""
-        return self._prev_speeds, self._spinning
 
     def _count_consumed(self, pack: int, s: BatterySample) -> None:
         """The measured charge drawn: the rises of each pack's own counter, summed (a
@@ -775,7 +767,7 @@ class EnergyMonitor:
     def _rebuild_if_learnt(self, now_ns: int) -> None:
         """At most once a mission period: a new vehicle when what was learnt moved."""
         due = self._next_rebuild_ns
-        if due is not None and now_ns < due:
+        if due is not None and now_ns < due and not self.adaptation.rebuild_now:
             return
         self._next_rebuild_ns = now_ns + int(self.config.mission_period_s * NS)
         vehicle = self.adaptation.vehicle_if_moved()

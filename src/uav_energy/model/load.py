@@ -123,9 +123,8 @@ def battery_current_in_ratios(
         for v, a, on in zip(speeds_rad_s, accels_rad_s2, spinning, strict=True)
     ]
     if mode == "paper":
-        grad = [sum(col) for col in zip(*rows, strict=True)] if rows else [0.0] * 4
-        current = sum(g * r for g, r in zip(grad, ratios, strict=True)) + avionics_a
-        return current, [*grad, 1.0]
+        sums = [sum(col) for col in zip(*rows, strict=True)] if rows else [0.0] * 4
+        return paper_current_from_regressor_sums(ratios, avionics_a, sums)
     m = vehicle.motor
     volts = pack_voltage_v if pack_voltage_v else vehicle.battery.nominal_voltage_v
     power = 0.0
@@ -138,6 +137,17 @@ def battery_current_in_ratios(
         for k in range(4):
             grad[k] += slope * phi[k]
     return power / volts + avionics_a, [g / volts for g in grad] + [1.0]
+
+
+def paper_current_from_regressor_sums(
+    ratios: Sequence[float], avionics_a: float, sums: Sequence[float]
+) -> tuple[float, list[float]]:
+    """The paper's battery current (comm load left out) from the rotors' regressors summed
+    (sum_r of :func:`~uav_energy.model.motor.current_regressors`: the turning rotors' count,
+    sum v, sum v^2, sum dv/dt), and its gradient in (the four ratios, the avionics current).
+    Linear in both: a time mean of the regressors gives the time mean of the current."""
+    current = sum(g * r for g, r in zip(sums, ratios, strict=True)) + avionics_a
+    return current, [*sums, 1.0]
 
 
 def charge_current_a(vehicle: VehicleParams, harvested_power_w: ArrayLike) -> FloatArray:

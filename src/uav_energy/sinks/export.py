@@ -93,6 +93,8 @@ MODEL_SCHEMA: dict[str, Any] = {
                 "outliers": {"type": "integer"},
                 "stale": {"type": "integer"},
                 "residual_rms_a": {"type": ["number", "null"]},
+                "windows": {"type": "integer"},
+                "start_scale": {"type": "number"},
             },
         },
         "pack": {
