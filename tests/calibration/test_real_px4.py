@@ -256,3 +256,17 @@ def test_several_logs_of_one_vehicle_are_fitted_together(tmp_path, capsys):
         assert b["value"] == pytest.approx(a["value"], rel=1e-9)
         if a["identified"]:  # twice the samples: the uncertainty shrinks by sqrt(2)
             assert b["std"] == pytest.approx(a["std"] / 2**0.5, rel=0.02)
+
+
+def test_a_profile_calibrate_judged_not_physical_says_so_where_it_is_used(tmp_path):
+    """(a hostile run: calibrate wrote such a profile with exit 0 and nothing in it, so a
+    later --profile trusted it fully)"""
+    from tests.cli_guard import run_cli
+
+    out = tmp_path / "p.toml"
+    r = run_cli(["calibrate", PX4_LOG, "-o", out])
+    assert r.code == 0 and "calibrate judged the fit not physical" in r.stderr
+    warned = [ln for ln in out.read_text().splitlines() if ln.startswith("# calibrate warned:")]
+    assert warned and all("WARNING" in ln for ln in warned)
+    r2 = run_cli(["replay", PX4_LOG, "--headless", "--profile", out])
+    assert r2.code == 0 and "calibrate judged it not physical" in r2.stderr

@@ -14,6 +14,7 @@ from uav_energy.commands.common import (
     field_map_from,
     vehicle_from,
 )
+from uav_energy.errors import one_line
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -68,6 +69,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.set_defaults(func=run)
 
 
+WARNED = "warned"
+"""The profile's comment lines that hold calibrate's warnings."""
+
+
 def default_plot_path(profile: Path, suffix: str) -> Path:
     return profile.with_name(f"{profile.stem}_{suffix}.png")
 
@@ -111,6 +116,9 @@ def run(args: argparse.Namespace) -> int:
         field_map=field_map_from(args),
     )
     text = dumps_profile(result.vehicle)
+    if result.warnings:
+        # the profile carries what calibrate judged of it: a later --profile shows it
+        text = "".join(f"# calibrate {WARNED}: {one_line(w)}\n" for w in result.warnings) + text
     loads_profile(text, source=str(args.output))  # what sim, replay and live will read
     calibration_figure(result, plot)  # first: if it cannot be written, the profile is kept
     write_text(args.output, text)
@@ -123,4 +131,11 @@ def run(args: argparse.Namespace) -> int:
     else:
         print("\n".join(report_lines(result)))
         print(f"wrote {args.output} (use it with --profile in sim, replay, live) and {plot}")
+    if result.warnings:
+        print(
+            f"uav-energy: warning: {args.output}: calibrate judged the fit not physical "
+            f"({len(result.warnings)} warning{'s' if len(result.warnings) > 1 else ''}, kept "
+            "as comments in the profile): check the log's current sensor and the base profile",
+            file=sys.stderr,
+        )
     return 0

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from uav_energy.commands.arguments import FIELD_MAP_HELP, file_path
+from uav_energy.errors import one_line
 from uav_energy.model.params import PHANTOM2_E300, VehicleParams, load_profile
 
 if TYPE_CHECKING:
@@ -21,7 +22,27 @@ def add_profile_arg(p: argparse.ArgumentParser) -> None:
 
 
 def vehicle_from(args: argparse.Namespace) -> VehicleParams:
-    return load_profile(args.profile) if getattr(args, "profile", None) else PHANTOM2_E300
+    """The ``--profile`` (else the preset); a profile calibrate judged not physical says so
+    on stderr (its ``# calibrate warned:`` lines) each time it is used."""
+    path = getattr(args, "profile", None)
+    if not path:
+        return PHANTOM2_E300
+    vehicle = load_profile(path)
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            warned = [ln for ln in f if ln.startswith("# calibrate warned:")]
+    except OSError:
+        warned = []
+    if warned:
+        first = warned[0].split(":", 1)[1].strip()
+        print(
+            one_line(
+                f"uav-energy: warning: --profile {path}: calibrate judged it not physical "
+                f"({len(warned)} warning{'s' if len(warned) > 1 else ''}; first: {first})"
+            ),
+            file=sys.stderr,
+        )
+    return vehicle
 
 
 def add_field_map_arg(p: argparse.ArgumentParser) -> None:
