@@ -103,4 +103,9 @@ def reasons(s: Any) -> dict[str, str]:
             out["last.measured_current_a"] = (
                 "the log has no measured battery current (BATTERY_STATUS current_battery)"
             )
+    if s.window_end_s is not None or s.warm_up_s:
+        a, b = s.warm_up_s or 0.0, s.window_end_s
+        window = f" (in the replayed window {a:g}-{'end' if b is None else f'{b:g}'} s)"
+        missing = ("the log has no", "no rotor speeds and no measured")
+        out = {k: v + window if v.startswith(missing) else v for k, v in out.items()}
     return out

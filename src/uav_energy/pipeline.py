@@ -96,6 +96,8 @@ class RunSummary:
     """When the vehicle itself reported its battery low (its failsafe; s since start)."""
     reserve_predicted: dict[str, dict[str, float | None]] = field(default_factory=dict)
     """The monitor's predicted time of the reserve at 20/50/80% of ``vehicle_low_s``."""
+    window_end_s: float | None = None
+    """``--end``: the replay stopped here (the figures are of the window, not the log)."""
     import_problems: list[str] = field(default_factory=list)
     """Damage the import found in the source log (the replay covers what was read)."""
     reserve: dict[str, Any] = field(default_factory=dict)
@@ -231,6 +233,9 @@ def replay_log(
     _finish_summary(summary, mon, tracker, decoder, src)
     topics = [t.topic for t in src.summary.topics if t.message_count]
     summary.nothing_done = _nothing_done(summary, mon, start_s, end_s, topics)
+    if end_s is not None:
+        summary.window_end_s = end_s
+        summary.not_available = not_available.reasons(summary)
     return summary
 
 

@@ -53,3 +53,10 @@ def test_a_log_shorter_than_the_checkpoints_says_where_it_ends():
     s = json.loads(run_cli(["replay", CASES[0], "--headless", "--json"]).stdout)
     assert s["not_available"]["predicted_end_at.20%"].startswith("the log ends at 60.0 s")
     assert "flight time until empty" in s["not_available"]["max_abs_error_pct_after_20pct"]
+
+
+def test_a_short_window_says_the_window_holds_nothing_not_the_log():
+    """(a hostile run: --end 0.01 said "the log has no measured battery current")"""
+    s = json.loads(run_cli(["replay", CASES[0], "--headless", "--json", "--end", "0.01"]).stdout)
+    reasons = [v for v in s["not_available"].values() if "the log has no" in v]
+    assert reasons and all("in the replayed window 0-0.01 s" in v for v in reasons)
