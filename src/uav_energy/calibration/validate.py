@@ -121,7 +121,10 @@ def _verdict(
     if not_a_comparison:
         return f"not a comparison: {not_a_comparison}"
     if model is None or baseline is None:
-        return "n/a: no figures to compare"
+        return (
+            "n/a: the validated part holds no measurement to compare with (the figures "
+            "above are n/a for that reason; a smaller --fit-fraction leaves more)"
+        )
     if model.mean_abs <= baseline.mean_abs:
         return "model no worse than the baseline (mean |error|)"
     return "model WORSE than the baseline (mean |error|)"
