@@ -9,6 +9,9 @@ sample at the previous load (zero-order hold), handing over when a pack empties.
 Predictions are made every ``prediction_period_s`` of source time (:mod:`.forecast` prices
 the remaining mission, the return and the DLC needs); the remaining mission is re-priced
 every ``mission_period_s`` (and when the target changes) and aged in between.
+
+The colder inputs live in mixins of their own: the load ladder's rungs below the ESC rpm
+(:mod:`.load_inputs`) and the battery reports' bookkeeping (:mod:`.pack_reports`).
 """
 
 from __future__ import annotations
@@ -26,7 +29,9 @@ from uav_energy.estimator.command_speeds import CommandSpeeds
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.estimate import Estimate, MonitorContext
 from uav_energy.estimator.forecast import Forecaster
+from uav_energy.estimator.load_inputs import DERIVED_RUNGS, THRUST_TAU_S, LoadInputs
 from uav_energy.estimator.load_spread import LoadSpread
+from uav_energy.estimator.pack_reports import PackReports
 from uav_energy.estimator.prediction import (
     Alert,
     Counters,
@@ -39,19 +44,15 @@ from uav_energy.estimator.reserve import Reserve
 from uav_energy.estimator.route import RouteTracker
 from uav_energy.estimator.stats import Ema, ErrorStats
 from uav_energy.model import dlc, hover
-from uav_energy.model.kibam import KibamState
 from uav_energy.model.load import (
     battery_current_from_rotors_a,
     charge_current_a,
-    comm_current_a,
-    hover_battery_current_a,
 )
 from uav_energy.model.motor import coefficients, operating_points
 from uav_energy.model.pack import (
     Pack,
     PackBank,
     PackCells,
-    PackRole,
     advance_flight,
 )
 from uav_energy.samples import (
@@ -73,25 +74,10 @@ from uav_energy.samples import (
 NS = 1_000_000_000
 MAV_TYPE_GCS = 6
 HARVEST_TAU_S = 300.0
-PACKS_SETTLE_S = 10.0
-MAX_PLAUSIBLE_A = 500.0
-COUNTER_SLACK_AS = 36.0
-"""A counter's rise within this of what the current explains is a rise (10 mAh: resolution
-and timing)."""
 MODEL_PERIOD_NS = NS
-DERIVED_RUNGS = {"commands": rung.COMMANDS, "thrust": rung.THRUST}
-"""Rotor samples the monitor made itself, by the rung they came from."""
-ARMED_STATES = (4, 5, 6)
-"""MAV_STATE_ACTIVE, CRITICAL, EMERGENCY: the vehicle is armed (its motors may lift)."""
-THRUST_TAU_S = 0.25
-"""The accelerometer's thrust is averaged over about this (vibration)."""
-VEHICLE_LOW_STATES = {2: "low", 3: "critical", 4: "emergency"}
-"""MAV_BATTERY_CHARGE_STATE levels that are the vehicle's own low-battery failsafe."""
-FRESH_ROTORS_NS = NS // 2
-"""A battery current is compared with rotor speeds at most this old."""
 
 
-class EnergyMonitor:
+class EnergyMonitor(LoadInputs, PackReports):
     def __init__(self, config: MonitorConfig | None = None) -> None:
         self.config = c = config or MonitorConfig()
         self.vehicle = c.vehicle
@@ -363,22 +349,6 @@ class EnergyMonitor:
                 )
         self.consumed_model_as += load_a * powered
 
-    def _take_rung(self, source: str, t_ns: int) -> bool:
-        """Whether a sample of rung ``source`` drives the load now: the user allows it, and
-        no better rung is fresh (ESC rpm while it flows, then the commands, then the
-        measured current)."""
-        if not rung.allowed(self.config.rotor_source, source):
-            return False
-        self._rung_seen_ns[source] = t_ns
-        current = self.load_source
-        if current != source and rung.better(current, source):
-            seen = self._rung_seen_ns.get(current)
-            limit = self.config.stale_after_s.get("rotors", 1.0)
-            if seen is not None and (t_ns - seen) / NS <= limit:
-                return False
-        self.load_source = source
-        return True
-
     def _on_rotors(self, s: RotorSample) -> None:
         t = s.time_ns
         source = DERIVED_RUNGS.get(s.source, rung.ESC_RPM)
@@ -416,40 +386,6 @@ class EnergyMonitor:
         ad = self.adaptation
         if ad.pending:
             ad.on_rotors(t, self._prev_speeds, self.accels, self._spinning)
-
-    def _on_commands(self, s: MotorCommandSample) -> None:
-        """Motor commands: rotor speeds at duty x battery voltage (the measured one, else
-        the pack's nominal), then as any rotor sample."""
-        m = self.measured
-        volts = m.voltage_v if m is not None and m.voltage_v > 0 else math.nan
-        if not math.isfinite(volts):
-            volts = self.vehicle.battery.nominal_voltage_v
-        speeds = self.commands.speeds(s, volts)
-        if speeds is not None:
-            self._on_rotors(RotorSample(s.time_ns, s.system_id, 0, speeds, source="commands"))
-
-    def _on_imu(self, s: ImuSample) -> None:
-        """The thrust rung: while the vehicle says it is armed (its heartbeat's state
-        active or worse), the thrust along the body axis is m times the specific force's
-        upward part (on the ground the accelerometer reads the ground's push as well, so a
-        disarmed vehicle's rotors are at rest); the rotors share it."""
-        t = s.time_ns
-        if rung.better(self.load_source, rung.THRUST) and not self._rung_stale(t):
-            return  # a better rung flows: the thrust is not needed
-        hb = self.heartbeat
-        armed = hb is not None and hb.system_status in ARMED_STATES
-        af = self.vehicle.airframe
-        dt = 0.0 if self._last_imu_ns is None else (t - self._last_imu_ns) / NS
-        self._last_imu_ns = t
-        self.thrust.update(af.mass_kg * max(-s.specific_force_m_s2[2], 0.0) if armed else 0.0, dt)
-        v = hover.rotor_speed_for_thrust_rad_s(af, self.thrust.value) if armed else 0.0
-        self._on_rotors(RotorSample(t, s.system_id, 0, (v,) * 4, source="thrust"))
-
-    def _rung_stale(self, t_ns: int) -> bool:
-        """Whether the rung in use has gone stale by ``t_ns``."""
-        seen = self._rung_seen_ns.get(self.load_source)
-        limit = self.config.stale_after_s.get("rotors", 1.0)
-        return seen is None or (t_ns - seen) / NS > limit
 
     def _recompute_load(self, dt: float) -> None:
         """Per-motor current = steady part at the sampled speed + the inertial part of the
@@ -500,269 +436,6 @@ class EnergyMonitor:
             return self.config.dlc_source_power_w
         m = self.route.mission
         return None if m is None else m.dlc_source_power_w
-
-    def _on_battery(self, s: BatterySample) -> None:
-        if s.battery_id >= 0:
-            self._battery_status_seen = True
-            self._pack_ids.add(s.battery_id)
-            if self._dropped_packs and s.battery_id >= len(self._cells.y1):
-                self._integrate_to(s.time_ns)
-                self._restore_packs()
-            if self._first_pack_report_ns is None:
-                self._first_pack_report_ns = s.time_ns
-        elif self._battery_status_seen:
-            return  # prefer BATTERY_STATUS (per pack) over SYS_STATUS (the vehicle's)
-        pack = max(s.battery_id, 0)
-        self._count_consumed(pack, s)
-        if self.adaptation.on and pack < len(self._cells.y1):
-            self._integrate_to(s.time_ns)  # the report is of the packs at its time
-            counter = s.consumed_as
-            if not math.isfinite(counter) and len(self._cells.y1) == 1:
-                # no coulomb counter: the model's own drawn charge stands in for it, so
-                # the remaining % still places the pack
-                counter = self.consumed_model_as
-            if self.adaptation.observe_pack(pack, s.remaining_fraction, counter):
-                self._apply_pack(pack)
-        if len(self._cells.y1) > 1:
-            if pack != (self._cells.discharging_index or 0):
-                self._on_other_pack(pack, s)
-                return  # another pack's report (resting or charging)
-        elif pack != 0:
-            return
-        self.measured = s
-        self.last_seen_ns["battery"] = s.time_ns
-        if self.load_source != rung.CURRENT_ONLY:
-            self._correct_gap(s)
-        if s.charge_state in VEHICLE_LOW_STATES:
-            self._on_vehicle_low(s)
-        if not math.isfinite(s.current_a):
-            return
-        if not self._cells.has_charging and self.charge_a > 0:
-            # the flying pack is also the one charged: it measures the net current
-            s = replace(s, current_a=s.current_a + self.charge_a)
-        rotors_at = self._last_rotor_ns
-        if self._take_rung(rung.CURRENT_ONLY, s.time_ns):  # no fresh rotor speeds
-            self._drive_by_current(s)
-            return
-        if rotors_at is None:
-            return
-        self.current_error.update(self.discharge_a - s.current_a, s.current_a)
-        if abs(s.time_ns - rotors_at) <= FRESH_ROTORS_NS and not self.empty:
-            self._observe_current(s)
-
-    def _correct_gap(self, s: BatterySample) -> None:
-        """A gap in the rotor data was charged at the averaged load (all a live monitor can
-        do while it lasts); the flying pack's counter, once it reports again, says what the
-        gap drew (a log paused while the vehicle was disarmed drew almost nothing). The
-        difference goes back to the pack (from the pack: at most what the gap was charged)."""
-        q = s.consumed_as
-        if not math.isfinite(q):
-            self._flying_counter = None
-            self._gap_drawn_as = 0.0
-            return
-        self._integrate_to(s.time_ns)
-        last = self._flying_counter
-        self._flying_counter = (q, self.consumed_model_as, s.time_ns)
-        gap, self._gap_drawn_as = self._gap_drawn_as, 0.0
-        if gap <= 0.0 or last is None:
-            return
-        q0, m0, t0 = last
-        rise = q - q0
-        if not 0.0 <= rise <= MAX_PLAUSIBLE_A * (s.time_ns - t0) / NS + COUNTER_SLACK_AS:
-            return  # a counter that jumped or was reset says nothing of the gap
-        # the counter rules the interval between its two reports that held the gap (the
-        # second held at the last sample's load before it, too); a counter above the
-        # model's charge adds at most what the gap was charged
-        drawn = self.consumed_model_as - m0
-        correction = min(max(drawn - rise, -gap), drawn)
-        d = self._cells.discharging_index
-        if d is None or correction == 0.0:
-            return
-        packs = list(self.bank.packs)
-        p = packs[d]
-        full = p.battery.splitting_factor * p.battery.capacity_as
-        y1 = min(max(p.state.available_charge_as + correction, 0.0), full)
-        packs[d] = Pack(p.battery, KibamState(y1, p.state.bound_charge_as), p.role)
-        self.bank = PackBank(tuple(packs))
-        given = y1 - p.state.available_charge_as
-        self.consumed_model_as -= given
-        if self.empty and y1 > 0.0:
-            self.empty = False
-        self._alert(
-            "gap_counter",
-            "info",
-            f"a gap in the rotor data was charged as the battery's counter says "
-            f"({-given:+.0f} A s against the averaged load)",
-        )
-
-    def _on_vehicle_low(self, s: BatterySample) -> None:
-        """The vehicle's own low-battery level (its failsafe): an alert, and the time kept
-        as the truth the predictions to the reserve are judged on."""
-        level = VEHICLE_LOW_STATES[s.charge_state]
-        if self.vehicle_low_s is None:
-            self.vehicle_low_s = self.elapsed_s(s.time_ns)
-        p = self.latest
-        said = ""
-        if p is not None and p.remaining_flight_time_to_reserve_s is not None:
-            said = f"; the monitor gave {p.remaining_flight_time_to_reserve_s:.0f} s to the reserve"
-        self._alert(
-            f"vehicle_{level}",
-            "warning" if level == "low" else "critical",
-            f"the vehicle reports its battery {level}{said}",
-        )
-
-    def _drive_by_current(self, s: BatterySample) -> None:
-        """Current only: the measured current is the load from now until the next report
-        (zero-order hold, as the rotors' load is). A gap in the reports longer than the
-        battery's stale threshold was left open by :meth:`_integrate_to`; it is closed at
-        the load the pack's counter rose by (else the mean of the currents at its ends)."""
-        self._integrate_to(s.time_ns)
-        start = self._last_integration_ns
-        if start is not None and s.time_ns > start and not self.empty:
-            self._advance_packs(self._gap_load_a(s, start), (s.time_ns - start) / NS)
-            self._last_integration_ns = s.time_ns
-        self._last_current_ns = s.time_ns
-        self._last_current = (s.time_ns, s.current_a, s.consumed_as)
-        self.discharge_a = 0.0 if self.empty else min(s.current_a, MAX_PLAUSIBLE_A)
-
-    def _gap_load_a(self, s: BatterySample, start_ns: int) -> float:
-        """The load over a gap from ``start_ns`` (the stale threshold after the last report)
-        to the report ``s``: the counter's rise less what the held current drew, when the
-        rise is one the currents can explain."""
-        t0, i0, q0 = self._last_current
-        gap_s = (s.time_ns - start_ns) / NS
-        mean = max(0.5 * (i0 + s.current_a), 0.0)
-        if not (math.isfinite(q0) and math.isfinite(s.consumed_as)) or gap_s <= 0:
-            return mean
-        rise = s.consumed_as - q0 - i0 * (start_ns - t0) / NS
-        limit = 2.0 * max(abs(i0), abs(s.current_a), 1.0) * gap_s + COUNTER_SLACK_AS
-        if not 0.0 <= rise <= limit:
-            return mean
-        return min(rise / gap_s, MAX_PLAUSIBLE_A)
-
-    def current_scale(self) -> float:
-        """What the model's currents are multiplied by to price the mission: 1 while rotor
-        speeds drive the model; current only, the averaged measured load over the model's
-        hover current (the model's phase currents, scaled to what this vehicle draws)."""
-        if self.load_source != rung.CURRENT_ONLY or not self.load.count:
-            return 1.0
-        v_h = self.hover_speed_rad_s()
-        if not math.isfinite(v_h):
-            return 1.0
-        c = self.config
-        i_hover = hover_battery_current_a(self.vehicle, v_h, c.current_mode, 0.0)
-        if not i_hover > 0.0 or not self.load.value > 0.0:
-            return 1.0
-        return self.load.value / i_hover
-
-    def _on_other_pack(self, pack: int, s: BatterySample) -> None:
-        """The charging pack's own current is the harvest when no DLC source is known (the
-        model cannot price one): what the vehicle measures, not nothing."""
-        if self.dlc_source() is not None or not self.adaptation.on:
-            return
-        if self._cells.roles[pack] is PackRole.CHARGING and math.isfinite(s.current_a):
-            self._integrate_to(s.time_ns)
-            self.charge_a = self._measured_charge_a = max(-s.current_a, 0.0)
-
-    def _observe_current(self, s: BatterySample) -> None:
-        """The measured current into the current filter's window (its time mean against
-        the model's over the same window: :mod:`.current_window`)."""
-        pack_v = s.voltage_v if math.isfinite(s.voltage_v) and s.voltage_v > 0 else None
-        self.adaptation.observe_current(
-            s.time_ns,
-            s.current_a,
-            self._comm_current_a(pack_v),
-            pack_v,
-            self._last_rotor_ns or s.time_ns,
-            self._prev_speeds,
-            self.accels,
-            self._spinning,
-        )
-
-    def _comm_current_a(self, pack_v: float | None) -> float:
-        c = self.config
-        return comm_current_a(self.vehicle, self.route.comm_power_w(c), c.current_mode, pack_v)
-
-    def _count_consumed(self, pack: int, s: BatterySample) -> None:
-        """The measured charge drawn: the rises of each pack's own counter, summed (a
-        charging pack's falling counter is charge received, not drawn). A rise more than
-        the pack's current can explain since its last report is a counter that jumped (a
-        reset, another pack's count): it starts the pack's count again, uncounted."""
-        q = s.consumed_as
-        if not math.isfinite(q):
-            return
-        if self._measured_consumed0 is None:
-            # the vehicle counts since its boot, the model since the first sample: align them
-            self._measured_consumed0 = self.consumed_model_as
-        last = self._pack_counter.get(pack)
-        amps_now = abs(s.current_a) if math.isfinite(s.current_a) else MAX_PLAUSIBLE_A
-        self._pack_counter[pack] = (q, s.time_ns, amps_now)
-        if last is None or q <= last[0]:
-            return
-        dt = max((s.time_ns - last[1]) / NS, 0.0)
-        amps = max(amps_now, last[2])  # the current at either end of the interval
-        if q - last[0] <= 2.0 * max(amps, 1.0) * dt + COUNTER_SLACK_AS:
-            self._consumed_rise_as += q - last[0]
-        else:
-            self.counters.note(f"battery {pack}: counter jumped")
-
-    def _apply_pack(self, pack: int) -> None:
-        """The packs as the reports tell them: every pack takes the learnt drawable charge
-        (omega kept), the reported pack its charge now; the bound wells scale along."""
-        fit = self.adaptation.pack
-        est = fit.available_as(pack)
-        old = self.bank
-        base = old.packs[0].battery
-        battery = replace(base, capacity_as=float(fit.drawable_as / base.splitting_factor))
-        packs = []
-        for i, p in enumerate(old.packs):
-            scale = battery.capacity_as / p.battery.capacity_as
-            y1 = p.state.available_charge_as * scale
-            y2 = p.state.bound_charge_as * scale
-            if i == pack and est is not None:
-                y1 = min(est[0], battery.splitting_factor * battery.capacity_as)
-                if fit.placed_now:
-                    # placed by a first report: the bound well at rest with it (a pack on
-                    # the shelf is in equilibrium, h1 = h2)
-                    w = battery.splitting_factor
-                    y2 = y1 * (1.0 - w) / w
-            packs.append(Pack(battery, KibamState(float(y1), float(y2)), p.role))
-        self.bank = PackBank(tuple(packs))
-        flying = self._cells.discharging_index
-        if self.empty and flying is not None and self._cells.y1[flying] > 0.0:
-            self.empty = False  # the vehicle says the pack has charge: it was not empty
-
-    def _settle_pack_count(self, now_ns: int) -> None:
-        """The packs the vehicle reports, when the profile has more and the user did not
-        say (``--packs``): after ``PACKS_SETTLE_S`` of per-pack reports naming only pack 0,
-        the vehicle flies on one pack (a profile's second pack would double its time)."""
-        first = self._first_pack_report_ns
-        if first is None or self._pack_count_settled or now_ns - first < PACKS_SETTLE_S * NS:
-            return
-        self._pack_count_settled = True
-        cells = self._cells
-        if self.config.pack_count is not None or len(cells.y1) <= 1 or self._pack_ids != {0}:
-            return
-        if cells.discharging_index not in (0, None):
-            return
-        old = self.bank
-        p = old.packs[0]
-        self._dropped_packs = old.packs[1:]
-        self.bank = PackBank((Pack(p.battery, p.state, PackRole.DISCHARGING),))
-        self._pack_note = (
-            f"1 pack: the vehicle reports one battery (the profile has {len(old.packs)}; "
-            "give --packs to say otherwise)"
-        )
-        self.adaptation.notes.append(self._pack_note)
-
-    def _restore_packs(self) -> None:
-        """A battery the vehicle had not reported speaks after all: the profile's packs are
-        back (the dropped ones as they were)."""
-        packs = (*self.bank.packs, *self._dropped_packs)
-        self._dropped_packs = ()
-        self.bank = PackBank(packs)
-        if self._pack_note in self.adaptation.notes:
-            self.adaptation.notes.remove(self._pack_note)
 
     def _rebuild_if_learnt(self, now_ns: int) -> None:
         """At most once a mission period: a new vehicle when what was learnt moved."""
