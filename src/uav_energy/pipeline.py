@@ -23,7 +23,7 @@ from uav_energy.estimator.estimate import Estimate
 from uav_energy.estimator.forecast import NO_MODEL_CURRENT
 from uav_energy.estimator.monitor import EnergyMonitor
 from uav_energy.gc_policy import fewer_collections
-from uav_energy.importers.report import recorded_problems
+from uav_energy.importers.report import recorded_findings
 from uav_energy.ingest import READ_BATCH, InputCopy, ReadAhead, RunCounts, live_batches, run
 from uav_energy.logfile import format as fmt
 from uav_energy.mavlink.decode import Decoder
@@ -96,6 +96,8 @@ class RunSummary:
     """When the vehicle itself reported its battery low (its failsafe; s since start)."""
     reserve_predicted: dict[str, dict[str, float | None]] = field(default_factory=dict)
     """The monitor's predicted time of the reserve at 20/50/80% of ``vehicle_low_s``."""
+    import_warnings: list[str] = field(default_factory=list)
+    """What the import warned of (a current sensor's unusual scale, a fallback time base)."""
     window_end_s: float | None = None
     """``--end``: the replay stopped here (the figures are of the window, not the log)."""
     import_problems: list[str] = field(default_factory=list)
@@ -183,7 +185,7 @@ def replay_log(
     )
     summary = RunSummary(source=str(path), imported_from=imported)
     if "import_format" in src.summary.metadata:
-        summary.import_problems = recorded_problems(mcap_path)
+        summary.import_problems, summary.import_warnings = recorded_findings(mcap_path)
     summary.truth_empty_time_s = _seconds_or_none(src.summary.metadata.get("truth_empty_time_s"))
     t0 = src.summary.start_log_time_ns or 0
     truth = recorded_truth(mcap_path, src.summary)

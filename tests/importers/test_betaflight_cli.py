@@ -152,3 +152,11 @@ def test_a_replay_of_a_cut_log_says_the_log_is_damaged(tmp_path):
     assert "the log is damaged" in r.stderr
     s = json.loads(run_cli(["replay", tmp_path / "cut.bbl", "--headless", "--json"]).stdout)
     assert s["import_problems"] and "byte 300000" in s["import_problems"][0]
+
+
+def test_a_replay_repeats_what_the_import_warned_of(tmp_path):
+    """(a hostile run: replay never mentioned the header's x5 current-sensor scale)"""
+    r = run_cli(["replay", real_log(BETAFLIGHT_NAME), "--headless"])
+    assert r.code == 0, r.stderr
+    row = next(ln for ln in r.stdout.splitlines() if ln.startswith("import warning"))
+    assert "current-sensor scale" in row and "80" in row

@@ -183,6 +183,8 @@ def print_summary(s, stream=None) -> None:  # type: ignore[no-untyped-def]
     rows.extend(_model_rows(s.model_fit))
     for a in s.alerts:
         rows.append((f"alert at {a['elapsed_s']:.1f} s", f"[{a['severity']}] {a['message']}"))
+    for k, warning in enumerate(s.import_warnings[:5]):
+        rows.append(("import warning" if k == 0 else "", warning))
     for k, problem in enumerate(s.import_problems[:5]):
         rows.append(("log damage" if k == 0 else "", problem))
     if len(s.import_problems) > 5:

@@ -347,17 +347,25 @@ def recorded_problems(path: str | Path) -> list[str]:
     """The damage an import found in its source, from the imported log's
     :data:`REPORT_TOPIC` (empty for a log that is no import, or reports none): a replay of
     an imported log says what the import could not read."""
+    return recorded_findings(path)[0]
+
+
+def recorded_findings(path: str | Path) -> tuple[list[str], list[str]]:
+    """(the damage, the warnings) an import wrote on the imported log's :data:`REPORT_TOPIC`
+    (a fallback time base, no rotor speed, a current sensor's unusual scale)."""
     from uav_energy.errors import LogFormatError
     from uav_energy.logfile.reader import LogReader
 
-    out: list[str] = []
+    problems: list[str] = []
+    warnings: list[str] = []
     try:
         with LogReader(path) as reader:
             for _, _, value in reader.json_messages(REPORT_TOPIC):
                 if isinstance(value, dict):
                     for p in value.get("problems") or []:
                         where = "" if p.get("offset") is None else f"byte {p['offset']}: "
-                        out.append(f"{where}{p.get('reason', '')}")
+                        problems.append(f"{where}{p.get('reason', '')}")
+                    warnings.extend(str(w) for w in value.get("warnings") or [])
     except LogFormatError:
         pass
-    return out
+    return problems, warnings
