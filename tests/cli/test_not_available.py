@@ -60,3 +60,15 @@ def test_a_short_window_says_the_window_holds_nothing_not_the_log():
     s = json.loads(run_cli(["replay", CASES[0], "--headless", "--json", "--end", "0.01"]).stdout)
     reasons = [v for v in s["not_available"].values() if "the log has no" in v]
     assert reasons and all("in the replayed window 0-0.01 s" in v for v in reasons)
+
+
+@pytest.mark.parametrize("log", CASES, ids=lambda p: p.name)
+def test_every_summary_row_is_a_label_and_a_value(log):
+    """(the import's warnings were printed as unlabelled continuation rows, which broke a
+    reader that splits "label  value")"""
+    if not log.exists():
+        pytest.skip("the real logs in ../shared/logs are not here")
+    r = run_cli(["replay", log, "--headless"])
+    for line in r.stdout.splitlines():
+        parts = line.strip().split("  ", 1)
+        assert len(parts) == 2 and parts[0].strip() and parts[1].strip(), line

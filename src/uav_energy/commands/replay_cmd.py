@@ -183,12 +183,15 @@ def print_summary(s, stream=None) -> None:  # type: ignore[no-untyped-def]
     rows.extend(_model_rows(s.model_fit))
     for a in s.alerts:
         rows.append((f"alert at {a['elapsed_s']:.1f} s", f"[{a['severity']}] {a['message']}"))
-    for k, warning in enumerate(s.import_warnings[:5]):
-        rows.append(("import warning" if k == 0 else "", warning))
-    for k, problem in enumerate(s.import_problems[:5]):
-        rows.append(("log damage" if k == 0 else "", problem))
+    # every row keeps its label: a reader of the summary splits "label  value"
+    for warning in s.import_warnings[:5]:
+        rows.append(("import warning", warning))
+    for problem in s.import_problems[:5]:
+        rows.append(("log damage", problem))
     if len(s.import_problems) > 5:
-        rows.append(("", f"... {len(s.import_problems) - 5} more (uav-energy import LOG)"))
+        rows.append(
+            ("log damage", f"... {len(s.import_problems) - 5} more (uav-energy import LOG)")
+        )
     for k, v in s.rejects.items():
         rows.append(("rejected: " + k, str(v)))
     if s.problem:
