@@ -68,11 +68,8 @@ class LoadInputs:
             return False
         self._rung_seen_ns[source] = t_ns
         current = self.load_source
-        if current != source and rung.better(current, source):
-            seen = self._rung_seen_ns.get(current)
-            limit = self.config.stale_after_s.get("rotors", 1.0)
-            if seen is not None and (t_ns - seen) / NS <= limit:
-                return False
+        if current != source and rung.better(current, source) and not self._rung_stale(t_ns):
+            return False
         self.load_source = source
         return True
 
@@ -80,9 +77,8 @@ class LoadInputs:
         """Motor commands: rotor speeds at duty x battery voltage (the measured one, else
         the pack's nominal), then as any rotor sample."""
         m = self.measured
-        volts = m.voltage_v if m is not None and m.voltage_v > 0 else math.nan
-        if not math.isfinite(volts):
-            volts = self.vehicle.battery.nominal_voltage_v
+        nominal = self.vehicle.battery.nominal_voltage_v
+        volts = m.voltage_v if m is not None and m.voltage_v > 0 else nominal  # NaN: nominal
         speeds = self.commands.speeds(s, volts)
         if speeds is not None:
             self._on_rotors(RotorSample(s.time_ns, s.system_id, 0, speeds, source="commands"))

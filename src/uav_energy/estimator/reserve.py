@@ -23,8 +23,6 @@ DEFAULT_FRACTION = 0.10
 MAH_AS = 3.6
 LOW_FRACTION = "BAT_LOW_THR"
 LOW_MAH = "BATT_LOW_MAH"
-REPORTED = RESERVE_PARAMS
-"""The failsafe parameters the summary lists when the log has them."""
 
 
 class Reserve:
@@ -37,7 +35,7 @@ class Reserve:
     def observe_param(self, name: str, value: float) -> bool:
         """Take a vehicle parameter (kept even when it is no usable threshold, so the
         summary can say why it was not used); True when it may change the reserve."""
-        if name not in REPORTED:
+        if name not in RESERVE_PARAMS:
             return False
         self.thresholds[name] = float(value)
         return self.user_fraction is None and name in (LOW_MAH, LOW_FRACTION)

@@ -343,13 +343,6 @@ __all__ = [
 ]
 
 
-def recorded_problems(path: str | Path) -> list[str]:
-    """The damage an import found in its source, from the imported log's
-    :data:`REPORT_TOPIC` (empty for a log that is no import, or reports none): a replay of
-    an imported log says what the import could not read."""
-    return recorded_findings(path)[0]
-
-
 def recorded_findings(path: str | Path) -> tuple[list[str], list[str]]:
     """(the damage, the warnings) an import wrote on the imported log's :data:`REPORT_TOPIC`
     (a fallback time base, no rotor speed, a current sensor's unusual scale)."""
