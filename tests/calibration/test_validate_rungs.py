@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 
 from tests.cli_guard import main
+from uav_energy.calibration.command_checks import command_warnings
 from uav_energy.calibration.trace import MonitorTrace
-from uav_energy.calibration.validate import command_warnings, validate
+from uav_energy.calibration.validate import validate
 from uav_energy.logfile.writer import LogWriter
 
 from .conftest import DATAFLASH_LOG, PX4_LOG, START_UNIX_S

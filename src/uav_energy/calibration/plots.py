@@ -13,7 +13,7 @@ import numpy as np
 
 from uav_energy.calibration.calibrate import CalibrationResult
 from uav_energy.calibration.fit_motor import steady_current_curve_a
-from uav_energy.calibration.validate import ValidationResult
+from uav_energy.calibration.validation_result import ValidationResult
 from uav_energy.outputs import save_figure
 
 

@@ -38,25 +38,28 @@ monitor's ``--rotor-source`` does):
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from uav_energy.calibration.calibrate import CalibrationResult, calibrate
 from uav_energy.calibration.checks import (
-    Truth,
     TruthChoice,
     not_the_vehicles_current,
     require_calibratable,
     resolve_truth,
 )
+from uav_energy.calibration.command_checks import command_warnings
+from uav_energy.calibration.comparisons import compare
 from uav_energy.calibration.dataset import FlightData, load_flight
 from uav_energy.calibration.plausibility import power_check
-from uav_energy.calibration.trace import MonitorTrace, trace_monitor
+from uav_energy.calibration.trace import trace_monitor
+from uav_energy.calibration.validation_result import (
+    ValidationResult,
+)
 from uav_energy.errors import InputError
 from uav_energy.estimator import load_source as rung
 from uav_energy.estimator.config import MonitorConfig
@@ -70,145 +73,7 @@ from uav_energy.model.pack import PackBank, PackRole
 from uav_energy.model.params import PHANTOM2_E300, VehicleParams
 
 FloatArray = NDArray[np.float64]
-BASELINE_AVERAGE_S = 50.0
-"""PX4 averages the measured current over about 50 s for its remaining-time estimate."""
 EMPTY_FRACTION = 0.01
-CLIPPED_SHARE = 0.5
-"""The commands rung is untrustworthy when more than half of its commands give four equal
-rotor speeds: a flying vehicle's mixer never holds its four motors at one end of the range
-for long, so its commands are read on the wrong range."""
-SPEED_RATIO_RANGE = (0.5, 2.0)
-"""... or when the speeds made of the commands are off the ESC rpm by more than 2x."""
-
-
-@dataclass(frozen=True)
-class ErrorFigures:
-    """Model minus measured over the validated part."""
-
-    mean_abs: float
-    max_abs: float
-    at_end: float
-    samples: int
-
-    @classmethod
-    def of(cls, error: FloatArray) -> ErrorFigures | None:
-        e = np.asarray(error, dtype=float)
-        e = e[np.isfinite(e)]
-        if len(e) == 0:
-            return None
-        return cls(float(np.mean(np.abs(e))), float(np.max(np.abs(e))), float(e[-1]), len(e))
-
-
-@dataclass(frozen=True)
-class Comparison:
-    quantity: str
-    unit: str
-    model: ErrorFigures | None
-    baseline: ErrorFigures | None
-    baseline_name: str
-    measured_end: float | None
-    """The measured value at the end of the validated part (for a relative figure)."""
-    rung: str = rung.ESC_RPM
-    """The rung the model's load came from (:mod:`uav_energy.estimator.load_source`)."""
-    verdict: str = ""
-    """The model against the baseline on the mean |error|, or why it is not a comparison."""
-    note: str = ""
-
-
-def _verdict(
-    model: ErrorFigures | None, baseline: ErrorFigures | None, not_a_comparison: str = ""
-) -> str:
-    if not_a_comparison:
-        return f"not a comparison: {not_a_comparison}"
-    if model is None or baseline is None:
-        return (
-            "n/a: the validated part holds no measurement to compare with (the figures "
-            "above are n/a for that reason; a smaller --fit-fraction leaves more)"
-        )
-    if model.mean_abs <= baseline.mean_abs:
-        return "model no worse than the baseline (mean |error|)"
-    return "model WORSE than the baseline (mean |error|)"
-
-
-@dataclass(frozen=True)
-class ValidationSeries:
-    """Time series behind the figures (seconds since the log's start)."""
-
-    current_time_s: FloatArray
-    measured_current_a: FloatArray
-    model_current_a: FloatArray
-    baseline_current_a: float
-    time_s: FloatArray
-    measured_consumed_as: FloatArray
-    model_consumed_as: FloatArray
-    baseline_consumed_as: FloatArray
-    model_remaining_s: FloatArray
-    baseline_remaining_s: FloatArray
-    truth_remaining_s: FloatArray | None
-
-
-@dataclass(frozen=True)
-class ValidationResult:
-    source: str
-    rotor_source: str
-    """What the user allowed (auto, commands, current)."""
-    rung: str
-    """The rung that drove most of the validated part's predictions."""
-    rung_shares: dict[str, float]
-    """The share of the validated part's predictions on each rung."""
-    warnings: tuple[str, ...]
-    """One line each: why (part of) the result cannot be trusted."""
-    truth: Truth
-    truth_reason: str
-    current_mode: CurrentMode
-    fit_window_s: tuple[float, float] | None
-    window_s: tuple[float, float]
-    calibration: CalibrationResult | None
-    vehicle: VehicleParams
-    current: Comparison
-    consumed: Comparison
-    remaining: Comparison | None
-    remaining_note: str
-    notes: tuple[str, ...]
-    series: ValidationSeries
-
-
-def _measured_current(flight: FlightData, truth: Truth) -> tuple[FloatArray, FloatArray]:
-    if truth == "esc":
-        r = flight.rotors
-        known = np.any(np.isfinite(r.currents_a), axis=1)
-        total = np.nansum(np.where(np.isfinite(r.currents_a), r.currents_a, 0.0), axis=1)
-        return r.time_s[known], total[known]
-    b = flight.battery
-    assert b is not None
-    ok = np.isfinite(b.current_a)
-    return b.time_s[ok], b.current_a[ok]
-
-
-def _cumulative(t: FloatArray, i: FloatArray) -> FloatArray:
-    if len(t) == 0:
-        return np.zeros(0)
-    steps = 0.5 * (i[1:] + i[:-1]) * np.diff(t)
-    return np.concatenate([[0.0], np.cumsum(steps)])
-
-
-def _measured_consumed(
-    flight: FlightData, truth: Truth, t: FloatArray, i: FloatArray
-) -> tuple[FloatArray, FloatArray, str]:
-    """Consumed charge as the vehicle reports it (battery truth) or the ESC integral."""
-    b = flight.battery
-    if truth == "battery" and b is not None:
-        ok = np.isfinite(b.consumed_as)
-        if np.count_nonzero(ok) >= 2:
-            return b.time_s[ok], b.consumed_as[ok] - b.consumed_as[ok][0], "the vehicle's report"
-    return t, _cumulative(t, i), "the integral of the measured current"
-
-
-def _hold(t_query: FloatArray, t: FloatArray, y: FloatArray) -> FloatArray:
-    """Zero-order hold of (t, y) at t_query (the value of the last sample at or before)."""
-    k = np.searchsorted(t, t_query, side="right") - 1
-    out = np.where(k >= 0, y[np.clip(k, 0, len(y) - 1)], np.nan)
-    return out.astype(float)
 
 
 def _start_soc(flight: FlightData) -> tuple[float | None, str]:
@@ -438,126 +303,20 @@ def validate(
         warnings += found
         notes += said
     untrusted = used == rung.COMMANDS and any("UNTRUSTWORTHY" in w for w in warnings)
-    ct = trace.load_time_s
-    # the quantity the measurement sees: the motors' sum (ESC truth) or the battery current
-    ci = trace.motors_a if chosen == "esc" else trace.battery_a
-    if len(ct) == 0:
-        raise InputError(f"{flight.source}: nothing in this log set the monitor's load")
-    pt, pr = trace.prediction_time_s, trace.remaining_s
-    current_only = used == rung.CURRENT_ONLY
-
-    def verdict(model: ErrorFigures | None, base: ErrorFigures | None, tautology: str) -> str:
-        v = _verdict(model, base, tautology if current_only else "")
-        return f"{v}; UNTRUSTWORTHY (see the warning)" if untrusted else v
-
-    # battery current, at the measurement times of the validated part
-    mt, mi = _measured_current(flight, chosen)
-    in_fit = (mt >= fit_window[0]) & (mt <= fit_window[1]) if fit_window else None
-    in_val = (mt >= window[0]) & (mt <= window[1])
-    base_t = mt[in_fit] if in_fit is not None else mt[in_val]
-    base_i = mi[in_fit] if in_fit is not None else mi[in_val]
-    if len(base_t) == 0:
-        raise InputError(f"{flight.source}: no measured current in the fit window")
-    span = float(base_t[-1] - base_t[0]) if len(base_t) > 1 else 0.0
-    mean_i = float(_cumulative(base_t, base_i)[-1] / span) if span > 0 else float(np.mean(base_i))
-    baseline_name = (
-        f"mean measured current of the fit window, {mean_i:.2f} A"
-        if fit_window
-        else f"mean measured current of the validated part itself, {mean_i:.2f} A (in-sample)"
-    )
-    model_i_at = _hold(mt[in_val], ct, ci)
-    current_figures = ErrorFigures.of(model_i_at - mi[in_val])
-    current_base = ErrorFigures.of(mean_i - mi[in_val])
-    tautology_i = "current only: the model's load is the measured current"
-    current = Comparison(
-        "battery current",
-        "A",
-        None if current_only else current_figures,
-        current_base,
-        baseline_name,
-        float(mi[in_val][-1]) if np.any(in_val) else None,
-        rung=used,
-        verdict=verdict(current_figures, current_base, tautology_i),
-        note=f"{tautology_i}: there is no model current to compare" if current_only else "",
-    )
-
-    # consumed charge over the validated part, on the prediction grid
-    qt, qv, q_source = _measured_consumed(flight, chosen, mt, mi)
-    grid = (pt >= window[0]) & (pt <= min(window[1], qt[-1]))
-    g = pt[grid]
-    if len(g) < 2:
-        raise InputError(f"{flight.source}: the validated part holds no predictions")
-    measured_q = np.interp(g, qt, qv) - np.interp(g[0], qt, qv)
-    model_q = _hold_integral(g, ct, ci) - _hold_integral(g[:1], ct, ci)[0]
-    base_q = mean_i * (g - g[0])
-    consumed_figures = ErrorFigures.of(model_q - measured_q)
-    consumed_base = ErrorFigures.of(base_q - measured_q)
-    tautology_q = (
-        "current only: the model's consumed charge is the measured current integrated (as the "
-        "monitor holds each report until the next)"
-    )
-    consumed = Comparison(
-        "consumed charge over the validated part",
-        "As",
-        consumed_figures,
-        consumed_base,
-        f"{baseline_name} x elapsed time",
-        float(measured_q[-1]),
-        rung=used,
-        verdict=verdict(consumed_figures, consumed_base, tautology_q),
-        note=(
-            f"{tautology_q}; its error is how that integral differs from {q_source}"
-            if current_only
-            else ""
-        ),
-    )
-    notes.append(f"measured consumed charge: {q_source}")
-
-    # remaining flight time, where the log knows when it was empty
     empty_s, remaining_note = _empty_time_s(flight)
     cap = sum(p.battery.capacity_as for p in mon.bank.packs)
-    q0 = cap if soc is None else cap - vehicle.battery.capacity_as * (1.0 - soc)
-    measured_at = np.interp(g, qt, qv)
-    avg = _moving_average_a(g, qt, qv, BASELINE_AVERAGE_S)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        base_rem = np.where(avg > 0, (q0 - measured_at) / avg, np.nan)
-    truth_rem = None
-    remaining = None
-    if empty_s is not None:
-        truth_rem = np.where(g <= empty_s, empty_s - g, np.nan)
-        ok = np.isfinite(truth_rem)
-        model_rem = ErrorFigures.of((pr[grid] - truth_rem)[ok])
-        base_rem_fig = ErrorFigures.of((base_rem - truth_rem)[ok])
-        remaining = Comparison(
-            "remaining flight time",
-            "s",
-            model_rem,
-            base_rem_fig,
-            f"remaining charge / {BASELINE_AVERAGE_S:g} s moving average of the measured current",
-            float(truth_rem[ok][-1]) if np.any(ok) else None,
-            rung=used,
-            verdict=_verdict(model_rem, base_rem_fig)
-            + ("; UNTRUSTWORTHY (see the warning)" if untrusted else ""),
-            note=(
-                "current only: KiBaM at the averaged measured load, against the baseline's "
-                "remaining charge / averaged current"
-                if current_only
-                else ""
-            ),
-        )
-    series = ValidationSeries(
-        current_time_s=mt[in_val],
-        measured_current_a=mi[in_val],
-        model_current_a=model_i_at,
-        baseline_current_a=mean_i,
-        time_s=g,
-        measured_consumed_as=measured_q,
-        model_consumed_as=model_q,
-        baseline_consumed_as=base_q,
-        model_remaining_s=pr[grid],
-        baseline_remaining_s=base_rem,
-        truth_remaining_s=truth_rem,
+    compared = compare(
+        flight,
+        trace,
+        truth=chosen,
+        rung_used=used,
+        untrusted=untrusted,
+        window=window,
+        fit_window=fit_window,
+        start_charge_as=cap if soc is None else cap - vehicle.battery.capacity_as * (1.0 - soc),
+        empty_s=empty_s,
     )
+    notes.append(f"measured consumed charge: {compared.consumed_source}")
     return ValidationResult(
         source=str(path),
         rotor_source=rotor_source,
@@ -571,12 +330,12 @@ def validate(
         window_s=window,
         calibration=calibration,
         vehicle=vehicle,
-        current=current,
-        consumed=consumed,
-        remaining=remaining,
+        current=compared.current,
+        consumed=compared.consumed,
+        remaining=compared.remaining,
         remaining_note=remaining_note,
         notes=tuple(notes),
-        series=series,
+        series=compared.series,
     )
 
 
@@ -606,172 +365,3 @@ def _calibrate_fit_window(
     if check.sentence().startswith("WARNING"):
         warnings.append(f"fit window: {check.sentence()}")
     return None
-
-
-def command_warnings(
-    flight: FlightData, trace: MonitorTrace, window: tuple[float, float]
-) -> tuple[list[str], list[str]]:
-    """(warnings, notes) on the rotor speeds the monitor made of the motor commands in the
-    validated ``window``: none at all, commands clipped at an end of their range (four equal
-    speeds, :data:`CLIPPED_SHARE`), speeds off the log's ESC rpm (:data:`SPEED_RATIO_RANGE`)."""
-    how = trace.commands_note
-    t = trace.command_time_s
-    inside = (t >= window[0]) & (t <= window[1])
-    speeds = trace.command_speeds_rad_s[inside]
-    if len(speeds) == 0:
-        return [
-            "WARNING: the motor commands gave the monitor no rotor speeds in the validated "
-            f"part ({how}): the load came from the next rung down"
-        ], []
-    warnings: list[str] = []
-    notes = [f"motor commands: {how}"]
-    equal = np.ptp(speeds, axis=1) == 0.0
-    share = float(np.mean(equal))
-    at_rest = float(np.mean(equal & (speeds[:, 0] == 0.0)))
-    if share > CLIPPED_SHARE:
-        warnings.append(
-            f"WARNING: UNTRUSTWORTHY commands rung: {100 * share:.0f}% of the validated "
-            f"part's motor commands give four equal rotor speeds ({100 * at_rest:.0f}% all at "
-            "rest): the commands sit at an end of the range they are read on, which is then "
-            f"not this vehicle's ({how})"
-        )
-    else:
-        notes.append(
-            f"motor commands: {100 * share:.0f}% give four equal rotor speeds (clipped at an "
-            "end of the range, or at rest)"
-        )
-    r = flight.rotors
-    if r.has_speed and len(r) >= 2:
-        esc = np.column_stack(
-            [np.interp(t[inside], r.time_s, _filled(r.speeds_rad_s[:, k])) for k in range(4)]
-        )
-        both = (speeds > 0) & (esc > 0)
-        if np.any(both):
-            ratio = float(np.median(speeds[both] / esc[both]))
-            lo, hi = SPEED_RATIO_RANGE
-            line = (
-                f"the rotor speeds made of the commands are {ratio:.2f}x the ESC rpm the log "
-                "also has (median)"
-            )
-            if not lo <= ratio <= hi:
-                warnings.append(
-                    f"WARNING: UNTRUSTWORTHY commands rung: {line}: the profile's motor (its "
-                    "kV) is not this vehicle's, or the command range is wrong; the online fit "
-                    "learns a current model on speeds that are not the rotors'"
-                )
-            else:
-                notes.append(f"motor commands: {line}")
-    return warnings, notes
-
-
-def _filled(v: FloatArray) -> FloatArray:
-    """NaN (not reported) as 0 for interpolation: an ESC that says nothing is not trusted."""
-    return np.where(np.isfinite(v), v, 0.0)
-
-
-def _hold_integral(t_query: FloatArray, t: FloatArray, y: FloatArray) -> FloatArray:
-    """Integral from t[0] of the zero-order hold of (t, y), as the monitor integrates its
-    load: each value holds until the next sample."""
-    cum = np.concatenate([[0.0], np.cumsum(y[:-1] * np.diff(t))])
-    k = np.clip(np.searchsorted(t, t_query, side="right") - 1, 0, len(t) - 1)
-    return cum[k] + y[k] * np.clip(t_query - t[k], 0.0, None)
-
-
-def _moving_average_a(t: FloatArray, qt: FloatArray, qv: FloatArray, window_s: float) -> FloatArray:
-    """Trailing average current over ``window_s`` (shorter at the start), from the charge."""
-    t_start = np.maximum(t - window_s, qt[0])
-    span = t - t_start
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(
-            span > 0, (np.interp(t, qt, qv) - np.interp(t_start, qt, qv)) / span, np.nan
-        )
-
-
-def result_dict(v: ValidationResult) -> dict[str, Any]:
-    from dataclasses import asdict
-
-    from uav_energy.calibration.report import report_dict
-
-    def comp(c: Comparison | None) -> dict[str, Any] | None:
-        if c is None:
-            return None
-        return {
-            "quantity": c.quantity,
-            "unit": c.unit,
-            "model": None if c.model is None else asdict(c.model),
-            "baseline": None if c.baseline is None else asdict(c.baseline),
-            "baseline_name": c.baseline_name,
-            "measured_end": c.measured_end,
-            "rung": c.rung,
-            "verdict": c.verdict,
-            "note": c.note,
-        }
-
-    return {
-        "source": v.source,
-        "rotor_source": v.rotor_source,
-        "rung": v.rung,
-        "rung_reason": rung.WHY.get(v.rung, ""),
-        "rung_shares": v.rung_shares,
-        "warnings": list(v.warnings),
-        "truth": v.truth,
-        "truth_reason": v.truth_reason,
-        "current_mode": v.current_mode,
-        "fit_window_s": None if v.fit_window_s is None else list(v.fit_window_s),
-        "window_s": list(v.window_s),
-        "current": comp(v.current),
-        "consumed": comp(v.consumed),
-        "remaining": comp(v.remaining),
-        "remaining_note": v.remaining_note,
-        "notes": list(v.notes),
-        "calibration": None if v.calibration is None else report_dict(v.calibration),
-        "profile_name": v.vehicle.name,
-    }
-
-
-def result_lines(v: ValidationResult) -> list[str]:
-    name = Path(v.source).name
-    a, b = v.window_s
-    if v.fit_window_s is not None:
-        f0, f1 = v.fit_window_s
-        head = (
-            f"validation of {name}: "
-            f"{'calibrated' if v.calibration is not None else 'learnt online'} on "
-            f"{f0:.1f}-{f1:.1f} s, validated on the held-out "
-            f"{a:.1f}-{b:.1f} s ({b - a:.1f} s)"
-        )
-    else:
-        head = f"validation of {name} with profile {v.vehicle.name!r}: {a:.1f}-{b:.1f} s"
-    truth = "the ESC current sum" if v.truth == "esc" else "the battery current"
-    out = [head + f"; measured = {truth} (--truth {v.truth}; {v.truth_reason})"]
-    out.append(f"load from: {v.rung} ({rung.WHY.get(v.rung, '')}; --rotor-source {v.rotor_source})")
-    out += list(v.warnings)
-    out += [f"  {n}" for n in v.notes]
-    out.append(f"{'':<42}{'physics model':>16}{'current-only baseline':>24}")
-    for c in (v.current, v.consumed, v.remaining):
-        if c is None:
-            continue
-        out.append(f"{c.quantity} ({c.unit}) [{c.rung}]; baseline: {c.baseline_name}")
-        for label, attr in (
-            ("mean |error|", "mean_abs"),
-            ("max |error|", "max_abs"),
-            ("error at the end", "at_end"),
-        ):
-            m = getattr(c.model, attr) if c.model else math.nan
-            bl = getattr(c.baseline, attr) if c.baseline else math.nan
-            extra = ""
-            if attr == "at_end" and c.measured_end and c is v.consumed:
-                extra = f"   (measured {c.measured_end:.4g} {c.unit}: {100 * m / c.measured_end:+.1f}% vs {100 * bl / c.measured_end:+.1f}%)"
-            out.append(f"  {label:<40}{_figure(m):>16}{_figure(bl):>24}{extra}")
-        if c.note:
-            out.append(f"  ({c.note})")
-        out.append(f"  verdict: {c.verdict}")
-    if v.remaining is None:
-        out.append(v.remaining_note)
-    else:
-        out.append(f"  ({v.remaining_note})")
-    return out
-
-
-def _figure(x: float) -> str:
-    return "n/a" if math.isnan(x) else f"{x:.4g}"

@@ -79,7 +79,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 def run(args: argparse.Namespace) -> int:
     from uav_energy.calibration.plots import validation_figure
     from uav_energy.calibration.report import report_lines
-    from uav_energy.calibration.validate import result_dict, result_lines, validate
+    from uav_energy.calibration.validate import validate
+    from uav_energy.calibration.validation_result import result_dict, result_lines
     from uav_energy.errors import InputError
     from uav_energy.model.params import dumps_profile
     from uav_energy.outputs import check_figure_name, check_outputs, write_text
