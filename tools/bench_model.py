@@ -13,11 +13,12 @@ import time
 
 import numpy as np
 
-from uav_energy.model import dlc, hover, kibam, motion, sweeps
+from uav_energy.model import dlc, hover, kibam, motion
 from uav_energy.model.load import stage_battery_currents_a
 from uav_energy.model.motor import coefficients
-from uav_energy.model.paper import PAPER_EXPERIMENT, run_experiment
 from uav_energy.model.params import PHANTOM2_E300
+from uav_energy.paper import sweeps
+from uav_energy.paper.experiment import PAPER_EXPERIMENT, run_experiment
 
 V = PHANTOM2_E300
 E = PAPER_EXPERIMENT

@@ -13,18 +13,19 @@ from uav_energy.errors import UavEnergyError, one_line
 
 
 def _vehicle(args: argparse.Namespace):
-    from uav_energy.model.params import PHANTOM2_E300, load_profile
+    from uav_energy.model.params import PHANTOM2_E300
+    from uav_energy.profile_file import load_profile
 
     return load_profile(args.profile) if getattr(args, "profile", None) else PHANTOM2_E300
 
 
 def cmd_paper(args: argparse.Namespace) -> int:
     from uav_energy.model.motor import check_variant
-    from uav_energy.paper_report import paper_json, paper_text
+    from uav_energy.paper.report import paper_json, paper_text
 
     if args.figures:
-        from uav_energy.figures import FIGURE_NAMES
         from uav_energy.outputs import check_outputs
+        from uav_energy.paper.figures import FIGURE_NAMES
 
         folder = Path(args.figures)
         check_outputs({}, folders={"--figures": folder})
@@ -40,7 +41,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
     else:
         print(paper_text(vehicle, variant))
     if args.figures:
-        from uav_energy.figures import write_figures
+        from uav_energy.paper.figures import write_figures
 
         for path in write_figures(args.figures, vehicle, variant=variant):
             print(f"wrote {path}", file=sys.stderr)

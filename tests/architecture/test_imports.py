@@ -124,3 +124,26 @@ def test_only_the_betaflight_importer_imports_orangebox_and_only_when_it_reads_a
     ]
     assert users == ["uav_energy.importers.betaflight"]
     assert "orangebox" not in _imports_of(SRC / PACKAGE / "importers" / "betaflight.py", True)
+
+
+def test_model_holds_the_equations_only_the_paper_and_the_files_sit_above_it():
+    # issue 16: Section V's experiment, sweeps and claims live in uav_energy.paper and the
+    # TOML profile files in uav_energy.profile_file, both above model/; no model module
+    # imports them, reads files (tomllib) or sits beside them
+    g = _graph()
+    model = {m: deps for m, deps in g.items() if m.startswith("uav_energy.model")}
+    assert "uav_energy.model.kibam" in model  # the graph sees model/
+    above = {"uav_energy.paper", "uav_energy.profile_file"}
+    leaks = {
+        m: sorted(d for d in deps if any(d == a or d.startswith(a + ".") for a in above))
+        for m, deps in model.items()
+    }
+    assert {m: d for m, d in leaks.items() if d} == {}
+    readers = [
+        _module_name(p)
+        for p in (SRC / PACKAGE / "model").rglob("*.py")
+        if "tomllib" in _imports_of(p, top_level=False)
+    ]
+    assert readers == []
+    assert "uav_energy.paper.experiment" in g
+    assert not (SRC / PACKAGE / "model" / "paper.py").exists()

@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from tests.cli_guard import main
-from uav_energy.model.params import dumps_profile
+from uav_energy.profile_file import dumps_profile
 
 from .conftest import BASE_MOTOR, TRUTH, record_sim_log
 

@@ -10,7 +10,7 @@ import pytest
 from tests.cli_guard import main
 from uav_energy.cli import build_parser
 from uav_energy.commands.monitor_args import monitor_config
-from uav_energy.model.params import load_profile
+from uav_energy.profile_file import load_profile
 
 from .conftest import PX4_LOG, ROOT
 

@@ -24,7 +24,7 @@ from tests.cli_guard import main
 from uav_energy.calibration.fit_motor import current_specs
 from uav_energy.calibration.lsq import fit_linear
 from uav_energy.logfile.reader import LogReader
-from uav_energy.model.params import load_profile
+from uav_energy.profile_file import load_profile
 
 from .conftest import MOTOR_LAG_S, PHANTOM2_E300, TRUTH
 

@@ -143,7 +143,7 @@ def test_profile_out_writes_the_learnt_vehicle_that_sim_and_replay_load(tmp_path
     """replay --profile-out: a profile of what was learnt; it loads as a --profile, and the
     sim flies it."""
     from tests.cli_guard import main
-    from uav_energy.model.params import load_profile
+    from uav_energy.profile_file import load_profile
 
     root = Path(__file__).resolve().parents[2]
     log = root / "replay_logs" / "survey_drain.mcap"

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.missions import load_mission
-from uav_energy.model.paper import run_experiment
+from uav_energy.paper.experiment import run_experiment
 from uav_energy.pipeline import replay_log
 from uav_energy.sinks.base import Callback
 from uav_energy.sinks.export import PredictionExporter

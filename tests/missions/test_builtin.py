@@ -7,7 +7,7 @@ import pytest
 
 from uav_energy.errors import MissionError
 from uav_energy.missions import builtin_names, dumps_mission, dumps_plan, load_mission
-from uav_energy.model.paper import PAPER_EXPERIMENT
+from uav_energy.paper.experiment import PAPER_EXPERIMENT
 
 
 def test_builtin_names():

@@ -19,8 +19,8 @@ from uav_energy.model.motion import (
     travel_forces_n,
 )
 from uav_energy.model.motor import coefficients
-from uav_energy.model.paper import PAPER_EXPERIMENT, PAPER_HOVER_SPEED_RAD_S, run_experiment
 from uav_energy.model.params import PHANTOM2_E300
+from uav_energy.paper.experiment import PAPER_EXPERIMENT, PAPER_HOVER_SPEED_RAD_S, run_experiment
 
 AF = PHANTOM2_E300.airframe
 C = coefficients(PHANTOM2_E300.motor)

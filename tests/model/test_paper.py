@@ -8,10 +8,10 @@ import sys
 import pytest
 
 from tests.cli_guard import main
-from uav_energy.model.claims import check_claims
-from uav_energy.model.paper import Experiment, run_experiment
 from uav_energy.model.params import PHANTOM2_E300
-from uav_energy.model.sweeps import fig3_wind, wind_bounds_n
+from uav_energy.paper.claims import check_claims
+from uav_energy.paper.experiment import Experiment, run_experiment
+from uav_energy.paper.sweeps import fig3_wind, wind_bounds_n
 
 
 def test_paper_json_has_every_required_key(capsys):
@@ -87,7 +87,7 @@ def test_wpt_gain_at_10800_as_is_two_percent_rounded():
 
 def test_importing_the_model_loads_no_io_library():
     code = (
-        "import sys, uav_energy.model, uav_energy.model.paper, uav_energy.model.claims;"
+        "import sys, uav_energy.model, uav_energy.paper.experiment, uav_energy.paper.claims;"
         "bad = [m for m in ('pymavlink', 'textual', 'mcap', 'matplotlib') if m in sys.modules];"
         "print(','.join(bad))"
     )

@@ -5,12 +5,8 @@ import math
 import pytest
 
 from uav_energy.errors import ParameterError
-from uav_energy.model.params import (
-    PHANTOM2_E300,
-    BatteryParams,
-    dumps_profile,
-    load_profile,
-)
+from uav_energy.model.params import PHANTOM2_E300, BatteryParams
+from uav_energy.profile_file import dumps_profile, load_profile
 
 
 def test_table_one_units_are_converted_once():

@@ -8,9 +8,9 @@ import pytest
 from uav_energy.model.hover import hover_rotor_speed_rad_s
 from uav_energy.model.motion import plan_leg
 from uav_energy.model.motor import coefficients, steady_power_w
-from uav_energy.model.paper import PAPER_EXPERIMENT
 from uav_energy.model.params import PHANTOM2_E300
 from uav_energy.model.trajectory import LegTimeline
+from uav_energy.paper.experiment import PAPER_EXPERIMENT
 
 AF = PHANTOM2_E300.airframe
 C = coefficients(PHANTOM2_E300.motor)

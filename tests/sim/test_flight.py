@@ -15,8 +15,8 @@ from uav_energy.model import kibam
 from uav_energy.model.hover import hover_current_a
 from uav_energy.model.load import discharge_current_a, stage_battery_currents_a
 from uav_energy.model.motor import rotor_current_a
-from uav_energy.model.paper import PAPER_EXPERIMENT, run_experiment
 from uav_energy.model.params import PHANTOM2_E300
+from uav_energy.paper.experiment import PAPER_EXPERIMENT, run_experiment
 from uav_energy.sim.flight import FlightEngine, SimOptions
 
 V = PHANTOM2_E300

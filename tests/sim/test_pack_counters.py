@@ -11,8 +11,8 @@ from tests.sim.test_flight import paper_mission
 from uav_energy.logfile.reader import LogReader
 from uav_energy.logfile.writer import LogWriter
 from uav_energy.missions import load_mission
-from uav_energy.model.paper import run_experiment
 from uav_energy.model.params import PHANTOM2_E300
+from uav_energy.paper.experiment import run_experiment
 from uav_energy.sim.flight import FlightEngine, SimOptions
 from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
 

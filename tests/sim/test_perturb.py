@@ -9,13 +9,8 @@ import pytest
 
 from tests.cli_guard import run_cli
 from uav_energy.errors import ParameterError
-from uav_energy.model.params import (
-    PHANTOM2_E300,
-    dumps_profile,
-    loads_profile,
-    to_profile_dict,
-    with_overrides,
-)
+from uav_energy.model.params import PHANTOM2_E300, to_profile_dict, with_overrides
+from uav_energy.profile_file import dumps_profile, loads_profile
 from uav_energy.sim.perturb import DRAWN, SPLITTING_FACTOR_RANGE, perturbed_vehicle
 
 V = PHANTOM2_E300

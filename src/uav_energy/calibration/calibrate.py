@@ -8,7 +8,7 @@ the same vehicle and a base profile, refuses logs that cannot be fitted
 the rotor speeds draw, with the base profile and with the fitted one
 (:mod:`~uav_energy.calibration.plausibility`), and returns a :class:`CalibrationResult` whose
 ``vehicle`` is the base with every identified value replaced (write it with
-:func:`uav_energy.model.params.dumps_profile`). What the data cannot identify keeps the
+:func:`uav_energy.profile_file.dumps_profile`). What the data cannot identify keeps the
 base value and is reported as such.
 """
 

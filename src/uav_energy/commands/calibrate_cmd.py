@@ -94,13 +94,13 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.calibration.calibrate import calibrate_logs
     from uav_energy.calibration.plots import calibration_figure
     from uav_energy.calibration.report import report_dict, report_lines
-    from uav_energy.model.params import dumps_profile, loads_profile
     from uav_energy.outputs import (
         check_distinct_inputs,
         check_figure_name,
         check_outputs,
         write_text,
     )
+    from uav_energy.profile_file import dumps_profile, loads_profile
 
     plot = args.plot or default_plot_path(args.output, "fit")
     check_outputs({"-o": args.output, "--plot": plot}, [*args.logs, args.profile, args.field_map])

@@ -11,7 +11,8 @@ from typing import TYPE_CHECKING, Any
 
 from uav_energy.commands.arguments import FIELD_MAP_HELP, file_path
 from uav_energy.errors import one_line
-from uav_energy.model.params import PHANTOM2_E300, VehicleParams, load_profile
+from uav_energy.model.params import PHANTOM2_E300, VehicleParams
+from uav_energy.profile_file import load_profile
 
 if TYPE_CHECKING:
     from uav_energy.importers.field_map import FieldMap
@@ -119,8 +120,8 @@ class Progress:
 def write_learnt_profile(path: Path, monitor: Any) -> None:
     """``--profile-out``: the vehicle the monitor learnt, as a profile ``--profile`` loads
     (the profile itself, renamed, with ``--adapt off``)."""
-    from uav_energy.model.params import dumps_profile
     from uav_energy.outputs import write_text
+    from uav_energy.profile_file import dumps_profile
 
     write_text(path, dumps_profile(monitor.adaptation.vehicle(latest=True)))
     print(f"wrote the learnt vehicle to {path}", file=sys.stderr)

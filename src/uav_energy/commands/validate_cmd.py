@@ -82,8 +82,8 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.calibration.validate import validate
     from uav_energy.calibration.validation_result import result_dict, result_lines
     from uav_energy.errors import InputError
-    from uav_energy.model.params import dumps_profile
     from uav_energy.outputs import check_figure_name, check_outputs, write_text
+    from uav_energy.profile_file import dumps_profile
 
     if args.profile_out is not None and args.fit_fraction is None:
         raise InputError("--profile-out needs --fit-fraction (nothing is calibrated otherwise)")

@@ -1,4 +1,4 @@
-"""Vehicle parameters: Table I of the paper as a named preset, and TOML profiles.
+"""Vehicle parameters: Table I of the paper as a named preset, and the profile layout.
 
 Every value is SI and carries its unit in its name. The paper's own units are
 converted here, at the edge, once:
@@ -9,7 +9,7 @@ converted here, at the edge, once:
   visibility in metres gives alpha per metre directly (see :mod:`uav_energy.model.dlc`);
 - the battery capacity B is in ampere-seconds (10 Ah = 36000 As).
 
-Profiles are TOML files with one table per group (``[airframe]``, ``[motor]``,
+Profiles (read and written as TOML by :mod:`uav_energy.profile_file`) have one table per group (``[airframe]``, ``[motor]``,
 ``[battery]``, ``[comm]``, ``[dlc]``) and a top-level ``name``; any value may be
 overridden, an unknown key or an invalid value raises :class:`ParameterError`
 naming the key and the file.
@@ -18,9 +18,7 @@ naming the key and the file.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, fields, replace
-from pathlib import Path
 from typing import Any
 
 from uav_energy.errors import ParameterError
@@ -327,44 +325,6 @@ def _group_with(group: str, current: Any, values: dict[str, Any]) -> Any:
         raise ParameterError(f"{group}.{err.key}", err.reason) from None
 
 
-def load_profile(path: str | Path, base: VehicleParams = PHANTOM2_E300) -> VehicleParams:
-    """Read a TOML vehicle profile; every value overrides ``base``.
-
-    Errors name the file and the key: ``parameter 'battery.splitting_factor' in
-    profile.toml: must be in (0, 1) exclusive, got 1.2``.
-    """
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as err:
-        raise ParameterError(
-            "profile", f"cannot read file: {err.strerror}", source=str(p)
-        ) from None
-    except UnicodeDecodeError as err:
-        raise ParameterError(
-            "profile", f"not a text file (byte {err.start} is not UTF-8)", source=str(p)
-        ) from None
-    return loads_profile(text, source=str(p), base=base)
-
-
-def loads_profile(text: str, *, source: str, base: VehicleParams = PHANTOM2_E300) -> VehicleParams:
-    """:func:`load_profile` of a TOML text; ``source`` names it in errors."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise ParameterError("profile", f"not valid TOML: {err}", source=source) from None
-    except RecursionError:  # tomllib recurses once per level: thousands of [[[[ ...
-        raise ParameterError(
-            "profile",
-            "not a profile: its TOML is nested too deeply to read (a profile is two levels deep)",
-            source=source,
-        ) from None
-    try:
-        return with_overrides(base, data)
-    except ParameterError as err:
-        raise err.in_source(source) from None
-
-
 def to_profile_dict(params: VehicleParams) -> dict[str, Any]:
     """The TOML layout of ``params`` (every SI field), for writing a profile."""
     out: dict[str, Any] = {"name": params.name, "pack_count": params.pack_count}
@@ -372,15 +332,3 @@ def to_profile_dict(params: VehicleParams) -> dict[str, Any]:
         obj = getattr(params, group)
         out[group] = {f.name: getattr(obj, f.name) for f in fields(obj)}
     return out
-
-
-def dumps_profile(params: VehicleParams) -> str:
-    """A TOML text that :func:`load_profile` reads back to ``params`` exactly."""
-    d = to_profile_dict(params)
-    lines = [f'name = "{d["name"]}"', f"pack_count = {d['pack_count']}"]
-    for group in _GROUPS:
-        lines.append("")
-        lines.append(f"[{group}]")
-        for key, value in d[group].items():
-            lines.append(f"{key} = {value!r}")
-    return "\n".join(lines) + "\n"

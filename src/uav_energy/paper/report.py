@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from typing import Any
 
-from uav_energy.model.claims import check_claims
 from uav_energy.model.motor import VARIANTS, Variant
-from uav_energy.model.paper import PaperResult, run_experiment
 from uav_energy.model.params import VehicleParams
+from uav_energy.paper.claims import check_claims
+from uav_energy.paper.experiment import PaperResult, run_experiment
 
 
 def paper_json(vehicle: VehicleParams, variant: Variant) -> dict[str, Any]:

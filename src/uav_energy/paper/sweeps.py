@@ -13,12 +13,12 @@ import numpy as np
 from uav_energy.model import dlc, hover, kibam, motion
 from uav_energy.model.load import stage_battery_currents_a
 from uav_energy.model.motor import Variant, coefficients
-from uav_energy.model.paper import (
+from uav_energy.model.params import PHANTOM2_E300, VehicleParams
+from uav_energy.paper.experiment import (
     PAPER_EXPERIMENT,
     Experiment,
     run_experiment,
 )
-from uav_energy.model.params import PHANTOM2_E300, VehicleParams
 
 AXES = ("x", "y", "z")
 

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from uav_energy.model import sweeps
 from uav_energy.model.motor import Variant
-from uav_energy.model.paper import PAPER_EXPERIMENT, Experiment
 from uav_energy.model.params import PHANTOM2_E300, VehicleParams
 from uav_energy.outputs import OutputError, save_figure
+from uav_energy.paper import sweeps
+from uav_energy.paper.experiment import PAPER_EXPERIMENT, Experiment
 
 
 def _pyplot():

@@ -1,7 +1,7 @@
 """The claims Section V makes about Figs. 1-5, each checked against the model's own sweeps.
 
 Nothing here is a stored verdict: every claim is re-evaluated from the sweeps of
-:mod:`uav_energy.model.sweeps`, and the evidence string carries the numbers.
+:mod:`uav_energy.paper.sweeps`, and the evidence string carries the numbers.
 """
 
 from __future__ import annotations
@@ -10,15 +10,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uav_energy.model import sweeps
 from uav_energy.model.motor import Variant
-from uav_energy.model.paper import (
+from uav_energy.model.params import PHANTOM2_E300, VehicleParams
+from uav_energy.paper import sweeps
+from uav_energy.paper.experiment import (
     PAPER_EXPERIMENT,
     PAPER_HOVER_SPEED_RAD_S,
     Experiment,
     run_experiment,
 )
-from uav_energy.model.params import PHANTOM2_E300, VehicleParams
 
 PAPER_Z_WIND_BOUNDS_N = (-4.0, 35.06)
 PAPER_WPT_GAIN_FRACTION = 0.02
