@@ -39,6 +39,14 @@ from uav_energy.model.load import CurrentMode, charge_current_a
 from uav_energy.model.motor import MotorCoefficients, coefficients
 from uav_energy.model.pack import PackBank, flight_time_s, run_profile_flight
 from uav_energy.model.params import VehicleParams
+from uav_energy.planner.leg_detail import (
+    DlcAt,
+    discharging_pack,
+    dlc_at,
+    hold_spec,
+    pack_states_of_charge,
+    stage_times_s,
+)
 from uav_energy.planner.wind import Wind
 
 Vec3 = tuple[float, float, float]
@@ -95,6 +103,28 @@ class Leg:
     state_of_charge_end: float
     """The packs flown to empty (no reserve kept), after the hold."""
     cost: Cost
+    stage_times_s: tuple[float, ...]
+    """The six stages (:data:`~.leg_detail.STAGE_NAMES`): 1..5 the travel, 6 the hold."""
+    travel_energy_j: float
+    travel_charge_as: float
+    hold_energy_j: float
+    """The hold (stage 6, hovering at the waypoint) priced on its own."""
+    hold_charge_as: float
+    hold_charge_a: float
+    """The DLC charge current while holding (the harvest at the waypoint; 0 without a source)."""
+    dlc: DlcAt | None
+    """The laser at the waypoint; None: the mission has no DLC source."""
+    pack_state_of_charge_end: tuple[float, ...]
+    """Each pack's state of charge after the hold, flown to empty (no reserve kept)."""
+    discharging_pack_end: int | None
+    """The pack flown on after the hold (0-based); None: none left."""
+
+    @property
+    def dlc_charge_as(self) -> float | None:
+        """The charge the laser puts in over the leg (travel and hold); None without a source."""
+        if self.dlc is None:
+            return None
+        return self.travel_charge_a * self.travel_time_s + self.hold_charge_a * self.hold_s
 
 
 class TracePoint(NamedTuple):
@@ -253,6 +283,9 @@ def price_legs(
             to_empty = fly(to_empty, [seg], charge, 0.0)
             trace.append(trace_point(to_empty))
         travel_time = float(sum(d for _, d in travel))
+        held = priced.price(b, [hold_spec(route, i, b)])[0] if hold > 0 else None
+        hold_energy = 0.0 if held is None else held.energy_j
+        hold_charge = 0.0 if held is None else held.charge_as
         legs.append(
             Leg(
                 index=i,
@@ -269,6 +302,17 @@ def price_legs(
                 travel_charge_a=i_travel,
                 state_of_charge_end=state_of_charge(to_empty.bank),
                 cost=cost,
+                stage_times_s=stage_times_s(
+                    vehicle, priced.coeffs, priced.force_n, route, a, b, hold
+                ),
+                travel_energy_j=cost.energy_j - hold_energy,
+                travel_charge_as=cost.charge_as - hold_charge,
+                hold_energy_j=hold_energy,
+                hold_charge_as=hold_charge,
+                hold_charge_a=i_hold,
+                dlc=dlc_at(vehicle, mission, b),
+                pack_state_of_charge_end=pack_states_of_charge(to_empty.bank),
+                discharging_pack_end=discharging_pack(to_empty.bank),
             )
         )
         a = b

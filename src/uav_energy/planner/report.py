@@ -5,8 +5,10 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from uav_energy.planner.leg_detail import NO_DLC, STAGE_NAMES
 from uav_energy.planner.mission_plan import MissionPlan
 from uav_energy.planner.no_return import RoutePoint
+from uav_energy.planner.pricing import Leg
 
 
 def _finite(x: float | None) -> float | None:
@@ -55,6 +57,7 @@ def plan_dict(plan: MissionPlan) -> dict[str, Any]:
         "batteries_searched": plan.max_packs,
         "point_of_no_return": None if pnr is None else _point_dict(plan, pnr),
         "empty_time_s": plan.empty_time_s,
+        "stage_names": list(STAGE_NAMES),
         "legs": [
             {
                 "leg": leg.index,
@@ -68,12 +71,55 @@ def plan_dict(plan: MissionPlan) -> dict[str, Any]:
                 "energy_j": leg.energy_j,
                 "charge_as": leg.charge_as,
                 "end_time_s": leg.end_time_s,
+                "stage_times_s": list(leg.stage_times_s),
+                "travel_energy_j": leg.travel_energy_j,
+                "travel_charge_as": leg.travel_charge_as,
+                "hold_energy_j": leg.hold_energy_j,
+                "hold_charge_as": leg.hold_charge_as,
                 "dlc_charge_current_a": leg.travel_charge_a,
+                "dlc_hold_charge_current_a": leg.hold_charge_a,
+                "dlc_charge_as": leg.dlc_charge_as,
+                "dlc_distance_m": None if leg.dlc is None else leg.dlc.distance_m,
+                "dlc_source_power_w": None if leg.dlc is None else leg.dlc.source_power_w,
+                "dlc_harvested_power_w": None if leg.dlc is None else leg.dlc.harvested_power_w,
                 "state_of_charge_end": leg.state_of_charge_end,
+                "pack_state_of_charge_end": list(leg.pack_state_of_charge_end),
+                "discharging_pack_end": None
+                if leg.discharging_pack_end is None
+                else leg.discharging_pack_end + 1,
             }
             for leg in plan.legs
         ],
+        "not_available": not_available(plan),
     }
+
+
+def not_available(plan: MissionPlan) -> dict[str, str]:
+    """Each key of :func:`plan_dict` that is null, and why."""
+    out: dict[str, str] = {}
+    if plan.wind is None:
+        out["wind"] = "no --wind given: the mission's own wind force is used (external_force_n)"
+    if not math.isfinite(plan.margin_s):
+        out["margin_s"] = "unbounded: the DLC harvest at the end outlasts the hover current"
+    if plan.batteries_required is None:
+        out["batteries_required"] = (
+            f"even {plan.max_packs} packs do not fly the mission with the reserve"
+        )
+    if plan.point_of_no_return is None:
+        out["point_of_no_return"] = "home is within reach with the reserve from every point"
+    if plan.empty_time_s is None:
+        out["empty_time_s"] = "the packs do not run dry during the mission"
+    if plan.legs and plan.legs[0].dlc is None:
+        for key in (
+            "dlc_charge_as",
+            "dlc_distance_m",
+            "dlc_source_power_w",
+            "dlc_harvested_power_w",
+        ):
+            out[f"legs[].{key}"] = NO_DLC
+    if any(leg.discharging_pack_end is None for leg in plan.legs):
+        out["legs[].discharging_pack_end"] = "no pack left above empty after that leg"
+    return out
 
 
 def _margin_text(plan: MissionPlan) -> str:
@@ -126,17 +172,43 @@ def plan_lines(plan: MissionPlan) -> list[str]:
             f"t = {q.time_s:.1f} s, at ({q.position_m[0]:.1f}, {q.position_m[1]:.1f}, "
             f"{q.position_m[2]:.1f}) m = {lat:.6f}, {lon:.6f}, {alt:.1f} m"
         )
-    out += [
-        "",
-        f"{'leg':>4} {'to E,N,U (m)':>22} {'dist m':>8} {'time s':>8} {'hold s':>7} "
-        f"{'energy kJ':>10} {'charge As':>10} {'end s':>8} {'SoC end':>8}",
+    out += ["", *leg_lines(plan)]
+    if plan.legs and plan.legs[0].dlc is None:
+        out.append(f"DLC n/a: {NO_DLC}")
+    return out
+
+
+def _socs(leg: Leg) -> str:
+    return "/".join(f"{100 * x:.0f}" for x in leg.pack_state_of_charge_end) + "%"
+
+
+def leg_lines(plan: MissionPlan) -> list[str]:
+    """One row per leg's travel (stages 1..5) and one per hold (stage 6, hovering or
+    loitering at the waypoint); the packs' states of charge (flown to empty) at each
+    leg's end, one figure a pack."""
+    dlc = bool(plan.legs) and plan.legs[0].dlc is not None
+    out = [
+        f"{'leg':>4} {'row':<6} {'to E,N,U (m)':>18} {'dist m':>7} {'time s':>7} "
+        f"{'energy kJ':>9} {'charge As':>9} {'DLC As':>7} {'end s':>7}  {'SoC packs':<12} "
+        "stages 1-5 s",
     ]
     for leg in plan.legs:
         e = leg.end_m
         to = f"{e[0]:.0f}, {e[1]:.0f}, {e[2]:.0f}"
+        stages = " ".join(f"{x:.2f}" for x in leg.stage_times_s[:5])
+        harvest_travel = f"{leg.travel_charge_a * leg.travel_time_s:7.1f}" if dlc else f"{'n/a':>7}"
+        held = leg.hold_s > 0
         out.append(
-            f"{leg.index:>4} {to:>22} {leg.distance_m:8.1f} {leg.time_s:8.1f} {leg.hold_s:7.1f} "
-            f"{leg.energy_j / 1e3:10.2f} {leg.charge_as:10.1f} {leg.end_time_s:8.1f} "
-            f"{100 * leg.state_of_charge_end:7.1f}%"
+            f"{leg.index:>4} {'travel':<6} {to:>18} {leg.distance_m:7.1f} "
+            f"{leg.travel_time_s:7.1f} {leg.travel_energy_j / 1e3:9.2f} "
+            f"{leg.travel_charge_as:9.1f} {harvest_travel} "
+            f"{leg.end_time_s - leg.hold_s:7.1f}  {'' if held else _socs(leg):<12} {stages}"
         )
+        if held:
+            harvest_hold = f"{leg.hold_charge_a * leg.hold_s:7.1f}" if dlc else f"{'n/a':>7}"
+            out.append(
+                f"{'':>4} {'hold':<6} {'(hover)':>18} {'':>7} {leg.hold_s:7.1f} "
+                f"{leg.hold_energy_j / 1e3:9.2f} {leg.hold_charge_as:9.1f} {harvest_hold} "
+                f"{leg.end_time_s:7.1f}  {_socs(leg)}"
+            )
     return out
