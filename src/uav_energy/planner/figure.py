@@ -1,6 +1,6 @@
 """The plan as a PNG (matplotlib, no pyplot state): the route seen from above coloured by
 the packs' state of charge, with the point of no return marked; and the charge against
-time."""
+time. The wind sweep as a polar PNG: the margin over wind speed and direction."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ from pathlib import Path
 
 from uav_energy.outputs import save_figure
 from uav_energy.planner.mission_plan import MissionPlan
+from uav_energy.planner.wind_sweep import WindSweep
 
 
 def plan_figure(plan: MissionPlan, path: str | os.PathLike[str]) -> Path:
@@ -68,6 +69,64 @@ def plan_figure(plan: MissionPlan, path: str | os.PathLike[str]) -> Path:
     ax_t.set_xlabel("time since the start (s)")
     ax_t.set_ylabel("available charge y1 (A s), flown to empty")
     ax_t.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, path, dpi=110)
+    return Path(path)
+
+
+def sweep_figure(sweep: WindSweep, path: str | os.PathLike[str], title: str) -> Path:
+    """The margin over wind speed (radius) and the direction it blows from (compass, north
+    up, clockwise) as a polar PNG, the feasibility boundary (margin 0) drawn; written to
+    ``path`` through the output guard."""
+    import numpy as np
+    from matplotlib.figure import Figure
+
+    speeds = np.asarray(sweep.speeds_m_s, dtype=float)
+    dirs = np.asarray(sweep.directions_deg, dtype=float)
+    grid = np.full((len(speeds), len(dirs)), np.nan)
+    for i in range(len(speeds)):
+        for j in range(len(dirs)):
+            m = sweep.at(i, j).margin_s
+            if m is not None:
+                grid[i, j] = m
+    finite = grid[np.isfinite(grid)]
+    cap = float(np.max(np.abs(finite))) if finite.size else 1.0
+    grid = np.where(np.isposinf(grid), cap, grid)  # an unbounded margin drawn at the top
+    # close the circle: the first direction again at +360
+    theta = np.radians(np.append(dirs, dirs[0] + 360.0))
+    z = np.concatenate([grid, grid[:, :1]], axis=1)
+    from matplotlib.projections.polar import PolarAxes
+
+    fig = Figure(figsize=(8, 7))
+    ax = fig.add_subplot(projection="polar")
+    assert isinstance(ax, PolarAxes)
+    ax.set_theta_zero_location("N")
+    ax.set_theta_direction(-1)
+    if len(speeds) > 1 and len(dirs) > 1 and finite.size:
+        from matplotlib.colors import TwoSlopeNorm
+
+        lo, hi = float(np.nanmin(z)), float(np.nanmax(z))
+        norm = TwoSlopeNorm(0.0, vmin=min(lo, -1e-6), vmax=max(hi, 1e-6))  # 0 in the middle
+        levels = np.linspace(lo, hi, 21) if hi > lo else np.array([lo - 1.0, hi + 1.0])
+        cs = ax.contourf(theta, speeds, z, levels=levels, cmap="RdYlGn", norm=norm)
+        fig.colorbar(cs, ax=ax, pad=0.1, label="margin with the reserve (s)")
+        if np.nanmin(z) < 0.0 < np.nanmax(z):
+            ax.contour(theta, speeds, z, levels=[0.0], colors="k", linewidths=2.0)
+    tt, rr = np.meshgrid(theta[:-1], speeds)
+    ok = np.array([[sweep.at(i, j).feasible for j in range(len(dirs))] for i in range(len(speeds))])
+    ax.scatter(tt[ok], rr[ok], s=10, c="k", marker="o", label="feasible")
+    ax.scatter(tt[~ok], rr[~ok], s=18, c="k", marker="x", label="not feasible")
+    ax.set_rlabel_position(22.5)
+    ax.set_xlabel("direction the wind blows from (deg); radius: wind speed (m/s)")
+    verdict = (
+        "feasible in every swept wind"
+        if ok.all()
+        else "feasible in no swept wind"
+        if not ok.any()
+        else "black line: the feasibility boundary (margin 0)"
+    )
+    ax.set_title(f"{title}: margin over wind, {sweep.packs} pack(s)\n{verdict}", fontsize=10)
+    ax.legend(loc="lower left", bbox_to_anchor=(-0.15, -0.12), fontsize=8)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
     return Path(path)

@@ -9,6 +9,7 @@ from uav_energy.planner.leg_detail import NO_DLC, STAGE_NAMES
 from uav_energy.planner.mission_plan import MissionPlan
 from uav_energy.planner.no_return import RoutePoint
 from uav_energy.planner.pricing import Leg
+from uav_energy.planner.wind_sweep import SweepPoint, WindSweep
 
 
 def _finite(x: float | None) -> float | None:
@@ -211,4 +212,65 @@ def leg_lines(plan: MissionPlan) -> list[str]:
                 f"{leg.hold_energy_j / 1e3:9.2f} {leg.hold_charge_as:9.1f} {harvest_hold} "
                 f"{leg.end_time_s:7.1f}  {_socs(leg)}"
             )
+    return out
+
+
+def sweep_dict(sweep: WindSweep) -> dict[str, Any]:
+    """The wind sweep as JSON: the axes, one entry per speed x direction, the feasibility
+    boundary per direction (null: not feasible even at the lowest speed)."""
+    return {
+        "speeds_m_s": list(sweep.speeds_m_s),
+        "directions_from_deg": list(sweep.directions_deg),
+        "packs": sweep.packs,
+        "reserve_as": sweep.reserve_as,
+        "points": [
+            {
+                "speed_m_s": p.speed_m_s,
+                "from_deg": p.from_deg,
+                "flyable": p.flyable,
+                "feasible": p.feasible,
+                "margin_s": _finite(p.margin_s),
+                "total_time_s": p.total_time_s,
+                "total_charge_as": p.total_charge_as,
+            }
+            for p in sweep.points
+        ],
+        "feasible_up_to_m_s": sweep.boundary_m_s(),
+        "opposite_direction_max_difference_s": sweep.opposite_difference_s(),
+        "not_available": {
+            "points[].margin_s": "null where a leg cannot be flown in that wind (flyable "
+            "false: the thrust does not exceed the external force) or the margin is "
+            "unbounded (the DLC harvest outlasts the hover)",
+            "feasible_up_to_m_s": "null for a direction in which even the lowest swept "
+            "speed is not feasible",
+        },
+    }
+
+
+def sweep_lines(sweep: WindSweep) -> list[str]:
+    """The margin (s) by direction (rows) and speed (columns); 'x' a wind a leg cannot be
+    flown in, 'inf' an unbounded margin."""
+
+    def cell(p: SweepPoint) -> str:
+        if p.margin_s is None:
+            return "x"
+        return "inf" if not math.isfinite(p.margin_s) else f"{p.margin_s:.1f}"
+
+    head = "".join(f"{s:>8g}" for s in sweep.speeds_m_s)
+    out = [
+        f"wind sweep: margin (s) with the reserve on {sweep.packs} pack(s); rows the direction "
+        "the wind blows from, columns its speed (m/s)",
+        f"{'from deg':>8}{head}   feasible up to",
+    ]
+    bounds = sweep.boundary_m_s()
+    for j, d in enumerate(sweep.directions_deg):
+        cells = "".join(f"{cell(sweep.at(i, j)):>8}" for i in range(len(sweep.speeds_m_s)))
+        b = bounds[j]
+        out.append(f"{d:>8g}{cells}   {'none' if b is None else f'{b:g} m/s'}")
+    diff = sweep.opposite_difference_s()
+    if diff is not None:
+        out.append(
+            f"opposite directions (a head and a tail wind) differ by at most {diff:.3g} s "
+            "(the six-stage model takes a constant force: the stage times swap, their sum stays)"
+        )
     return out
