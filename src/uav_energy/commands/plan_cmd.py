@@ -45,8 +45,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument(
         "mission",
         metavar="MISSION",
-        help="a built-in mission (paper, survey) or a .toml, QGC .plan or Mission Planner "
-        ".waypoints file",
+        help="a built-in mission (paper, survey), a .toml, QGC .plan or Mission Planner "
+        ".waypoints file, or a flight log holding its mission (.ulg, .bin, .tlog, .mcap)",
     )
     add_profile_arg(p)
     p.add_argument("--packs", type=PACKS, default=None, help="packs flown (default: the profile's)")
@@ -114,9 +114,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 
 
 def run(args: argparse.Namespace) -> int:
-    from uav_energy.missions.builtin import load_mission_with_notes
     from uav_energy.outputs import check_figure_name, check_outputs
     from uav_energy.planner import plan_mission
+    from uav_energy.planner.mission_source import load_plan_mission
     from uav_energy.planner.report import plan_dict, plan_lines, sweep_dict, sweep_lines
     from uav_energy.planner.wind_sweep import sweep_axes
 
@@ -137,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
         if sweeping
         else None
     )
-    mission, notes = load_mission_with_notes(args.mission)
+    mission, notes = load_plan_mission(args.mission)
     vehicle = vehicle_from(args)
     sweep = None
     if axes is not None:
