@@ -103,7 +103,7 @@ def test_a_log_without_a_mission_is_one_line_saying_what_to_do(tmp_path):
 
 def test_half_a_mission_is_refused_in_one_line(tmp_path):
     log = _write_log(tmp_path / "cut.mcap", _items()[:3], count=6)
-    with pytest.raises(InputError, match=r"holds 3 of the mission's 6 items \(seq 0-2\)"):
+    with pytest.raises(InputError, match=r"the log gave 3 of the mission's 6 items \(seq 0-2\)"):
         mission_from_log(log)
 
 

@@ -45,8 +45,27 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument(
         "mission",
         metavar="MISSION",
+        nargs="?",
+        default=None,
         help="a built-in mission (paper, survey), a .toml, QGC .plan or Mission Planner "
         ".waypoints file, or a flight log holding its mission (.ulg, .bin, .tlog, .mcap)",
+    )
+    p.add_argument(
+        "--connect",
+        default=None,
+        metavar="URL",
+        help="download the mission from a live vehicle instead (e.g. udpin:127.0.0.1:14550, "
+        "listening like a ground station)",
+    )
+    p.add_argument(
+        "--connect-timeout",
+        type=number(0, 600, lo_open=True, unit="s"),
+        default=10.0,
+        metavar="S",
+        help="give up on --connect after S seconds without a whole mission (default 10)",
+    )
+    p.add_argument(
+        "--allow-remote", action="store_true", help="--connect: allow a non-loopback address"
     )
     add_profile_arg(p)
     p.add_argument("--packs", type=PACKS, default=None, help="packs flown (default: the profile's)")
@@ -116,10 +135,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 def run(args: argparse.Namespace) -> int:
     from uav_energy.outputs import check_figure_name, check_outputs
     from uav_energy.planner import plan_mission
-    from uav_energy.planner.mission_source import load_plan_mission
     from uav_energy.planner.report import plan_dict, plan_lines, sweep_dict, sweep_lines
     from uav_energy.planner.wind_sweep import sweep_axes
 
+    if (args.mission is None) == (args.connect is None):
+        raise InputError(
+            "plan needs one mission: MISSION (a name, a file or a log) or --connect URL",
+            hint="e.g. `uav-energy plan survey` or `uav-energy plan --connect udpin:127.0.0.1:14550`",
+        )
     sweeping = args.wind_sweep or args.sweep_plot is not None
     check_outputs(
         {"--plot": args.plot, "--sweep-plot": args.sweep_plot}, [args.mission, args.profile]
@@ -137,7 +160,7 @@ def run(args: argparse.Namespace) -> int:
         if sweeping
         else None
     )
-    mission, notes = load_plan_mission(args.mission)
+    mission, notes = _mission(args)
     vehicle = vehicle_from(args)
     sweep = None
     if axes is not None:
@@ -179,6 +202,22 @@ def run(args: argparse.Namespace) -> int:
             if written is not None:
                 print(f"wrote {written}")
     return 0
+
+
+def _mission(args: argparse.Namespace) -> tuple[Mission, tuple[str, ...]]:
+    """MISSION (a built-in, a mission file or a log), or the mission of the vehicle at
+    --connect."""
+    if args.connect is None:
+        from uav_energy.planner.mission_source import load_plan_mission
+
+        return load_plan_mission(args.mission)
+    from uav_energy.mavlink.connection import check_address
+    from uav_energy.planner.mission_download import mission_from_vehicle
+
+    check_address(args.connect, args.allow_remote)
+    return mission_from_vehicle(
+        args.connect, timeout_s=args.connect_timeout, allow_remote=args.allow_remote
+    )
 
 
 def _sweep(

@@ -51,8 +51,9 @@ NO_MISSION_HINT = (
 
 
 @dataclass(frozen=True)
-class LogMissionRecord:
-    """What a log says of its mission: the items (by seq), MISSION_COUNT, and home."""
+class MissionRecord:
+    """What a log (or a vehicle) says of its mission: the items (by seq), MISSION_COUNT,
+    and home."""
 
     items: tuple[MissionItem, ...]
     count: int | None
@@ -78,7 +79,7 @@ def load_plan_mission(spec: str | Path) -> tuple[Mission, tuple[str, ...]]:
     return load_mission_with_notes(spec)
 
 
-def read_log_mission(path: str | Path) -> LogMissionRecord:
+def read_log_mission(path: str | Path) -> MissionRecord:
     """The mission messages of a log (imported first if it is not MCAP)."""
     from uav_energy.logfile.reader import LogReader
     from uav_energy.pipeline import open_log
@@ -88,7 +89,7 @@ def read_log_mission(path: str | Path) -> LogMissionRecord:
         summary = reader.summary()
         name = summary.metadata.get("mission")
         if name in builtin_names():
-            return LogMissionRecord((), None, None, name)
+            return MissionRecord((), None, None, name)
         samples = _mission_samples(reader, summary)
         said = _import_notes(reader, summary)
     items: dict[int, MissionItem] = {}
@@ -107,7 +108,7 @@ def read_log_mission(path: str | Path) -> LogMissionRecord:
     home = None if system is None else homes.get(system)
     count = None if system is None else counts.get(system)
     ordered = tuple(items[k] for k in sorted(items))
-    return LogMissionRecord(ordered, count, home, None, said)
+    return MissionRecord(ordered, count, home, None, said)
 
 
 def _import_notes(reader: LogReader, summary: LogSummary) -> tuple[str, ...]:
@@ -173,13 +174,23 @@ def mission_from_log(path: str | Path) -> tuple[Mission, tuple[str, ...]]:
             "no DataFlash CMD records, no ULog mission topic)",
             hint=NO_MISSION_HINT,
         )
+    return mission_from_record(src, rec, "the log")
+
+
+def mission_from_record(
+    src: str, rec: MissionRecord, where: str, *, name: str | None = None
+) -> tuple[Mission, tuple[str, ...]]:
+    """The mission of ``rec`` (items and home from ``where``: "the log", "the vehicle"),
+    read as a .waypoints file is; one line for a missing, partial or unplaceable one."""
+    if not rec.items:
+        raise InputError(f"{src}: {where} holds no mission", hint=NO_MISSION_HINT)
     seqs = [it.seq for it in rec.items]
     if seqs != list(range(len(seqs))) or (rec.count is not None and len(seqs) < rec.count):
         have = len(seqs)
         want = max(rec.count or 0, max(seqs) + 1)
         raise InputError(
-            f"{src}: the log holds {have} of the mission's {want} items (seq {_ranges(seqs)}): "
-            "the mission was not recorded whole",
+            f"{src}: {where} gave {have} of the mission's {want} items (seq {_ranges(seqs)}): "
+            "the mission is not whole",
             hint=NO_MISSION_HINT,
         )
     geo = [GeoItem.from_mission_item(it) for it in rec.items]
@@ -190,32 +201,31 @@ def mission_from_log(path: str | Path) -> tuple[Mission, tuple[str, ...]]:
             src, rec.home.lat_deg, rec.home.lon_deg, rec.home.alt_amsl_m, "HOME_POSITION"
         )
         notes.append(
-            f"home from the log's HOME_POSITION: {origin.lat_deg:.7f}, {origin.lon_deg:.7f}, "
+            f"home from {where}'s HOME_POSITION: {origin.lat_deg:.7f}, {origin.lon_deg:.7f}, "
             f"{origin.alt_amsl_m:.1f} m AMSL"
         )
     elif home_item:
         h = geo[0]
         origin = _origin(src, h.lat_deg, h.lon_deg, h.alt_m, "mission item 0")
         notes.append(
-            f"home from mission item 0 (the log has no HOME_POSITION): {origin.lat_deg:.7f}, "
+            f"home from mission item 0 ({where} gave no HOME_POSITION): {origin.lat_deg:.7f}, "
             f"{origin.lon_deg:.7f}, {origin.alt_amsl_m:.1f} m AMSL"
         )
     else:
         raise InputError(
-            f"{src}: the log has no home position (no HOME_POSITION, and mission item 0 is "
+            f"{src}: {where} gave no home position (no HOME_POSITION, and mission item 0 is "
             "not home): relative altitudes and the way home cannot be placed",
             hint="give the mission as a .plan or .waypoints file, which carries home",
         )
     up = first_altitude_m(geo, origin=origin, source=src, home=home_item)
     if up is None:
-        raise MissionError(
-            src, "the log's mission has no waypoint, loiter or takeoff to start from"
-        )
+        raise MissionError(src, "the mission has no waypoint, loiter or takeoff to start from")
     start = (0.0, 0.0, up)
-    template = Mission(Path(src).stem or "log", origin, start, (Waypoint(start),))
+    title = name or Path(src).stem or "mission"
+    template = Mission(title, origin, start, (Waypoint(start),))
     result = import_geo_items(geo, template=template, source=src, home=home_item)
     notes.insert(
-        0, f"mission from the log: {len(geo)} items" + (" (item 0 home)" if home_item else "")
+        0, f"mission from {where}: {len(geo)} items" + (" (item 0 home)" if home_item else "")
     )
     notes += list(rec.import_notes)
     notes += [f"ignored {ig.describe()}" for ig in result.ignored]
@@ -226,7 +236,7 @@ def _origin(src: str, lat: float, lon: float, alt: float, what: str) -> GeoOrigi
     try:
         return GeoOrigin(lat, lon, alt)
     except MissionError as err:
-        raise InputError(f"{src}: the log's home ({what}) is not usable: {err.reason}") from None
+        raise InputError(f"{src}: the home ({what}) is not usable: {err.reason}") from None
 
 
 def _ranges(seqs: list[int]) -> str:
