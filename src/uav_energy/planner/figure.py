@@ -26,6 +26,19 @@ def plan_figure(plan: MissionPlan, path: str | os.PathLike[str]) -> Path:
     sc = ax_map.scatter(east, north, c=soc, cmap="viridis", vmin=0, vmax=100, s=14, zorder=2)
     fig.colorbar(sc, ax=ax_map, label="state of charge (%), reserve kept")
     ax_map.plot([0.0], [0.0], "k^", ms=9, label="home")
+    held = [leg for leg in plan.legs if leg.hold_s > 0]
+    if held:
+        ax_map.scatter(
+            [leg.end_m[0] for leg in held],
+            [leg.end_m[1] for leg in held],
+            marker="s",
+            facecolors="none",
+            edgecolors="0.3",
+            s=30,
+            lw=0.7,
+            label="hold / loiter (stage 6)",
+            zorder=2.5,
+        )
     q = plan.point_of_no_return
     if q is not None:
         ax_map.plot(
@@ -68,7 +81,28 @@ def plan_figure(plan: MissionPlan, path: str | os.PathLike[str]) -> Path:
     ax_t.axvline(plan.total_time_s, color="0.5", lw=0.9, label="mission end")
     ax_t.set_xlabel("time since the start (s)")
     ax_t.set_ylabel("available charge y1 (A s), flown to empty")
-    ax_t.legend(loc="best", fontsize=8)
+    ax_t.legend(loc="upper right", fontsize=8)
+    # the charge drawn along the route: each leg's travel, then its hold
+    ax_q = ax_t.twinx()
+    times, drawn, total_as = [0.0], [0.0], 0.0
+    for leg in plan.legs:
+        total_as += leg.travel_charge_as
+        times.append(leg.end_time_s - leg.hold_s)
+        drawn.append(total_as)
+        if leg.hold_s > 0:
+            total_as += leg.hold_charge_as
+            times.append(leg.end_time_s)
+            drawn.append(total_as)
+    ax_q.plot(
+        times,
+        drawn,
+        color="0.35",
+        lw=1.0,
+        ls="-.",
+        label="charge drawn (all packs, the DLC harvest not netted)",
+    )
+    ax_q.set_ylabel("charge drawn since the start (A s)")
+    ax_q.legend(loc="center right", fontsize=8)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
     return Path(path)
