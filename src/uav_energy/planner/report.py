@@ -169,7 +169,8 @@ def plan_lines(plan: MissionPlan) -> list[str]:
     else:
         lat, lon, alt = m.origin.to_global(*q.position_m)
         out.append(
-            f"point of no return  leg {q.leg} ({q.progress:.3f}), {q.distance_m:.0f} m flown, "
+            f"point of no return  leg {q.leg} ({q.progress:.3f}; mission item "
+            f"{plan.legs[q.leg].seq}), {q.distance_m:.0f} m flown, "
             f"t = {q.time_s:.1f} s, at ({q.position_m[0]:.1f}, {q.position_m[1]:.1f}, "
             f"{q.position_m[2]:.1f}) m = {lat:.6f}, {lon:.6f}, {alt:.1f} m"
         )
