@@ -4,6 +4,7 @@ with no mission, or half of one, is one line saying so."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -15,7 +16,7 @@ from uav_energy.logfile.writer import LogWriter
 from uav_energy.mavlink import encode
 from uav_energy.mavlink.dialect import mavlink
 from uav_energy.mavlink.mission_protocol import item_to_message
-from uav_energy.missions import load_mission
+from uav_energy.missions import MissionItem, load_mission
 from uav_energy.missions.waypoints_file import loads_waypoints
 from uav_energy.model.params import PHANTOM2_E300
 from uav_energy.planner import plan_mission
@@ -79,6 +80,26 @@ def test_a_logged_mission_prices_as_the_same_waypoints_file(tmp_path, decoded):
     assert any("home from mission item 0" in n for n in notes)
 
 
+def test_a_ground_stations_tlog_of_a_mission_download_gives_the_mission(tmp_path):
+    """A .tlog (8-byte big-endian Unix us, then the frame), as QGC and MAVProxy write it,
+    imported first."""
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    items = _items()
+    msgs = [mavlink.MAVLink_mission_count_message(255, 0, len(items))]
+    msgs += [item_to_message(it, 255, 0) for it in items]
+    tlog = tmp_path / "download.tlog"
+    tlog.write_bytes(
+        b"".join((T0 // 1000 + k).to_bytes(8, "big") + m.pack(mav) for k, m in enumerate(msgs))
+    )
+    r = run_cli(["plan", tlog, "--json"])
+    assert r.code == 0, r.stderr
+    out = json.loads(r.stdout)
+    wp = loads_waypoints(WAYPOINTS, source="m.waypoints").mission
+    assert len(out["legs"]) == len(wp.waypoints)
+    assert out["total_charge_as"] == pytest.approx(plan_mission(wp, V).total_charge_as, rel=1e-4)
+    assert out["notes"][0] == f"mission from the log: {len(items)} items (item 0 home)"
+
+
 def test_the_home_position_of_the_log_is_the_origin_when_it_has_one(tmp_path):
     home = (45.3851, -75.7001, 71.5)
     log = _write_log(tmp_path / "m.mcap", _items(), home=home)
@@ -101,6 +122,15 @@ def test_a_log_without_a_mission_is_one_line_saying_what_to_do(tmp_path):
     assert "holds no mission" in r.error_lines[0] and ".waypoints" in r.error_lines[0]
 
 
+def test_items_of_a_logged_mission_that_are_not_flown_are_listed(tmp_path):
+    items = _items()
+    do = MissionItem(seq=2, command=178, frame=2, param1=1.0, param2=8.0, param3=-1.0)
+    items = [*items[:2], do, *(dataclasses.replace(it, seq=it.seq + 1) for it in items[2:])]
+    mission, notes = mission_from_log(_write_log(tmp_path / "m.mcap", items))
+    assert len(mission.waypoints) == len(_items()) - 1  # home is not a waypoint
+    assert any("ignored" in n and "DO_CHANGE_SPEED" in n for n in notes), notes
+
+
 def test_half_a_mission_is_refused_in_one_line(tmp_path):
     log = _write_log(tmp_path / "cut.mcap", _items()[:3], count=6)
     with pytest.raises(InputError, match=r"the log gave 3 of the mission's 6 items \(seq 0-2\)"):
@@ -109,7 +139,7 @@ def test_half_a_mission_is_refused_in_one_line(tmp_path):
 
 def test_items_with_no_home_anywhere_are_refused(tmp_path):
     items = [it for it in _items() if it.seq > 0]
-    items = [type(it)(**{**it.__dict__, "seq": it.seq - 1}) for it in items]  # PX4: no home slot
+    items = [dataclasses.replace(it, seq=it.seq - 1) for it in items]  # PX4: no home slot
     with pytest.raises(InputError, match="no home position"):
         mission_from_log(_write_log(tmp_path / "px4.mcap", items))
 
