@@ -98,3 +98,14 @@ def test_without_a_dlc_source_the_dlc_fields_are_na_and_say_why():
     assert leg["dlc_harvested_power_w"] is None and leg["dlc_charge_as"] is None
     assert leg["dlc_charge_current_a"] == 0.0  # no laser: nothing charges
     assert out["not_available"]["legs[].dlc_harvested_power_w"] == NO_DLC
+
+
+def test_every_null_total_says_why(survey):
+    paper = plan_dict(plan_mission(load_mission("paper"), V))
+    assert paper["point_of_no_return"] is None and paper["empty_time_s"] is None
+    assert "within reach" in paper["not_available"]["point_of_no_return"]
+    assert "do not run dry" in paper["not_available"]["empty_time_s"]
+    q = plan_dict(survey)["point_of_no_return"]
+    assert q["waypoint_seq"] == survey.legs[q["leg"]].seq  # the mission item
+    assert len(q["position_m"]) == 3  # local ENU x, y, z from home
+    assert "point_of_no_return" not in plan_dict(survey)["not_available"]
