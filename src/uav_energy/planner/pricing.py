@@ -252,8 +252,11 @@ def price_legs(
     reserve: float,
     wind: Wind | None = None,
     current_mode: CurrentMode = "paper",
+    bank: PackBank | None = None,
 ) -> LegPlan:
-    """Every leg priced and flown on ``packs`` full packs keeping ``reserve`` A s."""
+    """Every leg priced and flown on ``packs`` full packs keeping ``reserve`` A s (on
+    ``bank`` instead when given: the packs as they are in flight, for the dashboard's
+    point of no return from where the vehicle is)."""
     priced = Priced(
         vehicle,
         coefficients(vehicle.motor),
@@ -263,7 +266,7 @@ def price_legs(
     )
     route = take_off_route(mission)
     total = priced.price(mission.start_m, [route])[0]
-    bank = full_bank(vehicle, packs)
+    bank = full_bank(vehicle, packs) if bank is None else bank
     with_reserve = PackState(bank, 0.0)
     to_empty = PackState(bank, 0.0)
     trace = [trace_point(to_empty)]
