@@ -27,7 +27,7 @@ from uav_energy.estimator import load_source as rung
 from uav_energy.estimator.adaptation import Adaptation, ModelFit
 from uav_energy.estimator.command_speeds import CommandSpeeds
 from uav_energy.estimator.config import MonitorConfig
-from uav_energy.estimator.estimate import Estimate, MonitorContext
+from uav_energy.estimator.estimate import Estimate, MonitorContext, pricing_state
 from uav_energy.estimator.forecast import Forecaster
 from uav_energy.estimator.load_inputs import DERIVED_RUNGS, THRUST_TAU_S, LoadInputs
 from uav_energy.estimator.load_spread import LoadSpread
@@ -546,7 +546,15 @@ class EnergyMonitor(LoadInputs, PackReports):
             self.route.hovering(),
             int(self.elapsed_s() * 1000),
         )
-        return Estimate(p, self.motor_state(), self.pack_wells(), new, context, self._model_news())
+        return Estimate(
+            p,
+            self.motor_state(),
+            self.pack_wells(),
+            new,
+            context,
+            self._model_news(),
+            pricing_state(self, self.forecaster.priced, p.time_ns),
+        )
 
     def _model_news(self) -> ModelFit | None:
         """A snapshot of the learnt vehicle when it changed, at most once a second."""
