@@ -9,6 +9,7 @@ from dataclasses import replace
 from pathlib import Path
 from types import MappingProxyType, SimpleNamespace
 
+from uav_energy.dashboard.no_return import AHEAD, PASSED, NoReturn
 from uav_energy.dashboard.state import History, LinkInfo, PlaybackInfo, Snapshot
 from uav_energy.estimator.adaptation import ModelFit
 from uav_energy.estimator.current_fit import CurrentFitState
@@ -151,6 +152,9 @@ WARNING_MODEL_FIT = replace(
     pack=None,
 )
 """Fitting badly: residual 9.5 A rms (14% of 66 A), 31 outliers in 240 reports (13%)."""
+NO_RETURN_AHEAD = NoReturn(NOW, AHEAD, "", 16, 0.42, 310.0, 41.0)
+"""42% along the leg to waypoint 17 (index 16), 310 m and 41 s ahead."""
+NO_RETURN_PASSED = NoReturn(NOW, PASSED, "", 14, 0.0, 0.0, 0.0)
 LINK = LinkInfo(
     kind="live",
     description="udpin:127.0.0.1:14550",
@@ -181,6 +185,7 @@ def snapshot(prediction: Prediction | None = OK_PREDICTION, **changes: object) -
         history=HISTORY,
         link=LINK,
         model_fit=MODEL_FIT,
+        no_return=NO_RETURN_AHEAD,
     )
     return replace(base, **changes)  # type: ignore[arg-type]
 
@@ -199,6 +204,7 @@ def warning_snapshot() -> Snapshot:
             roles=("idle", "discharging"),
         ),
         model_fit=WARNING_MODEL_FIT,
+        no_return=NO_RETURN_PASSED,
     )
 
 

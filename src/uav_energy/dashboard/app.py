@@ -4,7 +4,9 @@ The app is thin: it lays out the panels, starts the feed (replay player or live 
 thread worker, samples the feed's :class:`StateBuffer` with ``set_interval`` at
 ``DashboardConfig.refresh_hz`` and assigns the snapshot to every panel's reactive
 ``snapshot``. Keys call the feed's control methods. The worker reports its end with a
-:class:`DashboardApp.FeedEnded` message (``post_message`` is thread-safe).
+:class:`DashboardApp.FeedEnded` message (``post_message`` is thread-safe). A second thread
+worker computes the point of no return (:class:`~.no_return.NoReturnWatch`, at most once a
+second) from what the feed leaves in the buffer, so neither the ingest nor the screen waits.
 """
 
 from __future__ import annotations
@@ -28,12 +30,14 @@ from textual.widgets import Footer
 
 from uav_energy.dashboard.config import DashboardConfig
 from uav_energy.dashboard.live_feed import LiveFeed
+from uav_energy.dashboard.no_return import NoReturnWatch
 from uav_energy.dashboard.replay_player import ReplayPlayer
 from uav_energy.dashboard.state import Snapshot, StateBuffer, StateSource
 from uav_energy.dashboard.widgets import (
     AlertsPanel,
     BatteryPanel,
     DlcPanel,
+    ForcedReturnBar,
     HelpScreen,
     LinkPanel,
     LiveBar,
@@ -72,7 +76,7 @@ class DashboardApp(App[int]):
         layout: grid;
         grid-size: 4 3;
         grid-columns: 5fr 1.5fr 4.5fr 4fr;
-        grid-rows: 9fr 9fr 10fr;
+        grid-rows: 9fr 8fr 10fr;
         grid-gutter: 0 0;
     }
     #rotors, #mission, #plots { column-span: 2; }
@@ -110,6 +114,8 @@ class DashboardApp(App[int]):
         self._last: Snapshot | None = None
         self._targets: list[Any] = []
         self._bar: Any = None
+        self.no_return = NoReturnWatch(state) if isinstance(state, StateBuffer) else None
+        """Computes the point of no return in a worker of its own (:mod:`.no_return`)."""
 
     # --- layout ------------------------------------------------------------------------------
     def top_bar(self) -> Widget:
@@ -118,6 +124,7 @@ class DashboardApp(App[int]):
     def compose(self) -> ComposeResult:
         c = self.config
         yield self.top_bar()
+        yield ForcedReturnBar(c, id="forced-return")
         with Container(id="panels"):
             yield PredictionsPanel(c, id="predictions")
             yield RotorsPanel(c, id="rotors")
@@ -132,7 +139,7 @@ class DashboardApp(App[int]):
 
     def on_mount(self) -> None:
         self._bar = self.query_one("#bar")
-        self._targets = [*self.query(Panel), self._bar]
+        self._targets = [*self.query(Panel), self._bar, self.query_one(ForcedReturnBar)]
         self.set_interval(1.0 / self.config.refresh_hz, self.refresh_state)
         self.refresh_state()
         # SIGTERM quits like q does (the worker then finishes an export's file)
@@ -140,9 +147,13 @@ class DashboardApp(App[int]):
             asyncio.get_running_loop().add_signal_handler(signal.SIGTERM, self.exit, 143)
         if self.feed is not None:
             self.run_feed()
+            if self.no_return is not None:
+                self.run_no_return()
 
     def on_unmount(self) -> None:
         self.stop_feed()
+        if self.no_return is not None:
+            self.no_return.stop()
         with suppress(NotImplementedError, RuntimeError, ValueError):
             asyncio.get_running_loop().remove_signal_handler(signal.SIGTERM)
 
@@ -157,6 +168,18 @@ class DashboardApp(App[int]):
         finally:
             self.feed_done.set()
         self.post_message(self.FeedEnded(error))
+
+    @work(thread=True, group="no-return", name="no-return", exit_on_error=False)
+    def run_no_return(self) -> None:
+        """The point of no return, off the ingest and the UI thread (at most once a second)."""
+        if self.no_return is None:
+            return
+        try:
+            self.no_return.run()
+        except Exception as err:  # a bug must not pass unseen: say so on the screen
+            self.call_from_thread(
+                self.notify, f"point of no return stopped: {err}", severity="error", timeout=30
+            )
 
     def stop_feed(self) -> None:
         if self.feed is not None:

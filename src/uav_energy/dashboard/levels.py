@@ -5,6 +5,7 @@ monitor's records; the dashboard's only "logic"."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from uav_energy.dashboard.config import DashboardConfig
 from uav_energy.estimator.prediction import Prediction
@@ -78,6 +79,43 @@ def return_level(p: Prediction | None, cfg: DashboardConfig) -> str:
     if p.return_margin_s is None:
         return UNKNOWN
     return WARNING if p.return_margin_s < cfg.warning_margin_s else OK
+
+
+@dataclass(frozen=True)
+class ForcedReturn:
+    """The time until the monitor's safe-return check forces the return, as PX4's
+    remaining-flight-time failsafe compares them: remaining flight time (to empty, at the
+    averaged load) against the return time with its factor and margin."""
+
+    in_s: float | None
+    """remaining - (safety factor x return time + safety margin): the monitor's
+    ``return_margin_s``; None when it cannot say (``why``)."""
+    remaining_s: float | None
+    safe_return_s: float | None
+    """safety factor x return time + safety margin (PX4's ``safe_time_estimate``)."""
+    return_time_s: float | None
+    level: str
+    why: str = ""
+    """Why ``in_s`` is None."""
+
+
+def forced_return(p: Prediction | None, cfg: DashboardConfig) -> ForcedReturn:
+    """The forced-return figure of a prediction and why it is n/a when it is."""
+    if p is None:
+        return ForcedReturn(None, None, None, None, UNKNOWN, "waiting for data")
+    level = return_level(p, cfg)
+    r, t_ret, margin = p.remaining_flight_time_s, p.return_time_s, p.return_margin_s
+    if margin is not None and r is not None:
+        return ForcedReturn(margin, r, r - margin, t_ret, level)
+    if t_ret is None:
+        why = "no return estimate (no home or position yet)"
+    elif not has_model_current(p):
+        why = "no load (no rpm, motor commands or current)"
+    elif r is None and p.data_status == "ok":
+        why = "none: charging faster than flying"
+    else:
+        why = f"no remaining flight time ({p.data_status})"
+    return ForcedReturn(None, r, None, t_ret, level, why)
 
 
 def overall_level(p: Prediction | None, cfg: DashboardConfig) -> str:

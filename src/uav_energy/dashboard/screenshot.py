@@ -3,7 +3,8 @@
     python -m uav_energy.dashboard.screenshot [LOG] [--at S] [--out FILE.svg] [--size WxH]
 
 Runs the app headless (Textual's ``run_test``), lets the replay worker seek to ``--at``
-seconds, pauses there, and writes Textual's SVG export of the screen.
+seconds, pauses there, waits for the point of no return computed there, and writes
+Textual's SVG export of the screen.
 """
 
 from __future__ import annotations
@@ -39,8 +40,21 @@ async def screenshot(
             if time.monotonic() > deadline:
                 raise TimeoutError(f"the replay did not reach {at_s} s in {timeout_s} s")
             await pilot.pause(0.1)
+        while not _no_return_caught_up(buffer):  # its worker runs at most once a second
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"no point of no return at {at_s} s in {timeout_s} s")
+            await pilot.pause(0.1)
         await pilot.pause(0.5)
         return app.export_screenshot()
+
+
+def _no_return_caught_up(buffer: StateBuffer, within_s: float = 1.5) -> bool:
+    """The point of no return shown is from the last second or so of the replay."""
+    snap = buffer.snapshot()
+    info = snap.no_return
+    if info is None or snap.now_ns is None:
+        return False
+    return (snap.now_ns - info.time_ns) / 1e9 <= within_s
 
 
 def main(argv: list[str] | None = None) -> int:

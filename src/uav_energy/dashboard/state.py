@@ -24,7 +24,8 @@ from uav_energy.estimator.prediction import Alert, MotorState, PackWells, Predic
 from uav_energy.missions.waypoint import Waypoint
 
 if TYPE_CHECKING:
-    from uav_energy.estimator.estimate import Estimate
+    from uav_energy.dashboard.no_return import NoReturn
+    from uav_energy.estimator.estimate import Estimate, PricingState
 
 NS = 1_000_000_000
 NEEDED_KINDS = ("rotors", "battery", "position", "heartbeat")
@@ -117,6 +118,9 @@ class Snapshot:
     model_fit: ModelFit | None = None
     """The latest learnt vehicle the monitor reported (estimates carry one only when it
     changed, at most once a second; this is the last of them, None before any)."""
+    no_return: NoReturn | None = None
+    """The point of no return on the rest of the route (:mod:`.no_return`), None before the
+    first is computed."""
 
     def age_s(self, kind: str) -> float | None:
         """Seconds since the last sample of ``kind`` (None: never seen)."""
@@ -154,6 +158,8 @@ class StateBuffer:
         self._lock = threading.Lock()
         self._version = 0
         self._cached: Snapshot | None = None
+        self._generation = 0
+        """Counts the resets: a point of no return computed before one is dropped."""
         self._link = LinkInfo()
         self._playback: PlaybackInfo | None = None
         self._clear()
@@ -178,12 +184,15 @@ class StateBuffer:
         self._target_index = 0
         self._hovering = False
         self._model_fit: ModelFit | None = None
+        self._pricing: PricingState | None = None
+        self._no_return: NoReturn | None = None
 
     # --- worker side -------------------------------------------------------------------------
     def reset(self) -> None:
         """Forget the flight (a replay starting over); link and playback info stay."""
         with self._lock:
             self._clear()
+            self._generation += 1
             self._version += 1
 
     def write(self, estimate: Estimate) -> None:
@@ -211,6 +220,8 @@ class StateBuffer:
             self._soc.append(100.0 * prediction.state_of_charge)
             if estimate.model is not None:  # sparse: the last one stays until a new one
                 self._model_fit = estimate.model
+            if estimate.pricing is not None:  # sparse too: for the no-return watch
+                self._pricing = estimate.pricing
             self._version += 1
 
     def set_now(self, now_ns: int) -> None:
@@ -230,6 +241,19 @@ class StateBuffer:
         with self._lock:
             if playback != self._playback:
                 self._playback = playback
+                self._version += 1
+
+    # --- the no-return watch's side (:mod:`.no_return`) --------------------------------------
+    def take_pricing(self) -> tuple[int, PricingState] | None:
+        """The newest pricing state not taken yet (and the generation it belongs to)."""
+        with self._lock:
+            state, self._pricing = self._pricing, None
+            return None if state is None else (self._generation, state)
+
+    def set_no_return(self, generation: int, info: NoReturn) -> None:
+        with self._lock:
+            if generation == self._generation and info != self._no_return:
+                self._no_return = info
                 self._version += 1
 
     # --- screen side -------------------------------------------------------------------------
@@ -263,6 +287,7 @@ class StateBuffer:
                 link=self._link,
                 playback=self._playback,
                 model_fit=self._model_fit,
+                no_return=self._no_return,
             )
             self._cached = snap
             return snap

@@ -4,6 +4,7 @@ showing one part of a :class:`~uav_energy.dashboard.state.Snapshot`."""
 from uav_energy.dashboard.widgets.alerts_panel import AlertsPanel
 from uav_energy.dashboard.widgets.battery_panel import BatteryPanel
 from uav_energy.dashboard.widgets.dlc_panel import DlcPanel
+from uav_energy.dashboard.widgets.forced_return_bar import ForcedReturnBar
 from uav_energy.dashboard.widgets.help_screen import HelpScreen
 from uav_energy.dashboard.widgets.link_panel import LinkPanel
 from uav_energy.dashboard.widgets.live_bar import LiveBar
@@ -19,6 +20,7 @@ __all__ = [
     "AlertsPanel",
     "BatteryPanel",
     "DlcPanel",
+    "ForcedReturnBar",
     "HelpScreen",
     "LinkPanel",
     "LiveBar",
