@@ -38,8 +38,8 @@ NOT_AVAILABLE = "n/a"
 PERIOD_S = 1.0
 """At most one computation a wall second."""
 MAX_DUTY = 0.25
-"""A slow computation waits 1 / MAX_DUTY times as long as it took before the next one, so
-the watch never takes more than a quarter of a core (or of the GIL) from the ingest."""
+"""After a computation the watch waits at least 1 / MAX_DUTY times as long as it took, so it
+works at most MAX_DUTY / (1 + MAX_DUTY), a fifth, of the time (of a core, or of the GIL)."""
 
 
 @dataclass(frozen=True)
