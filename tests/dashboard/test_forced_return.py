@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import asyncio
 from dataclasses import replace
+from types import SimpleNamespace
 
 import pytest
 
@@ -180,6 +181,27 @@ def test_the_watch_computes_only_when_the_route_was_priced_again_and_drops_a_res
     buf.reset()  # a replay starting over: a result from before is dropped
     buf.set_no_return(taken[0], no_return_from(taken[1]))
     assert buf.snapshot().no_return is None
+
+
+def test_after_a_slow_computation_the_watch_waits_four_times_as_long():
+    now = [0.0]
+
+    def slow(state: PricingState) -> nr.NoReturn:
+        now[0] += 0.6  # a computation of 0.6 s on the watch's (fake) clock
+        return nr.NoReturn(state.time_ns, nr.NONE)
+
+    class Source:
+        def take_pricing(self):  # type: ignore[no-untyped-def]
+            return (0, SimpleNamespace(time_ns=0))
+
+        def set_no_return(self, generation: int, info: nr.NoReturn) -> None:
+            pass
+
+    watch = NoReturnWatch(Source(), clock=lambda: now[0], compute=slow)  # type: ignore[arg-type]
+    assert watch.pause_s(False) == watch.period_s == 1.0
+    assert watch.step()
+    assert watch.last_compute_s == pytest.approx(0.6)
+    assert watch.pause_s(True) == pytest.approx(0.6 / nr.MAX_DUTY)  # 2.4 s: a fifth busy
 
 
 def test_the_mission_panel_marks_the_point_of_no_return_ahead(flight):  # type: ignore[no-untyped-def]

@@ -163,10 +163,14 @@ class NoReturnWatch:
         """Step until :meth:`stop`, waiting a period (or 1 / MAX_DUTY of the last
         computation) in between."""
         while not self._stop.is_set():
-            wait = self.period_s
-            if self.step():
-                wait = max(wait, self.last_compute_s / MAX_DUTY)
-            self._stop.wait(wait)
+            self._stop.wait(self.pause_s(self.step()))
+
+    def pause_s(self, computed: bool) -> float:
+        """How long to wait before the next step: a period, or 1 / MAX_DUTY times the
+        computation that just ran when that is longer."""
+        if not computed:
+            return self.period_s
+        return max(self.period_s, self.last_compute_s / MAX_DUTY)
 
     def stop(self) -> None:
         self._stop.set()
