@@ -26,7 +26,9 @@ class MonitorConfig:
     own low-battery threshold from its parameters, else 0.10 (:mod:`.reserve`)."""
     safety_factor: float = 1.2
     safety_margin_s: float = 60.0
-    """Return home when remaining time < safety_factor x return time + margin (as PX4)."""
+    """Return home when remaining time < safety_factor x return time + margin: PX4's form
+    (RTL_TIME_FACTOR x time estimate + RTL_TIME_MARGIN), not its defaults (1.1 and 100 s
+    there); ours are kept so that the bundled logs' predictions stay what they were."""
     load_tau_s: float = 50.0
     """Averaging time of the load that 'remaining flight time at the current load' uses
     (PX4 averages the measured current over 50 s for its estimate)."""
