@@ -12,7 +12,8 @@ from __future__ import annotations
 
 from uav_energy.calibration.calibrate import CalibrationResult, calibrate, calibrate_logs
 from uav_energy.calibration.dataset import FlightData, load_flight
-from uav_energy.calibration.validate import ValidationResult, validate
+from uav_energy.calibration.validate import validate
+from uav_energy.calibration.validation_result import ValidationResult
 
 __all__ = [
     "CalibrationResult",
