@@ -61,15 +61,16 @@ def test_load_mission_reads_files(tmp_path):
 
 @pytest.mark.parametrize("spec", ["papers", "survey.json", ""])
 def test_unknown_names_list_the_builtins(spec):
-    with pytest.raises(MissionError, match="built-in missions: paper, survey") as err:
+    # the list is the hint, said once (the CLI prints "reason (hint: ...)")
+    with pytest.raises(MissionError, match="not a built-in mission|unknown") as err:
         load_mission(spec)
-    assert err.value.hint and "paper" in err.value.hint
+    assert err.value.hint and "built-in missions: paper, survey" in err.value.hint
+    assert "built-in missions" not in str(err.value)
 
 
 def test_a_missing_file_lists_the_builtins(tmp_path):
     f = tmp_path / "gone.plan"
-    with pytest.raises(
-        MissionError, match=r"no such file.*built-in missions: paper, survey"
-    ) as err:
+    with pytest.raises(MissionError, match=r"no such file$") as err:
         load_mission(f)
     assert str(err.value).startswith(str(f))
+    assert err.value.hint and "built-in missions: paper, survey" in err.value.hint

@@ -40,7 +40,7 @@ def _choices() -> str:
 def builtin_mission(name: str) -> Mission:
     """The built-in mission ``name`` (see the module docstring)."""
     if name not in _BUILTINS:
-        raise MissionError(f"mission '{name}'", f"unknown ({_choices()})", hint=_choices())
+        raise MissionError(f"mission '{name}'", "unknown", hint=_choices())
     ref = resources.files("uav_energy") / "data" / "missions" / f"{name}.toml"
     text = ref.read_text(encoding="utf-8")
     return loads_toml(
@@ -67,11 +67,11 @@ def load_mission_with_notes(spec: str | Path) -> tuple[Mission, tuple[str, ...]]
     if suffix not in (".plan", ".toml", ".waypoints"):
         raise MissionError(
             f"mission '{spec}'",
-            f"not a built-in mission nor a .plan/.waypoints/.toml file ({_choices()})",
+            "not a built-in mission nor a .plan/.waypoints/.toml file",
             hint=_choices(),
         )
     if not path.is_file():
-        raise MissionError(str(path), f"no such file ({_choices()})", hint=_choices())
+        raise MissionError(str(path), "no such file", hint=_choices())
     if suffix == ".plan":
         plan = load_plan(path)
         return plan.mission, plan.notes
