@@ -77,6 +77,7 @@ class PackTruth:
     bound_charge_as: float
     role: str
     voltage_v: float
+    """At its terminals under its current: OCV - I R_int (:mod:`uav_energy.model.voltage`)."""
     current_a: float
     """Signed: positive = charging."""
     consumed_charge_as: float
@@ -370,7 +371,7 @@ class FlightEngine:
         current = self._evaluate(seg.elapsed_s + 0.5 * h, h, cmd)
         before = self.bank
         self.bank, events = advance_flight(self.bank, current["discharge"], current["charge"], h)
-        self._count_packs(before)
+        self._count_packs(before, h)
         powered_s = h
         for ev in events:
             if ev.kind == "empty":
@@ -427,7 +428,7 @@ class FlightEngine:
         _, _, p0 = self._dlc()
         before = self.bank
         self.bank = self.bank.step(0.0, float(charge_current_a(self.vehicle, p0)), h)
-        self._count_packs(before)
+        self._count_packs(before, h)
         self.t += h
         self._follow_descent()
 
@@ -472,14 +473,16 @@ class FlightEngine:
         else:
             self.rotor_speeds = cmd + (self.rotor_speeds - cmd) * math.exp(-h / tau)
 
-    def _count_packs(self, before: PackBank) -> None:
+    def _count_packs(self, before: PackBank, h: float) -> None:
         """Each pack's energy counter over a step: the net charge it gave (its wells' total
         before minus after: a KiBaM's total changes by its external current alone) at its
-        terminal voltage at the start of the step."""
+        terminal voltage at the start of the step, under that step's mean current (the
+        I R_int sag; none with the default R_int = 0)."""
         for i, (b, a) in enumerate(zip(before.packs, self.bank.packs, strict=True)):
             drawn = b.state.total_charge_as - a.state.total_charge_as
-            if drawn != 0.0:
-                self._acc.pack_energy_j[i] += drawn * voltage.terminal_voltage_v(b.battery, b.state)
+            if drawn != 0.0 and h > 0.0:
+                v = voltage.terminal_voltage_v(b.battery, b.state, drawn / h)
+                self._acc.pack_energy_j[i] += drawn * v
 
     def _account(self, current: dict[str, float], dt: float) -> None:
         self._acc.consumed_charge_as += current["discharge"] * dt
@@ -505,6 +508,7 @@ class FlightEngine:
         e_r = np.where(powered, rotor_voltage_v(m, v_mid, a_mid), 0.0)
         comm = seg.comm_power_w
         idx = self.bank.index_of(PackRole.DISCHARGING)
+        # the power balance divides by the open-circuit voltage (under a sag it is implicit)
         pack_v = (
             voltage.terminal_voltage_v(self.vehicle.battery, self.bank.packs[idx].state)
             if idx is not None
@@ -522,6 +526,11 @@ class FlightEngine:
         )
         d, ps, p0 = self._dlc()
         i_ch = float(charge_current_a(self.vehicle, p0))
+        if idx is not None:  # at the pack's terminals: the I R_int sag under this current
+            drawn_a = -self.bank.signed_current_a(idx, i_dis, i_ch)
+            pack_v = voltage.terminal_voltage_v(
+                self.vehicle.battery, self.bank.packs[idx].state, drawn_a
+            )
         self._last = _Evaluation(
             np.asarray(a_mid, dtype=float),
             np.asarray(cmd, dtype=float),
@@ -572,7 +581,7 @@ class FlightEngine:
                     p.state.available_charge_as,
                     p.state.bound_charge_as,
                     p.role.value,
-                    voltage.terminal_voltage_v(p.battery, p.state),
+                    voltage.terminal_voltage_v(p.battery, p.state, -signed),
                     signed,
                     self._pack_charge0_as[i] - p.state.total_charge_as,
                     self._acc.pack_energy_j[i],
