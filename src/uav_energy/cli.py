@@ -83,6 +83,9 @@ def build_parser() -> argparse.ArgumentParser:
     from uav_energy.commands import plan_cmd
 
     plan_cmd.add_parser(sub)
+    from uav_energy.commands import fleet_cmd
+
+    fleet_cmd.add_parser(sub)
     return parser
 
 

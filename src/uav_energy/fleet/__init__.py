@@ -1,0 +1,1 @@
+"""A fleet's logs: one row per flight (batch), each pack's health, and the trends (fleet)."""
