@@ -177,7 +177,8 @@ def internal_resistance(
         (
             f"from the voltage sag against the current within {window_s:g} s windows, the "
             f"open-circuit drift with the charge drawn taken out ({used} reports in {windows} "
-            f"windows{f', {left_out} left out as outliers' if left_out else ''}, "
+            f"window{'s' if windows != 1 else ''}"
+            f"{f', {left_out} left out as outliers' if left_out else ''}, "
             f"R^2 {fit.r_squared:.3f})"
         ),
     )
@@ -223,7 +224,8 @@ def usable_capacity(
             None,
             None,
             (
-                f"not identifiable: the remaining % steps {len(fills)} times (needs >= "
+                f"not identifiable: the remaining % steps {len(fills)} "
+                f"time{'s' if len(fills) != 1 else ''} (needs >= "
                 f"{MIN_STEPS}: a longer flight, or a vehicle that reports its remaining %)"
                 f"{skipped}"
             ),
