@@ -166,8 +166,17 @@ def internal_resistance(
     used = int(np.count_nonzero(fit.used))
     dof = used - len(specs)
     # the window means removed are parameters too: the residual variance has fewer dof
-    widen = math.sqrt(dof / (dof - windows)) if dof - windows > 0 else math.inf
-    std = e.std * widen
+    if dof - windows <= 0:
+        return (
+            None,
+            None,
+            None,
+            (
+                f"not identifiable: {used} reports in {windows} windows leave no degree of "
+                "freedom for the uncertainty"
+            ),
+        )
+    std = e.std * math.sqrt(dof / (dof - windows))
     slope = s.value if s.identified else None
     left_out = len(dv) - used
     return (
@@ -237,8 +246,9 @@ def usable_capacity(
     if not e.identified or e.std is None:
         return None, None, f"not identifiable: {e.reason or 'the fit does not pin it'}"
     dof = int(np.count_nonzero(fit.used)) - 1
-    widen = math.sqrt(dof / (dof - 1)) if dof > 1 else math.inf  # the means removed
-    counted, std = e.value, e.std * widen
+    if dof <= 1:
+        return None, None, f"not identifiable: {dof + 1} steps leave no degree of freedom"
+    counted, std = e.value, e.std * math.sqrt(dof / (dof - 1))  # the means removed
     how = (
         f"from {len(fills)} steps of the remaining % against the consumed charge "
         f"(R^2 {fit.r_squared:.4f}){skipped}"
