@@ -157,3 +157,11 @@ def test_without_pyarrow_it_names_the_extra_to_install(table, monkeypatch):
     monkeypatch.setitem(sys.modules, "pyarrow.parquet", None)
     line = _one_line(run_cli(["fleet", str(table)], inputs=[table]))
     assert "needs pyarrow" in line and "pip install 'uav-energy[fleet]'" in line
+
+
+def test_a_vehicle_id_from_a_log_cannot_break_the_table_or_restyle_the_terminal(tmp_path):
+    rows = [_row("evil\n\x1b[31mred", k) for k in range(3)]
+    table = write_table(rows, tmp_path / "t.parquet")
+    r = run_cli(["fleet", str(table)], inputs=[table])
+    assert r.code == 0, r.stderr
+    assert "\x1b" not in r.stdout and "vehicle evil\\n\\x1b[31mred: 3 flights" in r.stdout

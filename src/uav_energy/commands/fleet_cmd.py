@@ -54,7 +54,8 @@ def run(args: argparse.Namespace) -> int:
         out["plots"] = [str(p) for p in written]
         print(json.dumps(out, indent=2, allow_nan=False))
     else:
-        print("\n".join(report_lines(report)))
+        # names and messages come from logs: kept on their line (control characters escaped)
+        print("\n".join(one_line(line) for line in report_lines(report)))
         for path in written:
             print(f"wrote {path}")
     if not report.vehicles:
