@@ -73,6 +73,8 @@ def test_json_carries_the_trends_per_flight_and_per_day_and_the_outliers(table):
     assert a["internal_resistance_ohm_per_flight"]["slope"] == pytest.approx(0.001, rel=1e-9)
     assert a["capacity_as_per_day"]["slope"] == pytest.approx(-100.0, rel=1e-9)
     assert b["capacity_as_per_day"]["slope"] == pytest.approx(-50.0, rel=1e-9)  # 2 days apart
+    hover = a["hover_energy_per_min_j_per_flight"]  # the outlier left out: flat at 54 kJ/min
+    assert hover["flights"] == 5 and hover["slope"] == pytest.approx(0.0, abs=1e-9)
     f3 = a["flights"][3]
     assert f3["hover_energy_per_min_j"] == pytest.approx(60_000.0)
     assert "hover power 1000 W" in f3["outlier"]

@@ -49,6 +49,11 @@ def vehicle_lines(v: VehicleReport) -> list[str]:
     c2 = _trend_text(v.capacity_per_day, 1.0, "As", "day")
     out.append(f"  internal resistance trend  {r1}, {r2} ({v.resistance_per_flight.note})")
     out.append(f"  capacity trend  {c1}, {c2} ({v.capacity_per_flight.note})")
+    h = v.hover_energy_per_min_per_flight
+    out.append(
+        f"  hover energy trend  {_trend_text(h, 1.0, 'J/min', 'flight')}"
+        + (f" ({h.note})" if h.slope is not None else "")
+    )
     flagged = [f for f in v.flights if f.outlier]
     if flagged:
         for f in flagged:
@@ -112,6 +117,7 @@ def report_dict(r: FleetReport) -> dict[str, Any]:
                 "internal_resistance_ohm_per_day": v.resistance_per_day.as_dict(),
                 "capacity_as_per_flight": v.capacity_per_flight.as_dict(),
                 "capacity_as_per_day": v.capacity_per_day.as_dict(),
+                "hover_energy_per_min_j_per_flight": v.hover_energy_per_min_per_flight.as_dict(),
                 "outliers": [f.number for f in v.flights if f.outlier],
                 "outlier_rule": v.outlier_rule,
             }

@@ -86,6 +86,9 @@ class VehicleReport:
     resistance_per_day: Trend
     capacity_per_flight: Trend
     capacity_per_day: Trend
+    hover_energy_per_min_per_flight: Trend
+    """J/min per flight, unweighted (a flight's hover figure carries no std), the outlier
+    flights left out."""
     outlier_rule: str
 
 
@@ -241,6 +244,7 @@ def vehicle_report(vehicle_id: str, rows: list[dict[str, Any]]) -> VehicleReport
     r_std = [f.internal_resistance_std_ohm for f in lines]
     c_val = [f.capacity_as for f in lines]
     c_std = [f.capacity_std_as for f in lines]
+    steady = [None if f.outlier else f.hover_energy_per_min_j for f in lines]  # outliers out
     rule = "; ".join(f"{label}: {check.note}" for label, _, check, _ in checks)
     return VehicleReport(
         vehicle_id,
@@ -249,6 +253,7 @@ def vehicle_report(vehicle_id: str, rows: list[dict[str, Any]]) -> VehicleReport
         weighted_trend(days, r_val, r_std),
         weighted_trend(numbers, c_val, c_std),
         weighted_trend(days, c_val, c_std),
+        weighted_trend(numbers, steady, [None] * len(lines)),
         rule,
     )
 
