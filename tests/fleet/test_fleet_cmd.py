@@ -167,3 +167,23 @@ def test_a_vehicle_id_from_a_log_cannot_break_the_table_or_restyle_the_terminal(
     r = run_cli(["fleet", str(table)], inputs=[table])
     assert r.code == 0, r.stderr
     assert "\x1b" not in r.stdout and "vehicle evil\\n\\x1b[31mred: 3 flights" in r.stdout
+
+
+def test_a_vehicle_without_pack_or_hover_figures_still_gets_its_figure(tmp_path):
+    rows = [
+        _row(
+            "v",
+            k,
+            internal_resistance_ohm=None,
+            capacity_as=None,
+            hover_time_s=None,
+            hover_energy_j=None,
+            hover_power_w=None,
+        )
+        for k in range(2)
+    ]
+    table = write_table(rows, tmp_path / "t.parquet")
+    folder = tmp_path / "plots"
+    r = run_cli(["fleet", str(table), "--plot", str(folder)], inputs=[table])
+    assert r.code == 0, r.stderr
+    assert (folder / "vehicle_v.png").read_bytes()[:4] == b"\x89PNG"

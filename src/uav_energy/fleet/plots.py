@@ -8,6 +8,7 @@ import os
 import re
 from pathlib import Path
 
+from uav_energy.errors import one_line
 from uav_energy.fleet.report import FleetReport, VehicleReport
 from uav_energy.outputs import check_outputs, save_figure
 
@@ -36,25 +37,22 @@ def vehicle_figure(v: VehicleReport, path: str | os.PathLike[str]) -> Path:
             ax_r,
             "internal resistance (mOhm)",
             1e3,
-            "internal_resistance",
+            [(f.internal_resistance_ohm, f.internal_resistance_std_ohm) for f in v.flights],
             v.resistance_per_day if per_day else v.resistance_per_flight,
         ),
         (
             ax_c,
             "capacity (As)",
             1.0,
-            "capacity",
+            [(f.capacity_as, f.capacity_std_as) for f in v.flights],
             v.capacity_per_day if per_day else v.capacity_per_flight,
         ),
     )
-    for ax, label, scale, name, trend in panels:
-        unit = "ohm" if name == "internal_resistance" else "as"
-        vals = [getattr(f, f"{name}_{unit}") for f in v.flights]
-        stds = [getattr(f, f"{name}_std_{unit}") for f in v.flights]
+    for ax, label, scale, figures, trend in panels:
         pts = [
-            (a, b * scale, (s or 0.0) * scale)
-            for a, b, s in zip(x, vals, stds, strict=True)
-            if b is not None
+            (a, value * scale, (std or 0.0) * scale)
+            for a, (value, std) in zip(x, figures, strict=True)
+            if value is not None
         ]
         if pts:
             ax.errorbar(
@@ -76,8 +74,11 @@ def vehicle_figure(v: VehicleReport, path: str | os.PathLike[str]) -> Path:
                 label=f"trend {trend.slope * scale:+.4g} +- "
                 f"{(trend.slope_std or 0.0) * scale:.2g} per {'day' if per_day else 'flight'}",
             )
+        if pts:
+            ax.legend(loc="best", fontsize=8)
+        else:
+            ax.text(0.5, 0.5, "n/a: no flight has this figure", ha="center", transform=ax.transAxes)
         ax.set_ylabel(label)
-        ax.legend(loc="best", fontsize=8)
     hov = [
         (a, f.hover_energy_per_min_j, bool(f.outlier))
         for a, f in zip(x, v.flights, strict=True)
@@ -89,9 +90,13 @@ def vehicle_figure(v: VehicleReport, path: str | os.PathLike[str]) -> Path:
         if bad:
             ax_h.plot([h[0] for h in bad], [h[1] for h in bad], "rx", ms=12, mew=2, label="outlier")
         ax_h.legend(loc="best", fontsize=8)
+    else:
+        ax_h.text(
+            0.5, 0.5, "n/a: no flight has hover figures", ha="center", transform=ax_h.transAxes
+        )
     ax_h.set_ylabel("hover energy (J/min)")
     ax_h.set_xlabel(xlabel)
-    fig.suptitle(f"vehicle {v.vehicle_id}: {len(v.flights)} flights")
+    fig.suptitle(f"vehicle {one_line(v.vehicle_id)}: {len(v.flights)} flights")
     fig.tight_layout()
     return save_figure(fig, path, dpi=100)
 

@@ -53,10 +53,6 @@ NOTE_COLUMNS = ("internal_resistance_note", "capacity_note")
 notes), shown with the n/a when the table has them."""
 
 
-class MissingDependencyError(InputError):
-    """An optional extra is not installed."""
-
-
 @dataclass(frozen=True)
 class FlightLine:
     source: str
@@ -111,7 +107,7 @@ def read_rows(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     try:
         import pyarrow.parquet as pq
     except ImportError:
-        raise MissingDependencyError(
+        raise InputError(
             "reading a flights table needs pyarrow, which is not installed", hint=EXTRA_HINT
         ) from None
     p = Path(path)
@@ -147,7 +143,7 @@ def _number(row: dict[str, Any], key: str) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def _why_null(row: dict[str, Any], key: str, note_key: str) -> str:
+def _why_null(row: dict[str, Any], note_key: str) -> str:
     note = row.get(note_key)
     return str(note) if note else "the row has no figure (the batch found none)"
 
@@ -167,9 +163,9 @@ def _flight_figures(row: dict[str, Any]) -> dict[str, Any]:
     }
     na: dict[str, str] = {}
     if out["internal_resistance_ohm"] is None:
-        na["internal_resistance_ohm"] = _why_null(row, "internal_resistance_ohm", NOTE_COLUMNS[0])
+        na["internal_resistance_ohm"] = _why_null(row, NOTE_COLUMNS[0])
     if out["capacity_as"] is None:
-        na["capacity_as"] = _why_null(row, "capacity_as", NOTE_COLUMNS[1])
+        na["capacity_as"] = _why_null(row, NOTE_COLUMNS[1])
     t, e = out["hover_time_s"], out["hover_energy_j"]
     if t is None or e is None:
         out["per_min"] = None
