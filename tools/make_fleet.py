@@ -5,6 +5,7 @@ its capacity falls, one flight with a damaged motor; the truth beside as fleet_t
 
 Usage: python tools/make_fleet.py OUT_DIR [--vehicles 3] [--flights 10] [--duration 90]
                                   [--seed 0] [--outlier V,F | --no-outlier]
+(default outlier: vehicle 1, flight 6 of 10)
 Then: uav-energy batch OUT_DIR --out flights.parquet && uav-energy fleet flights.parquet
 """
 
@@ -34,12 +35,23 @@ def main() -> int:
     ap.add_argument("--flights", type=int, default=10)
     ap.add_argument("--duration", type=float, default=90.0, help="seconds per flight")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--outlier", type=_pair, default=(1, 6), metavar="V,F")
+    ap.add_argument(
+        "--outlier",
+        type=_pair,
+        default=None,
+        metavar="V,F",
+        help="the flight with the damaged motor (default: vehicle 1 (or 0), flight 2/3 of the "
+        "way; none with fewer than 5 flights)",
+    )
     ap.add_argument("--no-outlier", action="store_true")
     args = ap.parse_args()
     if args.vehicles < 1 or args.flights < 1 or not args.duration > 0:
         ap.error("--vehicles and --flights must be >= 1, --duration > 0")
-    outlier = None if args.no_outlier else args.outlier
+    outlier = args.outlier
+    if outlier is None and args.flights >= 5:
+        outlier = (min(1, args.vehicles - 1), (2 * args.flights) // 3)
+    if args.no_outlier:
+        outlier = None
     if outlier is not None and not (
         0 <= outlier[0] < args.vehicles and 0 <= outlier[1] < args.flights
     ):

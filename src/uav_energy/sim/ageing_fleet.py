@@ -34,6 +34,7 @@ from uav_energy.logfile.writer import LogWriter
 from uav_energy.missions.geo import GeoOrigin
 from uav_energy.missions.mission import Mission, Waypoint
 from uav_energy.model.params import PHANTOM2_E300, VehicleParams, to_profile_dict
+from uav_energy.outputs import PendingFile, check_outputs, write_text
 from uav_energy.sim.flight import SimOptions
 from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
 
@@ -160,7 +161,10 @@ def fly(truth: FlightTruth, vehicle: VehicleParams, path: Path, duration_s: floa
         "start_unix_s": repr(truth.start_unix_s),
     }
     try:
-        with LogWriter(path, source="uav_energy.sim.ageing_fleet", metadata=meta) as writer:
+        with (
+            PendingFile(path) as out,
+            LogWriter(out.partial, source="uav_energy.sim.ageing_fleet", metadata=meta) as writer,
+        ):
             sim.writer = writer
             summary = sim.run()
             sim.write_truth_summary(summary)
@@ -173,11 +177,12 @@ def make_fleet(spec: AgeingSpec, out_dir: Path, base: VehicleParams = PHANTOM2_E
     (``fleet_truth.json``, returned)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     trends, flights = plan_fleet(spec, base)
+    names = [out_dir / t.file for t, _ in flights] + [out_dir / "fleet_truth.json"]
+    check_outputs({str(p): p for p in names})  # before any flight is flown
     for truth, vehicle in flights:
         fly(truth, vehicle, out_dir / truth.file, spec.duration_s)
     path = out_dir / "fleet_truth.json"
-    path.write_text(json.dumps(truth_document(spec, trends, flights), indent=2), encoding="utf-8")
-    return path
+    return write_text(path, json.dumps(truth_document(spec, trends, flights), indent=2))
 
 
 def truth_document(
