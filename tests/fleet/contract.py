@@ -150,6 +150,12 @@ def error_row(source: str, message: str) -> dict[str, Any]:
     return row
 
 
-def write_table(rows: list[dict[str, Any]], path: Path) -> Path:
-    pq.write_table(pa.Table.from_pylist(rows, schema=SCHEMA), path)
+def write_table(
+    rows: list[dict[str, Any]], path: Path, extra: dict[str, str] | None = None
+) -> Path:
+    """The rows as Parquet in the contract's schema (plus ``extra`` string columns)."""
+    schema = SCHEMA
+    for name in extra or {}:
+        schema = schema.append(pa.field(name, pa.string()))
+    pq.write_table(pa.Table.from_pylist(rows, schema=schema), path)
     return path

@@ -104,7 +104,10 @@ def test_every_na_says_why(tmp_path):
     r = run_cli(["fleet", str(table)], inputs=[table])
     assert r.code == 0, r.stderr
     assert "n/a  capacity_as: not identifiable: the remaining % steps 2 times" in r.stdout
-    assert "n/a  hover_energy_per_min_j: the row has no hover time or energy" in r.stdout
+    assert (
+        "n/a  hover_energy_per_min_j: no hover time or energy: the row has no figure and "
+        "says no reason" in r.stdout
+    )
     assert "capacity trend  n/a per flight (no trend: 1 flights with a figure" in r.stdout
 
 
@@ -187,3 +190,26 @@ def test_a_vehicle_without_pack_or_hover_figures_still_gets_its_figure(tmp_path)
     r = run_cli(["fleet", str(table), "--plot", str(folder)], inputs=[table])
     assert r.code == 0, r.stderr
     assert (folder / "vehicle_v.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_a_null_figures_reason_comes_from_the_rows_not_available(tmp_path):
+    why = {
+        "internal_resistance_ohm": "calibration: not identifiable: the current barely varies",
+        "hover_time_s": "the log has no position",
+    }
+    rows = [
+        _row(
+            "v",
+            k,
+            internal_resistance_ohm=None,
+            hover_time_s=None,
+            hover_energy_j=None,
+            not_available=json.dumps(why),
+        )
+        for k in range(3)
+    ]
+    table = write_table(rows, tmp_path / "t.parquet", extra={"not_available": "string"})
+    out = json.loads(run_cli(["fleet", str(table), "--json"], inputs=[table]).stdout)
+    na = out["vehicles"][0]["flights"][0]["not_available"]
+    assert na["internal_resistance_ohm"] == why["internal_resistance_ohm"]
+    assert na["hover_energy_per_min_j"] == "no hover time or energy: the log has no position"

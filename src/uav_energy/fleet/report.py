@@ -19,6 +19,7 @@ nothing else. Reading the table needs pyarrow (the ``fleet`` extra).
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from collections.abc import Sequence
@@ -49,8 +50,9 @@ REQUIRED_COLUMNS = (
 )
 """The columns of the row contract this report reads (others are carried, not needed)."""
 NOTE_COLUMNS = ("internal_resistance_note", "capacity_note")
-"""Optional: why a pack figure is null (:class:`uav_energy.fleet.pack_health.PackHealth`
-notes), shown with the n/a when the table has them."""
+"""Optional: how a pack figure was found or why it is null
+(:class:`uav_energy.fleet.pack_health.PackHealth` notes). Else a null figure's reason is
+taken from the row's ``not_available`` (a JSON object, figure -> why), where it has one."""
 
 
 @dataclass(frozen=True)
@@ -143,9 +145,25 @@ def _number(row: dict[str, Any], key: str) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def _why_null(row: dict[str, Any], note_key: str) -> str:
-    note = row.get(note_key)
-    return str(note) if note else "the row has no figure (the batch found none)"
+def _row_reasons(row: dict[str, Any]) -> dict[str, str]:
+    """The row's ``not_available`` column (a JSON object: each null figure and why), where
+    the table has it."""
+    raw = row.get("not_available")
+    if isinstance(raw, str) and raw:
+        try:
+            raw = json.loads(raw)
+        except ValueError:
+            return {}
+    return {str(k): str(v) for k, v in raw.items()} if isinstance(raw, dict) else {}
+
+
+def _why_null(row: dict[str, Any], reasons: dict[str, str], *keys: str) -> str:
+    """Why the first of ``keys`` is null: a note column, else the row's ``not_available``."""
+    for key in keys:
+        note = row.get(key) if key in NOTE_COLUMNS else reasons.get(key)
+        if note:
+            return str(note)
+    return "the row has no figure and says no reason"
 
 
 def _flight_figures(row: dict[str, Any]) -> dict[str, Any]:
@@ -161,22 +179,27 @@ def _flight_figures(row: dict[str, Any]) -> dict[str, Any]:
             "hover_power_w",
         )
     }
+    why = _row_reasons(row)
     na: dict[str, str] = {}
     if out["internal_resistance_ohm"] is None:
-        na["internal_resistance_ohm"] = _why_null(row, NOTE_COLUMNS[0])
+        na["internal_resistance_ohm"] = _why_null(
+            row, why, NOTE_COLUMNS[0], "internal_resistance_ohm"
+        )
     if out["capacity_as"] is None:
-        na["capacity_as"] = _why_null(row, NOTE_COLUMNS[1])
+        na["capacity_as"] = _why_null(row, why, NOTE_COLUMNS[1], "capacity_as")
     t, e = out["hover_time_s"], out["hover_energy_j"]
     if t is None or e is None:
         out["per_min"] = None
-        na["hover_energy_per_min_j"] = "the row has no hover time or energy (no per-phase figures)"
+        na["hover_energy_per_min_j"] = "no hover time or energy: " + _why_null(
+            row, why, "hover_time_s", "hover_energy_j"
+        )
     elif t <= 0:
         out["per_min"] = None
         na["hover_energy_per_min_j"] = "the flight has no hover"
     else:
         out["per_min"] = e / t * 60.0
     if out["hover_power_w"] is None:
-        na["hover_power_w"] = "the row has no mean hover power"
+        na["hover_power_w"] = _why_null(row, why, "hover_power_w")
     out["na"] = na
     return out
 
