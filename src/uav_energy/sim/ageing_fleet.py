@@ -6,7 +6,7 @@ report (:mod:`uav_energy.fleet.report`) is tested on.
 Each flight is the synthetic vehicle (:class:`~uav_energy.sim.vehicle.SyntheticVehicle`)
 flying :data:`HOP` for ``duration_s`` with its own profile (the base with that flight's
 ``battery.internal_resistance_ohm`` and ``battery.capacity_as``: what ``sim --profile``
-would fly; :func:`uav_energy.model.params.dumps_profile` writes it), recorded in the
+would fly; :func:`uav_energy.profile_file.dumps_profile` writes it), recorded in the
 project's MCAP format at ``--speed 0`` with a start time of its own, so the logs sort in
 time order. The packs start full (a fresh charge each flight).
 
