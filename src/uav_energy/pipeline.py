@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from uav_energy import not_available
+from uav_energy import flight_figures, not_available
 from uav_energy.errors import InputError, LogFormatError
 from uav_energy.estimator.config import MonitorConfig
 from uav_energy.estimator.estimate import Estimate
@@ -25,11 +25,19 @@ from uav_energy.estimator.monitor import EnergyMonitor
 from uav_energy.gc_policy import fewer_collections
 from uav_energy.importers.report import recorded_findings
 from uav_energy.ingest import READ_BATCH, InputCopy, ReadAhead, RunCounts, live_batches, run
+from uav_energy.log_identity import (
+    IDENTITY_PARAMS,
+    recorded_autopilot_version,
+    start_time_utc,
+    vehicle_identity,
+)
 from uav_energy.logfile import format as fmt
 from uav_energy.mavlink.decode import Decoder
+from uav_energy.model.voltage import cell_count
 from uav_energy.sim.truth_topic import recorded_truth
 from uav_energy.sinks.base import Sink
 from uav_energy.sinks.export import PredictionExporter
+from uav_energy.sinks.phase_tally import PhaseTally
 from uav_energy.sources.factory import ReplaySpec, open_replay
 from uav_energy.sources.replay import ReplayItem, ReplaySource
 
@@ -112,6 +120,28 @@ class RunSummary:
     model_fit: dict[str, Any] | None = None
     """What the monitor learnt of the vehicle (the last /energy/model), None with --adapt
     off."""
+    # the flight's figures (:mod:`uav_energy.flight_figures`; docs/phases.md)
+    start_time_utc: str | None = None
+    """The log's first message on the log's own clock (ISO 8601 UTC); None without one."""
+    start_time_from: str = ""
+    airborne_s: float | None = None
+    airborne_from: str = ""
+    """How the airborne time was told from the time on the ground."""
+    distance_m: float | None = None
+    """Horizontal path length while airborne (the horizontal speed integrated)."""
+    energy_j: float | None = None
+    """Measured: the packs' current x voltage while airborne."""
+    charge_as: float | None = None
+    model_energy_j: float | None = None
+    model_charge_as: float | None = None
+    ended_landed: bool = False
+    """The log ends landed and disarmed after its airborne time."""
+    phases: dict[str, dict[str, float | None]] | None = None
+    """hover / cruise / climb / descent: time_s, energy_j, charge_as, mean_current_a,
+    mean_power_w, model_energy_j, model_charge_as."""
+    vehicle: dict[str, Any] = field(default_factory=dict)
+    """The vehicle's identity as the log states it, and its cells, pole pairs and motors
+    ({"value", "origin"})."""
 
 
 def is_mcap(path: Path) -> bool:
@@ -215,7 +245,13 @@ def replay_log(
         src, READ_BATCH if speed <= 0 else 1, stop, progress=progress, t0_ns=t0, span_ns=span
     )
     batches = iter(read_ahead)
-    all_sinks: list[Sink] = [tracker, *([exporter] if exporter is not None else []), *sinks]
+    tally = PhaseTally(mon.vehicle.battery.nominal_voltage_v, mon.system_id, IDENTITY_PARAMS)
+    all_sinks: list[Sink] = [
+        tracker,
+        tally,
+        *([exporter] if exporter is not None else []),
+        *sinks,
+    ]
     counts = RunCounts()
     try:
         with fewer_collections():
@@ -238,7 +274,32 @@ def replay_log(
     if end_s is not None:
         summary.window_end_s = end_s
         summary.not_available = not_available.reasons(summary)
+    _flight(summary, tally, mon, mcap_path, src, topics)
     return summary
+
+
+def _flight(
+    summary: RunSummary,
+    tally: PhaseTally,
+    mon: EnergyMonitor,
+    mcap_path: Path,
+    src: ReplaySource,
+    topics: list[str],
+) -> None:
+    """The flight's figures, the vehicle's identity and the log's start time."""
+    found = tally.result()
+    battery = mon.vehicle.battery
+    vehicle, reasons = vehicle_identity(
+        src.summary.metadata,
+        recorded_autopilot_version(mcap_path, set(topics)),
+        found,
+        profile_cells=cell_count(battery),
+        profile_voltage_v=battery.nominal_voltage_v,
+        pole_pairs_setting=mon.config.pole_pairs,
+    )
+    imported = "import_format" in src.summary.metadata
+    start = start_time_utc(mcap_path, src.summary.start_log_time_ns, imported)
+    flight_figures.apply(summary, found, vehicle, reasons, start)
 
 
 def _seconds_or_none(text: object) -> float | None:

@@ -127,6 +127,8 @@ class HeartbeatSample:
     vehicle_type: int
     autopilot: int
     system_status: int
+    base_mode: int = 0
+    """MAV_MODE_FLAG bits; 128 (SAFETY_ARMED) while the motors are armed (0: not said)."""
 
 
 @fast_init

@@ -25,6 +25,7 @@ from uav_energy.commands.common import (
     install_stop_handlers,
     interactive,
 )
+from uav_energy.commands.flight_rows import flight_rows, identity_rows
 from uav_energy.commands.monitor_args import add_monitor_args, monitor_config
 from uav_energy.errors import UavEnergyError, one_line
 from uav_energy.estimator import load_source
@@ -101,6 +102,7 @@ def print_summary(s, stream=None) -> None:  # type: ignore[no-untyped-def]
             _fmt(s.monitor_empty_time_s, " s", why=na.get("monitor_empty_time_s")),
         ),
     ]
+    rows.extend(flight_rows(s))
     for k, v in s.predicted_end_at.items():
         err = s.predicted_end_error_pct.get(k)
         rows.append(
@@ -180,6 +182,7 @@ def print_summary(s, stream=None) -> None:  # type: ignore[no-untyped-def]
                     ", ".join(f"{k} = {v:g}" for k, v in s.reserve["failsafe"].items()),
                 )
             )
+    rows.extend(identity_rows(s))
     rows.extend(_model_rows(s.model_fit))
     for a in s.alerts:
         rows.append((f"alert at {a['elapsed_s']:.1f} s", f"[{a['severity']}] {a['message']}"))

@@ -158,6 +158,7 @@ def import_log(
             for why, count in recorder.failed.items():
                 kind_name, _, reason = why.partition(": ")
                 report.skip(kind_name, f"not written: {reason}", count)
+            writer.add_metadata(report.identity_metadata())
             result = report.build(recorder.written)
             t_ns = result.end_unix_ns or result.start_unix_ns or 0
             writer.write_json(

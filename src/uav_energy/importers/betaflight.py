@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from uav_energy.errors import InputError
+from uav_energy.importers import identity
 from uav_energy.importers.blackbox_flight import flight_columns
 from uav_energy.importers.blackbox_mavlink import write_flight
 from uav_energy.importers.report import Progress, ReportBuilder
@@ -101,6 +102,7 @@ def convert(
     log, others, count = select_flight(src, flight, progress)
     progress.span(0.8, 1.0)
     _report_reading(log, others, count, flight, report)
+    identity.from_blackbox_headers(log.headers, report)
     data = flight_columns(log.number, log.headers, log.columns, log.rows, report)
     if data is None:
         raise InputError(

@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from uav_energy.errors import InputError
+from uav_energy.importers import identity
 from uav_energy.importers.decimate import WindowMean
 from uav_energy.importers.report import Progress, ReportBuilder, name_list
 from uav_energy.mavlink import encode
@@ -106,6 +107,7 @@ _USED = {
     "XKF1": "EKF velocity: used for GLOBAL_POSITION_INT vx, vy, vz",
     "ATT": "attitude: its yaw is GLOBAL_POSITION_INT hdg",
     "GPA": "GPS accuracy: used for GPS_RAW_INT epv, h_acc, v_acc, vel_acc",
+    "VER": "firmware version: its FWS names the firmware in the log's metadata",
 }
 # looked at, not converted: what they hold is not rotor speed
 _NOT_ROTOR_SPEED = {
@@ -280,6 +282,7 @@ class _Converter:
             "RCOU": self._servo_outputs,
             "ERR": self._error,
             "IMU": self._imu,
+            "VER": lambda rec, _t: identity.from_dataflash_version(rec.fields, self.report),
         }
         self.handlers.update({f"ESC{n}": self._esc for n in range(1, 9)})
 
@@ -793,6 +796,7 @@ class _Converter:
 
     def _text(self, rec: DataFlashRecord, t_us: int) -> None:
         text = str(rec.fields.get("Message", ""))
+        identity.from_dataflash_text(text, self.report)  # the boot banner: firmware, board
         raw = text.encode("utf-8", "replace")
         if len(raw) > encode.STATUSTEXT_BYTES:
             self.report.skip("MSG", "longer than STATUSTEXT's 50 bytes: cut")

@@ -21,6 +21,12 @@ REPORT_SCHEMA_NAME = "uav_energy.ImportReport"
 FORMATS = ("tlog", "dataflash", "ulog", "betaflight")
 """The formats :func:`uav_energy.importers.import_log` reads, by the names reports use."""
 
+IDENTITY_KEYS = ("autopilot_uid", "board", "serial", "firmware", "name")
+"""What an import may learn of the vehicle's identity (:meth:`ReportBuilder.identify`): the
+autopilot's unique id, its board, the vehicle's serial number, the firmware, the name its
+owner gave it. Written into the imported log's metadata as ``vehicle_<key>``."""
+IDENTITY_METADATA_PREFIX = "vehicle_"
+
 
 @dataclass(frozen=True)
 class Skipped:
@@ -242,6 +248,21 @@ class ReportBuilder:
     source_end_unix_ns: int | None = None
     max_problems: int = 50
     _problems_dropped: int = 0
+    identity: dict[str, str] = field(default_factory=dict)
+    """The vehicle's identity as the source log states it (:data:`IDENTITY_KEYS`)."""
+
+    def identify(self, key: str, value: object) -> None:
+        """The log names the vehicle's ``key``: the first non-empty value is kept (a log of
+        several boots repeats its banner)."""
+        if key not in IDENTITY_KEYS:
+            raise ValueError(f"not an identity key: {key!r}")
+        text = "" if value is None else " ".join(str(value).split())  # one line
+        if text and key not in self.identity:
+            self.identity[key] = text
+
+    def identity_metadata(self) -> dict[str, str]:
+        """:attr:`identity` as the imported log's metadata keys (``vehicle_board``...)."""
+        return {IDENTITY_METADATA_PREFIX + k: v for k, v in self.identity.items()}
 
     def skip(self, source: str, reason: str, count: int = 1) -> None:
         key = (source, reason)
@@ -332,6 +353,8 @@ class Progress:
 
 __all__ = [
     "FORMATS",
+    "IDENTITY_KEYS",
+    "IDENTITY_METADATA_PREFIX",
     "REPORT_SCHEMA_NAME",
     "REPORT_TOPIC",
     "ImportReport",

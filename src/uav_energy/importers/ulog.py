@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from uav_energy.errors import InputError
-from uav_energy.importers import ulog_mapped
+from uav_energy.importers import identity, ulog_mapped
 from uav_energy.importers.decimate import WindowMean
 from uav_energy.importers.field_map import FieldMap, Section
 from uav_energy.importers.report import Progress, ReportBuilder
@@ -388,6 +388,8 @@ def _read_topics(
                 name = data.name if data.multi_id == 0 else f"{data.name}[{data.multi_id}]"
                 topics[name] = _Topic(name, data.data, report, instance=data.multi_id)
                 report.read[name] += len(data.data["timestamp"])
+        if n == 0:
+            identity.from_ulog_info(getattr(log, "msg_info_dict", {}) or {}, report)
         if n == 0 and log.logged_messages:
             topics["__text__"] = _text_topic(log, report)
             report.read["logged text"] += len(log.logged_messages)

@@ -109,6 +109,18 @@ def _check_json_topic(topic: object) -> None:
         )
 
 
+def _checked_metadata(metadata: Mapping[str, str] | None) -> dict[str, str]:
+    """``metadata`` as a dict of strings, none of the format's reserved keys."""
+    extra = dict(metadata or {})
+    bad = {k: v for k, v in extra.items() if not isinstance(k, str) or not isinstance(v, str)}
+    if bad:
+        raise InputError(f"log metadata keys and values must be strings, got {bad!r}")
+    reserved = sorted(fmt.METADATA_RESERVED_KEYS & extra.keys())
+    if reserved:
+        raise InputError(f"log metadata keys {reserved} are reserved by the log format")
+    return extra
+
+
 class JsonTopic(NamedTuple):
     """A JSON topic of one :class:`LogWriter`, from :meth:`LogWriter.json_topic`."""
 
@@ -137,15 +149,9 @@ class LogWriter:
         compression: str = "zstd",
         chunk_size_bytes: int = 1024 * 1024,
     ) -> None:
-        extra = dict(metadata or {})
+        extra = _checked_metadata(metadata)
         if not isinstance(source, str) or not source:
             raise InputError(f"log source must be a non-empty string, got {source!r}")
-        bad = {k: v for k, v in extra.items() if not isinstance(k, str) or not isinstance(v, str)}
-        if bad:
-            raise InputError(f"log metadata keys and values must be strings, got {bad!r}")
-        reserved = sorted(fmt.METADATA_RESERVED_KEYS & extra.keys())
-        if reserved:
-            raise InputError(f"log metadata keys {reserved} are reserved by the log format")
         if not (isinstance(flush_interval_s, int | float) and 0 < flush_interval_s < math.inf):
             raise InputError(
                 f"flush_interval_s must be a finite number > 0 s, got {flush_interval_s!r}"
@@ -203,6 +209,15 @@ class LogWriter:
             if self._owns_stream:
                 self._stream.close()
             raise
+
+    def add_metadata(self, metadata: Mapping[str, str]) -> None:
+        """More string keys for the file's ``uav_energy`` metadata, learnt while writing
+        (an import's vehicle identity): a further record of that name, which readers merge
+        with the first (a key given twice: the later record's value)."""
+        self._check_open()
+        extra = _checked_metadata(metadata)
+        if extra:
+            self._mcap.add_metadata(fmt.METADATA_NAME, extra)
 
     # --- lifecycle ---------------------------------------------------------------------
 

@@ -454,6 +454,7 @@ class Decoder:
                 int(m.type),
                 int(m.autopilot),
                 int(m.system_status),
+                int(m.base_mode),
             )
         ]
 
