@@ -21,8 +21,10 @@ was a hover when the vehicle moved on from it at another height, or the log ende
 Without a heartbeat the whole log is taken as armed; without position, the armed time is
 the airborne time (the ground cannot be told from the air) and there are no phases.
 
-Measured energy and charge are the vehicle's own battery reports, held from one report to
-the next (zero-order hold, as the pack draws): the sum over the packs of current x voltage
+Measured energy and charge are the vehicle's own battery reports, interpolated linearly
+from one report to the next (the trapezoid rule: the held value of a zero-order hold
+credits a phase with the current of the one before it, up to a report period into it;
+held after the last report): the sum over the packs of current x voltage
 (BATTERY_STATUS of each pack; SYS_STATUS when the log has no BATTERY_STATUS). The model's
 charge beside it is the monitor's consumed-charge figure, shared out over the phases by the
 time spent in each between two predictions; its energy is that charge at the measured
@@ -170,6 +172,9 @@ class PhaseTally:
         self._packs: dict[int, tuple[float, float]] = {}
         self._current: float | None = None
         self._power: float | None = None
+        self._report_ns: int | None = None
+        self._segments: list[list[Any]] = []
+        """(bucket, start, end) since the last battery report, measured at the next."""
         self._volts: float | None = None
         self._since_total_s = 0.0
         self._model_last: float | None = None
@@ -263,7 +268,8 @@ class PhaseTally:
         bid = s.battery_id
         if bid < 0 and any(k >= 0 for k in self._packs):
             return  # SYS_STATUS repeats a pack the BATTERY_STATUS reports give
-        self._advance(s.time_ns)
+        t = s.time_ns
+        self._advance(t)
         if bid >= 0:
             self._packs.pop(-1, None)
         self._packs[bid] = (s.current_a, s.voltage_v)
@@ -279,8 +285,7 @@ class PhaseTally:
                     have_p = True
             if math.isfinite(u) and u > 0:
                 volts.append(u)
-        self._current = current if have_i else None
-        self._power = power if have_p else None
+        self._settle(t, current if have_i else None, power if have_p else None)
         if have_p and current > 0.5:
             self._volts = power / current  # the voltage the draw came at
         elif volts:
@@ -342,26 +347,50 @@ class PhaseTally:
         b.time_s += dt
         b.since_s += dt
         b.distance_m += self._vh * dt
-        if self._current is not None:
-            b.charge_as += self._current * dt
-            b.charge_s += dt
-        if self._power is not None:
-            b.energy_j += self._power * dt
-            b.energy_s += dt
+        if self._report_ns is not None:
+            self._segments.append([b, last, t_ns])  # measured at the next report
+
+    def _settle(self, t_ns: int, current: float | None, power: float | None) -> None:
+        """A battery report at ``t_ns``: the segments since the last report get the current
+        and power interpolated linearly between the two (the trapezoid rule; a figure the
+        new report lacks is held from the last)."""
+        t0, i0, p0 = self._report_ns, self._current, self._power
+        i1 = i0 if current is None else current
+        p1 = p0 if power is None else power
+        span = 0 if t0 is None else t_ns - t0
+        for b, a, z in self._segments:
+            dt = (z - a) / NS
+            f = 0.5 * (a + z - 2 * t0) / span if span > 0 else 1.0  # type: ignore[operator]
+            if i0 is not None and i1 is not None:
+                b.charge_as += (i0 + (i1 - i0) * f) * dt
+                b.charge_s += dt
+            if p0 is not None and p1 is not None:
+                b.energy_j += (p0 + (p1 - p0) * f) * dt
+                b.energy_s += dt
+        self._segments.clear()
+        self._report_ns, self._current, self._power = t_ns, current, power
 
     def _end_still(self, *, disarmed: bool) -> None:
         """A still stretch ends: on the ground (a disarm ends it, or it sat where the
         vehicle armed), else a hover."""
         h, g = self._still_height, self._ground_height
         on_ground = disarmed or (h is not None and g is not None and abs(h - g) < GROUND_BAND_M)
+        old, hover = self.still, self.buckets["hover"]
         if not on_ground:
-            self.buckets["hover"].add(self.still)
+            hover.add(old)
             self._ever_airborne = True
+        segments = self._segments  # not yet measured: they go where the stretch went
+        self._segments[:] = [
+            [hover, a, z] if b is old else [b, a, z]
+            for b, a, z in segments
+            if b is not old or not on_ground
+        ]
         self.still = _Bucket()
         self._all = (*self.buckets.values(), self.still, self.unplaced)
 
     def result(self) -> FlightTally:
         """The tally at the end of the log (a still stretch the log ends on: a hover)."""
+        self._settle(self._t or 0, None, None)  # after the last report: held
         if self.still.time_s:
             self._end_still(disarmed=False)
         phased = self.positions > 0
