@@ -12,11 +12,19 @@ charge_as, mean_current_a, mean_power_w, model_energy_j, model_charge_as}}; ``ai
 from __future__ import annotations
 
 from dataclasses import asdict
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from uav_energy.estimator import load_source
-from uav_energy.sinks import phase_tally
-from uav_energy.sinks.phase_tally import FlightTally
+from uav_energy.estimator import phases as phase_tally
+from uav_energy.estimator.phases import FlightTally
+from uav_energy.log_identity import recorded_autopilot_version, start_time_utc, vehicle_identity
+from uav_energy.model.voltage import cell_count
+
+if TYPE_CHECKING:
+    from uav_energy.estimator.monitor import EnergyMonitor
+    from uav_energy.sinks.phase_tally import PhaseTally
+    from uav_energy.sources.replay import ReplaySource
 
 NO_BATTERY = (
     "the log has no battery report with a current (and a voltage, for the energy) while "
@@ -33,6 +41,31 @@ RULES = {
     "descent": f"v_z <= -{phase_tally.CLIMB_M_S:g} m/s",
 }
 """Each phase's rule, as the summary and the docs state it."""
+
+
+def fill(
+    summary: Any,
+    tally: PhaseTally,
+    mon: EnergyMonitor,
+    mcap_path: Path,
+    src: ReplaySource,
+    topics: list[str],
+) -> None:
+    """The flight's figures, the vehicle's identity and the log's start time, into a
+    finished replay's ``summary``."""
+    found = tally.result()
+    battery = mon.vehicle.battery
+    vehicle, reasons = vehicle_identity(
+        src.summary.metadata,
+        recorded_autopilot_version(mcap_path, set(topics)),
+        found,
+        profile_cells=cell_count(battery),
+        profile_voltage_v=battery.nominal_voltage_v,
+        pole_pairs_setting=mon.config.pole_pairs,
+    )
+    imported = "import_format" in src.summary.metadata
+    start = start_time_utc(mcap_path, src.summary.start_log_time_ns, imported)
+    apply(summary, found, vehicle, reasons, start)
 
 
 def apply(

@@ -25,8 +25,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from uav_energy.estimator.phases import FlightTally
 from uav_energy.importers.report import IDENTITY_KEYS, IDENTITY_METADATA_PREFIX, REPORT_TOPIC
-from uav_energy.sinks.phase_tally import FlightTally
 
 SYSTEM_ID_PARAMS = ("SYSID_THISMAV", "MAV_SYS_ID")
 SERIAL_PARAMS = ("BRD_SERIAL_NUM",)

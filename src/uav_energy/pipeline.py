@@ -25,15 +25,9 @@ from uav_energy.estimator.monitor import EnergyMonitor
 from uav_energy.gc_policy import fewer_collections
 from uav_energy.importers.report import recorded_findings
 from uav_energy.ingest import READ_BATCH, InputCopy, ReadAhead, RunCounts, live_batches, run
-from uav_energy.log_identity import (
-    IDENTITY_PARAMS,
-    recorded_autopilot_version,
-    start_time_utc,
-    vehicle_identity,
-)
+from uav_energy.log_identity import IDENTITY_PARAMS
 from uav_energy.logfile import format as fmt
 from uav_energy.mavlink.decode import Decoder
-from uav_energy.model.voltage import cell_count
 from uav_energy.sim.truth_topic import recorded_truth
 from uav_energy.sinks.base import Sink
 from uav_energy.sinks.export import PredictionExporter
@@ -274,32 +268,8 @@ def replay_log(
     if end_s is not None:
         summary.window_end_s = end_s
         summary.not_available = not_available.reasons(summary)
-    _flight(summary, tally, mon, mcap_path, src, topics)
+    flight_figures.fill(summary, tally, mon, mcap_path, src, topics)
     return summary
-
-
-def _flight(
-    summary: RunSummary,
-    tally: PhaseTally,
-    mon: EnergyMonitor,
-    mcap_path: Path,
-    src: ReplaySource,
-    topics: list[str],
-) -> None:
-    """The flight's figures, the vehicle's identity and the log's start time."""
-    found = tally.result()
-    battery = mon.vehicle.battery
-    vehicle, reasons = vehicle_identity(
-        src.summary.metadata,
-        recorded_autopilot_version(mcap_path, set(topics)),
-        found,
-        profile_cells=cell_count(battery),
-        profile_voltage_v=battery.nominal_voltage_v,
-        pole_pairs_setting=mon.config.pole_pairs,
-    )
-    imported = "import_format" in src.summary.metadata
-    start = start_time_utc(mcap_path, src.summary.start_log_time_ns, imported)
-    flight_figures.apply(summary, found, vehicle, reasons, start)
 
 
 def _seconds_or_none(text: object) -> float | None:

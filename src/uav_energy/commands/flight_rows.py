@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from uav_energy.sinks.phase_tally import PHASES
+from uav_energy.estimator.phases import PHASES
 
 IDENTITY_ROWS = (
     ("system_id", "vehicle system id"),
@@ -66,7 +66,7 @@ def flight_rows(s: Any) -> list[tuple[str, str]]:
             + ("" if s.distance_m is None else f", {s.distance_m:.0f} m horizontally"),
         ),
         (
-            "energy airborne (measured / model)",
+            "airborne energy, measured / model",
             _num(None if s.energy_j is None else s.energy_j / 1000, "kJ", 2, na.get("energy_j"))
             + " / "
             + _num(
@@ -77,7 +77,7 @@ def flight_rows(s: Any) -> list[tuple[str, str]]:
             ),
         ),
         (
-            "charge airborne (measured / model)",
+            "airborne charge, measured / model",
             _num(s.charge_as, "As", 0, na.get("charge_as"))
             + " / "
             + _num(s.model_charge_as, "As", 0, na.get("model_charge_as")),

@@ -5,14 +5,8 @@ The tally reads the samples as they arrive (``copy_input``: the loop hands it ev
 before the monitor), so it adds nothing to the monitor's per-prediction path: per sample, a
 type lookup and, for positions and battery reports, a few float operations. Each instant is
 classified by the vehicle's own motion, held from one position sample to the next (the
-log's LOCAL_POSITION_NED, else GLOBAL_POSITION_INT: velocities ENU):
-
-- **hover**: horizontal speed below :data:`HOVER_HORIZONTAL_M_S` and vertical speed below
-  :data:`HOVER_VERTICAL_M_S` in magnitude;
-- **climb** / **descent**: otherwise, a vertical speed of at least :data:`CLIMB_M_S` up /
-  down (a climbing or descending cruise counts as climb / descent: the potential energy is
-  what it costs beyond a level cruise);
-- **cruise**: the rest (moving horizontally, level within +-0.5 m/s).
+log's LOCAL_POSITION_NED, else GLOBAL_POSITION_INT: velocities ENU), by
+:func:`uav_energy.estimator.phases.phase_of` (hover, cruise, climb, descent).
 
 Airborne means armed (HEARTBEAT's SAFETY_ARMED flag) and not resting on the ground. A still
 stretch (hover by the thresholds) is held back until it ends: it was on the ground when it
@@ -34,9 +28,9 @@ pack voltage (the pack's nominal voltage where none was measured).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from uav_energy.estimator.phases import PHASES, FlightTally, PhaseFigures, phase_of
 from uav_energy.samples import (
     BatterySample,
     HeartbeatSample,
@@ -49,10 +43,6 @@ if TYPE_CHECKING:
     from uav_energy.estimator.estimate import Estimate
     from uav_energy.sources.replay import ReplayItem
 
-PHASES = ("hover", "cruise", "climb", "descent")
-HOVER_HORIZONTAL_M_S = 1.0
-HOVER_VERTICAL_M_S = 0.5
-CLIMB_M_S = 0.5
 GROUND_BAND_M = 0.5
 """A still stretch this close (m) to the height where the vehicle armed is on the ground."""
 MAV_TYPE_GCS = 6
@@ -60,17 +50,6 @@ MAV_AUTOPILOT_INVALID = 8
 SAFETY_ARMED = 128
 NS = 1_000_000_000
 _LOCAL = "LOCAL_POSITION_NED"
-
-
-def phase_of(vh_m_s: float, vz_m_s: float) -> str:
-    """The phase of one instant from its horizontal speed and vertical velocity (up > 0)."""
-    if vh_m_s < HOVER_HORIZONTAL_M_S and abs(vz_m_s) < HOVER_VERTICAL_M_S:
-        return "hover"
-    if vz_m_s >= CLIMB_M_S:
-        return "climb"
-    if vz_m_s <= -CLIMB_M_S:
-        return "descent"
-    return "cruise"
 
 
 class _Bucket:
@@ -95,46 +74,6 @@ class _Bucket:
     def add(self, other: _Bucket) -> None:
         for name in self.__slots__:
             setattr(self, name, getattr(self, name) + getattr(other, name))
-
-
-@dataclass(frozen=True)
-class PhaseFigures:
-    """One phase of a flight: measured (None where the log has no battery report) and the
-    model's figures."""
-
-    time_s: float
-    energy_j: float | None
-    charge_as: float | None
-    mean_current_a: float | None
-    mean_power_w: float | None
-    model_energy_j: float | None
-    model_charge_as: float | None
-
-
-@dataclass(frozen=True)
-class FlightTally:
-    """What :class:`PhaseTally` found: the airborne figures, per phase, and what the stream
-    said of the vehicle (its parameters of interest, its type, the ESC channels seen)."""
-
-    phases: dict[str, PhaseFigures] | None
-    """None without position samples (then ``why_no_phases``)."""
-    airborne_s: float
-    airborne_from: str
-    distance_m: float | None
-    energy_j: float | None
-    charge_as: float | None
-    model_energy_j: float
-    model_charge_as: float
-    measured_s: float
-    """Of the airborne time, how much had a battery report (current) to hold."""
-    ended_landed: bool
-    """The log ends disarmed after an airborne time (landed and disarmed)."""
-    why_no_phases: str = ""
-    system_id: int | None = None
-    vehicle_type: int | None = None
-    params: dict[str, float] = field(default_factory=dict)
-    esc_channels: int = 0
-    max_voltage_v: float | None = None
 
 
 class PhaseTally:
