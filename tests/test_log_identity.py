@@ -116,3 +116,28 @@ def test_added_metadata_is_merged_and_reserved_keys_are_refused(tmp_path):
     with LogReader(tmp_path / "m.mcap") as r:
         meta = r.summary().metadata
     assert meta["vehicle_board"] == "fmuv3" and meta["a"] == "2" and meta["source"] == "test"
+
+
+def test_a_recordings_autopilot_version_and_parameters_name_the_vehicle(tmp_path):
+    """(a tlog or a live recording: no import metadata, the frames say it)"""
+    from uav_energy.estimator.config import MonitorConfig
+    from uav_energy.mavlink import encode
+    from uav_energy.mavlink.recorder import FrameRecorder
+    from uav_energy.pipeline import replay_log
+
+    t0 = 1_800_000_000 * 10**9
+    path = tmp_path / "rec.mcap"
+    with LogWriter(path, source="test") as w:
+        rec = FrameRecorder(w)
+        heartbeat = encode.vehicle_heartbeat(mav_type=13, autopilot=3, custom_mode=0, armed=True)
+        rec.emit_message(heartbeat, t0)
+        rec.emit_message(encode.autopilot_version(uid=0x55AE), t0 + 1000)
+        rec.emit_message(encode.param_value("BRD_SERIAL_NUM", 1234.0, 0, 1), t0 + 2000)
+    s = replay_log(path, MonitorConfig())
+    v = s.vehicle
+    assert v["autopilot_uid"] == "00000000000055AE"
+    assert v["firmware"] == "1.0.0"
+    assert v["serial"] == "1234"
+    assert v["system_id"] == 1
+    assert v["motor_count"] == {"value": 6, "origin": "HEARTBEAT type HEXAROTOR"}
+    assert s.start_time_utc == "2027-01-15T08:00:00.000Z"
