@@ -62,7 +62,7 @@ def test_load_mission_reads_files(tmp_path):
 @pytest.mark.parametrize("spec", ["papers", "survey.json", ""])
 def test_unknown_names_list_the_builtins(spec):
     # the list is the hint, said once (the CLI prints "reason (hint: ...)")
-    with pytest.raises(MissionError, match="not a built-in mission|unknown") as err:
+    with pytest.raises(MissionError, match=r"not a built-in mission|unknown") as err:
         load_mission(spec)
     assert err.value.hint and "built-in missions: paper, survey" in err.value.hint
     assert "built-in missions" not in str(err.value)
