@@ -140,3 +140,16 @@ def test_replaced_mission_starts_after_the_current_leg():
     eng.advance(1.0)
     assert eng.mission is new
     assert "mission_replaced" in [e.kind for e in eng.pop_events()]
+
+
+def test_power_balance_truth_does_not_depend_on_how_time_is_advanced():
+    """The power balance divides by the pack voltage, which falls as the pack drains: the
+    engine steps at physics_dt_s however large a step it is asked for (it took a whole stage
+    or hold at one voltage: 3689.9 As in 10 s calls vs 3698.7 As in 0.02 s ones)."""
+    drawn = []
+    for step_s in (10.0, 0.02):
+        engine = FlightEngine(V, paper_mission(), SimOptions(current_mode="power_balance"))
+        while engine.t < 40.0 - 1e-9:  # the leg, the 20 s hold, and some loitering
+            engine.advance(min(step_s, 40.0 - engine.t))
+        drawn.append(engine.sample().consumed_charge_as)
+    assert drawn[0] == pytest.approx(drawn[1], rel=1e-7)

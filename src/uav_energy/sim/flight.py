@@ -358,10 +358,11 @@ class FlightEngine:
 
     def _max_step(self, seg: _Segment) -> float:
         """The physics step bounds a sub-step only where something changes within a control
-        interval: motor lag, gusts, or the DLC distance along a leg. Elsewhere the command
-        and the load are constant and the closed form is exact over any length."""
+        interval: motor lag, gusts, the DLC distance along a leg, or (power balance) the
+        pack voltage the current divides by, which falls as the pack drains. Elsewhere the
+        command and the load are constant and the closed form is exact over any length."""
         o = self.options
-        varying = o.motor_lag_s > 0 or o.gust_amplitude_n > 0
+        varying = o.motor_lag_s > 0 or o.gust_amplitude_n > 0 or o.current_mode != "paper"
         if seg.kind == "leg" and self.mission.dlc_source_m is not None:
             varying = True
         return o.physics_dt_s if varying else math.inf
