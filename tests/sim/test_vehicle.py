@@ -203,3 +203,41 @@ def test_speed_10_runs_ten_times_faster_with_consistent_timestamps():
     assert wall == pytest.approx(1.0, abs=0.35)
     assert boot_ms[-1] == pytest.approx(10_000, abs=150)
     assert all(b2 > b1 for b1, b2 in itertools.pairwise(boot_ms))
+
+
+def test_the_summary_gives_when_and_with_what_charge_the_mission_completed():
+    sock, port = _listener()
+    summary = _sim(port, speed=0.0, duration_s=40.0).run()
+    sock.close()
+    # the paper's one leg (11.72 s) and its 20 s hover, then loitering
+    engine_alone = _sim(port, speed=0.0, duration_s=40.0).engine
+    engine_alone.advance(40.0)
+    done = engine_alone.mission_complete
+    assert done is not None and summary.mission_incomplete_reason is None
+    assert summary.mission_complete_time_s == pytest.approx(done.time_s, rel=1e-12)
+    assert summary.mission_complete_charge_as == pytest.approx(done.charge_as, rel=1e-12)
+    assert 31.0 < done.time_s < 32.0 and done.charge_as < summary.consumed_charge_as
+
+
+@pytest.mark.parametrize(
+    ("duration_s", "packs", "reason"),
+    [
+        (10.0, None, "the run ended at its duration, 10 s, holding at waypoint 1 of 48"),
+        (None, 1, "the packs ran dry at"),
+    ],
+)
+def test_a_mission_not_completed_gives_null_figures_and_says_why(duration_s, packs, reason):
+    sock, port = _listener()
+    sim = _sim(
+        port,
+        speed=0.0,
+        duration_s=duration_s,
+        mission="survey",
+        options=SimOptions(pack_count=packs),
+    )
+    summary = sim.run()
+    sock.close()
+    assert summary.mission_complete_time_s is None
+    assert summary.mission_complete_charge_as is None
+    assert summary.mission_incomplete_reason is not None
+    assert summary.mission_incomplete_reason.startswith(reason)

@@ -249,9 +249,16 @@ def run(args: argparse.Namespace) -> int:
         empty = "not reached" if summary.empty_time_s is None else f"{summary.empty_time_s:.2f} s"
         if summary.disarm_time_s is not None:
             empty += f", down and disarmed at {summary.disarm_time_s:.2f} s"
+        if summary.mission_complete_time_s is not None:
+            done = (
+                f"mission complete at {summary.mission_complete_time_s:.2f} s, "
+                f"{summary.mission_complete_charge_as:.1f} As drawn"
+            )
+        else:
+            done = f"mission not complete: {summary.mission_incomplete_reason}"
         print(
             f"sim: {summary.sim_time_s:.1f} s simulated in {summary.wall_time_s:.1f} s; "
-            f"pack empty at {empty}; {summary.frames_sent} frames sent, "
+            f"{done}; pack empty at {empty}; {summary.frames_sent} frames sent, "
             f"{summary.received} received, {summary.rejected_input} rejected"
             + (f"; recorded {summary.record}" if summary.record else "")
         )

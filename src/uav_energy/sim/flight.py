@@ -155,6 +155,17 @@ class _Segment:
         return self.duration_s
 
 
+@dataclass(frozen=True)
+class MissionComplete:
+    """The last item of a mission done: its last leg flown and its hold spent."""
+
+    time_s: float
+    """Sim seconds since the start."""
+    charge_as: float
+    """The charge drawn from all packs until then (the discharge current integrated,
+    before any DLC harvest: what the planner's ``total_charge_as`` prices)."""
+
+
 @dataclass
 class Event:
     time_s: float
@@ -205,6 +216,8 @@ class FlightEngine:
         self._descent_state: DescentState | None = None
         self._descent_xy = (0.0, 0.0)
         self._disarmed = False
+        self.mission_complete: MissionComplete | None = None
+        """When the last item of the mission flown completed (None: not yet, or never)."""
         self._check_feasible(mission)
         self._queue: deque[_Segment] = deque(self._segments_for(mission))
         self._current: _Segment | None = None
@@ -282,7 +295,10 @@ class FlightEngine:
             self.mission = mission
             self._queue = deque(self._segments_for(mission))
             self._acc.events.append(Event(self.t, "mission_replaced"))
+            self.mission_complete = None
         seg = self._queue.popleft()
+        if seg.kind == "loiter" and self.mission_complete is None:
+            self.mission_complete = MissionComplete(self.t, self._acc.consumed_charge_as)
         if seg.kind == "leg":
             target = np.asarray(self.mission.waypoints[seg.index].position_m, dtype=float)
             f_e = self.external_force_n(self.t)
@@ -308,6 +324,12 @@ class FlightEngine:
             self.position = np.asarray(self.mission.waypoints[seg.index].position_m, dtype=float)
             self._acc.events.append(Event(self.t, "reached", seg.index))
         self._start_next()
+
+    @property
+    def current_segment(self) -> _Segment:
+        """What the vehicle is doing (or was doing when its packs ran dry)."""
+        assert self._current is not None  # set in __init__
+        return self._current
 
     def pop_events(self) -> list[Event]:
         ev, self._acc.events = self._acc.events, []

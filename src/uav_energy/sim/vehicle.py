@@ -96,6 +96,13 @@ class SimSummary:
     seed: int = 0
     disarm_time_s: float | None = None
     """On an empty pack: when the vehicle was on the ground with its rotors stopped."""
+    mission_complete_time_s: float | None = None
+    """When the last item of the mission flown completed (its last leg and hold done)."""
+    mission_complete_charge_as: float | None = None
+    """The charge drawn from all packs until then (discharge, before any DLC harvest)."""
+    mission_incomplete_reason: str | None = None
+    """Why the two above are null (the packs ran dry first, the run ended first); None
+    when the mission completed."""
 
 
 EMPTY_TEXT = "battery empty: cannot hold thrust, descending"
@@ -385,6 +392,7 @@ class SyntheticVehicle:
     def _summary(self, wall_s: float) -> SimSummary:
         s = self.last_sample
         st = self.link.stats
+        done = self.engine.mission_complete
         return SimSummary(
             sim_time_s=s.time_s,
             wall_time_s=wall_s,
@@ -403,7 +411,23 @@ class SyntheticVehicle:
             perturb_fraction=self.config.perturb_fraction,
             seed=self.config.seed,
             disarm_time_s=self.engine.disarm_time_s,
+            mission_complete_time_s=None if done is None else done.time_s,
+            mission_complete_charge_as=None if done is None else done.charge_as,
+            mission_incomplete_reason=None if done is not None else self._incomplete_reason(),
         )
+
+    def _incomplete_reason(self) -> str:
+        """Why the mission flown did not complete: the packs ran dry first, or the run ended."""
+        e = self.engine
+        seg = e.current_segment
+        doing = "flying to" if seg.kind == "leg" else "holding at"
+        where = f"{doing} waypoint {seg.index + 1} of {len(e.mission.waypoints)}"
+        if e.empty_time_s is not None:
+            return f"the packs ran dry at {e.empty_time_s:.3f} s, {where}"
+        d = self.config.duration_s
+        if d is not None and e.t >= d - 1e-9:
+            return f"the run ended at its duration, {d:g} s, {where}"
+        return f"the run was stopped at {e.t:.3f} s, {where}"
 
     def flown_profile(self) -> dict[str, Any]:
         """The vehicle flown, as the profile mapping that reloads it (the pack count flown)."""

@@ -1,0 +1,116 @@
+"""The same numbers everywhere: the simulator, flying a mission with a profile, completes it
+when `plan` says and drawing the charge `plan` prices (the acceptance asks 1%; the simulator
+flies the same six-stage legs and hovers with the same model, so they agree to ~1e-12), and
+where the packs run dry first, they run dry when `plan` says (1%: the planner takes the DLC
+harvest along a leg by Simpson's rule, the simulator at every physics step)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from uav_energy.missions import GeoOrigin, Mission, Waypoint, load_mission
+from uav_energy.model.params import PHANTOM2_E300
+from uav_energy.planner import plan_mission
+from uav_energy.sim.flight import FlightEngine, SimOptions
+
+V = PHANTOM2_E300
+REL = 0.01
+"""The acceptance's 1%."""
+
+
+def _fly(mission: Mission, packs: int | None, limit_s: float = 4 * 3600.0) -> FlightEngine:
+    """The flight engine run until the mission completes or the packs run dry."""
+    engine = FlightEngine(V, mission, SimOptions(pack_count=packs))
+    while engine.mission_complete is None and engine.empty_time_s is None:
+        engine.advance(30.0)
+        assert engine.t < limit_s, "neither complete nor empty"
+    return engine
+
+
+def _assert_agree(mission: Mission, packs: int | None) -> tuple[float, float]:
+    """The simulator and the planner agree (1%); the relative errors (time, charge) or
+    (empty time, nan) where the packs run dry first."""
+    engine = _fly(mission, packs)
+    plan = plan_mission(mission, V, packs=packs)
+    done = engine.mission_complete
+    if done is None:
+        assert plan.empty_time_s is not None, "the simulator's packs ran dry, the plan's did not"
+        assert engine.empty_time_s is not None
+        assert engine.empty_time_s == pytest.approx(plan.empty_time_s, rel=REL)
+        return engine.empty_time_s / plan.empty_time_s - 1.0, math.nan
+    assert plan.empty_time_s is None or plan.empty_time_s >= plan.total_time_s * (1 - REL)
+    assert done.time_s == pytest.approx(plan.total_time_s, rel=REL)
+    assert done.charge_as == pytest.approx(plan.total_charge_as, rel=REL)
+    return done.time_s / plan.total_time_s - 1.0, done.charge_as / plan.total_charge_as - 1.0
+
+
+def test_the_paper_experiment_completes_when_and_with_the_charge_plan_prices():
+    t_err, q_err = _assert_agree(load_mission("paper"), None)
+    assert abs(t_err) < 1e-9 and abs(q_err) < 1e-9  # the same model, leg for leg
+
+
+@pytest.mark.slow
+def test_the_survey_on_three_packs_completes_when_and_with_the_charge_plan_prices():
+    t_err, q_err = _assert_agree(load_mission("survey"), 3)
+    assert abs(t_err) < 1e-9 and abs(q_err) < 1e-9
+
+
+@pytest.mark.slow
+def test_the_survey_on_two_packs_runs_dry_when_plan_says():
+    mission = load_mission("survey")
+    engine = _fly(mission, 2)
+    assert engine.mission_complete is None
+    plan = plan_mission(mission, V, packs=2)
+    assert plan.empty_time_s is not None and engine.empty_time_s is not None
+    # 598.635 s (planner) vs 598.639 s (simulator): the DLC harvest along the legs
+    assert engine.empty_time_s == pytest.approx(plan.empty_time_s, rel=1e-4)
+
+
+ORIGIN = GeoOrigin(45.0, -75.0, 100.0)
+
+
+@st.composite
+def missions(draw: st.DrawFn) -> Mission:
+    """A few legs of varied lengths (1 m .. 400 m), altitudes (2 .. 120 m) and holds (0 ..
+    60 s), comm loads, a mild wind, and sometimes a DLC source at home."""
+    up0 = draw(st.floats(2.0, 120.0))
+    pos = (0.0, 0.0, up0)
+    waypoints = []
+    for _ in range(draw(st.integers(1, 5))):
+        length = draw(st.floats(1.0, 400.0))
+        heading = draw(st.floats(0.0, 2.0 * math.pi))
+        up = draw(st.floats(2.0, 120.0))
+        pos = (pos[0] + length * math.sin(heading), pos[1] + length * math.cos(heading), up)
+        hold = draw(st.sampled_from([0.0, 0.0, 1.5, 10.0, 60.0]))
+        comm = draw(st.sampled_from([None, 0.0, 8.0]))
+        waypoints.append(Waypoint(pos, hold, comm))
+    wind = (draw(st.floats(-3.0, 3.0)), draw(st.floats(-3.0, 3.0)), 0.0)
+    dlc = draw(st.booleans())
+    return Mission(
+        name="random",
+        origin=ORIGIN,
+        start_m=(0.0, 0.0, up0),
+        waypoints=tuple(waypoints),
+        wind_force_n=wind,
+        comm_power_w=draw(st.sampled_from([0.0, 5.0])),
+        travel_comm_power_w=draw(st.sampled_from([0.0, 1.0])),
+        dlc_source_m=(0.0, 0.0, 0.0) if dlc else None,
+        dlc_source_power_w=300.0 if dlc else None,
+    )
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(mission=missions(), packs=st.sampled_from([1, 2]))
+def test_random_missions_complete_when_and_with_the_charge_plan_prices(mission, packs):
+    _assert_agree(mission, packs)
+
+
+@pytest.mark.slow
+@settings(max_examples=200, deadline=None, derandomize=True)
+@given(mission=missions(), packs=st.sampled_from([1, 2]))
+def test_many_random_missions_complete_when_and_with_the_charge_plan_prices(mission, packs):
+    _assert_agree(mission, packs)
