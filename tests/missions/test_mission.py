@@ -23,8 +23,8 @@ from uav_energy.missions.items import (
 )
 
 ORIGIN = GeoOrigin(45.3876, -75.6960, 70.0)
-MAV_CMD_DO_JUMP = 177
 MAV_CMD_DO_CHANGE_SPEED = 178
+MAV_CMD_DO_SET_SERVO = 183
 
 
 def make_mission(**changes) -> Mission:
@@ -233,11 +233,11 @@ def test_non_navigation_items_are_ignored_and_counted():
         HOME,
         MissionItem(1, MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_MISSION, param1=1.0, param2=8.0),
         item(2, **at(100.0, 0.0)),
-        MissionItem(3, MAV_CMD_DO_JUMP, MAV_FRAME_MISSION, param1=2.0, param2=3.0),
+        MissionItem(3, MAV_CMD_DO_SET_SERVO, MAV_FRAME_MISSION, param1=9.0, param2=1500.0),
     ]
     r = import_items(items, template=t)
     assert len(r.mission.waypoints) == 1 and r.ignored_count == 2
-    assert "not followed" in r.ignored[1].reason and "DO_JUMP" in r.ignored[1].describe()
+    assert "not a navigation" in r.ignored[1].reason and "DO_SET_SERVO" in r.ignored[1].describe()
 
 
 def test_amsl_frames_subtract_the_origin_altitude():

@@ -72,13 +72,14 @@ def test_a_qgc_plan_reads_as_the_mission_it_describes():
     plan = loads_plan(json.dumps(qgc_plan()), source="zurich.plan")
     m = plan.mission
     assert m.name == "zurich" and m.origin == GeoOrigin(*HOME)
-    assert m.start_m == (0.0, 0.0, 50.0)  # above home at the first positional item's altitude
+    assert m.start_m == (0.0, 0.0, 0.0)  # the first positional item is a takeoff: on the ground
     pos = [w.position_m for w in m.waypoints]
-    assert math.dist(pos[0], (100.0, 0.0, 50.0)) < 1e-9
-    assert math.dist(pos[1], (100.0, 200.0, 60.0)) < 1e-9 and m.waypoints[1].hold_s == 10.0
-    assert pos[2:] == [(0.0, 0.0, 60.0), (0.0, 0.0, 0.0)]  # RTL
-    assert [w.seq for w in m.waypoints] == [3, 4, 5, 5]
-    assert [i.seq for i in plan.ignored] == [1, 2]  # the no-op takeoff, DO_CHANGE_SPEED
+    assert pos[0] == (0.0, 0.0, 50.0)  # the takeoff climbs from home
+    assert math.dist(pos[1], (100.0, 0.0, 50.0)) < 1e-9
+    assert math.dist(pos[2], (100.0, 200.0, 60.0)) < 1e-9 and m.waypoints[2].hold_s == 10.0
+    assert pos[3:] == [(0.0, 0.0, 60.0), (0.0, 0.0, 0.0)]  # RTL
+    assert [w.seq for w in m.waypoints] == [1, 3, 4, 5, 5]
+    assert [i.seq for i in plan.ignored] == [2]  # DO_CHANGE_SPEED
     assert plan.cruise_speed_m_s == 15.0 and plan.hover_speed_m_s == 5.0
     assert plan.firmware_type == 12 and plan.vehicle_type == 2
     assert "ignored, the physics decides the speed" in plan.notes[0]
@@ -326,4 +327,4 @@ def test_auto_continue_false_is_noted_and_flown_through():
     text = _broken(_set(["mission", "items", 2, "autoContinue"], False))
     plan = loads_plan(text)
     assert any("item 2: autoContinue is false" in n for n in plan.notes)
-    assert plan.items[3].autocontinue == 0 and len(plan.mission.waypoints) == 4
+    assert plan.items[3].autocontinue == 0 and len(plan.mission.waypoints) == 5

@@ -6,6 +6,7 @@ harvest along a leg by Simpson's rule, the simulator at every physics step)."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import pytest
@@ -114,3 +115,46 @@ def test_random_missions_complete_when_and_with_the_charge_plan_prices(mission, 
 @given(mission=missions(), packs=st.sampled_from([1, 2]))
 def test_many_random_missions_complete_when_and_with_the_charge_plan_prices(mission, packs):
     _assert_agree(mission, packs)
+
+
+WAYPOINTS_EVERY_ITEM = "\n".join(
+    [
+        "QGC WPL 110",
+        "0\t1\t0\t16\t0\t0\t0\t0\t45.0\t-75.0\t100\t1",  # home, AMSL
+        "1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t25\t1",  # takeoff from the ground to 25 m
+        "2\t0\t3\t178\t1\t8\t-1\t0\t0\t0\t0\t1",  # DO_CHANGE_SPEED: ignored, said why
+        "3\t0\t3\t16\t4\t0\t0\t0\t45.0009\t-75.0\t25\t1",  # waypoint, 4 s hold
+        "4\t0\t0\t16\t0\t0\t0\t0\t45.0009\t-74.9987\t140\t1",  # AMSL: 40 m up
+        "5\t0\t3\t18\t2\t0\t12\t0\t45.0\t-74.9987\t30\t1",  # 2 turns of 12 m: 36 s
+        "6\t0\t2\t177\t3\t1\t0\t0\t0\t0\t0\t1",  # back to item 3, once
+        "7\t0\t3\t19\t6\t0\t0\t0\t45.0004\t-74.9994\t20\t1",  # loiter 6 s
+        "8\t0\t2\t20\t0\t0\t0\t0\t0\t0\t0\t1",  # RTL
+    ]
+)
+
+
+def test_a_waypoints_file_with_every_item_is_flown_as_plan_prices_it(tmp_path):
+    path = tmp_path / "every_item.waypoints"
+    path.write_text(WAYPOINTS_EVERY_ITEM + "\n", encoding="utf-8")
+    mission = load_mission(path)
+    assert mission.start_m == (0.0, 0.0, 0.0)  # on the ground: the takeoff climbs
+    assert [w.seq for w in mission.waypoints] == [1, 3, 4, 5, 3, 4, 5, 7, 8, 8]
+    t_err, q_err = _assert_agree(mission, None)
+    assert abs(t_err) < 1e-9 and abs(q_err) < 1e-9
+
+
+def test_sim_json_flies_a_waypoints_file_to_what_plan_json_prices(tmp_path, capsys):
+    from uav_energy.cli import main
+
+    path = tmp_path / "every_item.waypoints"
+    path.write_text(WAYPOINTS_EVERY_ITEM + "\n", encoding="utf-8")
+    sim_args = ["sim", "--mission", str(path), "--speed", "0", "--duration", "400"]
+    assert main([*sim_args, "--connect", "udpout:127.0.0.1:9", "--json", "--quiet"]) == 0
+    flown = json.loads(capsys.readouterr().out)
+    assert main(["plan", str(path), "--json"]) == 0
+    planned = json.loads(capsys.readouterr().out)
+    assert flown["mission_incomplete_reason"] is None
+    assert flown["mission_complete_time_s"] == pytest.approx(planned["total_time_s"], rel=1e-9)
+    assert flown["mission_complete_charge_as"] == pytest.approx(
+        planned["total_charge_as"], rel=1e-9
+    )

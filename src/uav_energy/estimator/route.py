@@ -149,11 +149,15 @@ class RouteTracker:
         """Position updates need no bookkeeping here today (kept for the dashboard's track)."""
 
     def _index_of(self, seq: int) -> int | None:
+        """The waypoint of item ``seq``: the first from the current target on (a DO_JUMP
+        repeats items, so a seq can come back: its next pass), else its first."""
         m = self.mission
         if m is None:
             return None
-        for i, wp in enumerate(m.waypoints):
-            if wp.seq == seq:
+        n = len(m.waypoints)
+        start = min(max(self.target_index, 0), n)
+        for i in [*range(start, n), *range(start)]:
+            if m.waypoints[i].seq == seq:
                 return i
         if all(wp.seq < 0 for wp in m.waypoints) and 1 <= seq <= len(m.waypoints):
             return seq - 1  # item 0 is home

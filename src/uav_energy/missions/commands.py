@@ -5,7 +5,7 @@ The same reading serves MAVLink items (after an upload from a ground station) an
 degrees, as MISSION_ITEM and .plan ``params`` carry them (MISSION_ITEM_INT's degE7
 would round a .plan's coordinates to 1.1 cm).
 
-Commands, for a multicopter that starts airborne at ``start_m`` (kept simple, stated):
+Commands, for a multicopter (kept simple, stated; docs/planning.md "Mission items"):
 
 - item 0 is home (ArduPilot's convention) when its seq is 0, it is a NAV_WAYPOINT and
   either its frame is absolute (GLOBAL / GLOBAL_INT) or its altitude is 0; it is
@@ -13,20 +13,34 @@ Commands, for a multicopter that starts airborne at ``start_m`` (kept simple, st
 - NAV_WAYPOINT (16), NAV_LOITER_TIME (19): fly to x/y/z and hover param1 seconds.
   Latitude = longitude = 0 means "here" (ArduPilot's convention): only the altitude
   changes.
+- NAV_LOITER_TURNS (18): fly to its centre, then param1 turns of radius |param3| m
+  (negative: counter-clockwise) as time at the radius, :func:`loiter_turns_time_s`: the
+  turns' length at :data:`LOITER_SPEED_M_S`, or at ArduCopter's :data:`CIRCLE_RATE_RAD_S`
+  on small circles. The six-stage model has no circle flight: the time is priced as a hover
+  at the centre (reported in ``notes``).
 - NAV_TAKEOFF (22): climb (or descend) vertically to its altitude where the vehicle is
-  (ArduCopter ignores a takeoff's latitude/longitude). A takeoff to the current altitude
-  does nothing and is reported as ignored: the vehicle starts airborne.
+  (ArduCopter ignores a takeoff's latitude/longitude). A mission file whose first
+  positional item is a takeoff starts on the ground at home (:func:`start_position_m`), so
+  the takeoff is a climb from there; a takeoff to the current altitude does nothing and is
+  reported as ignored.
 - NAV_RETURN_TO_LAUNCH (20): fly to above the origin at the current altitude, then
   descend to up = 0. ArduPilot's RTL_ALT climb and loiter are not modelled.
 - NAV_LAND (21): descend to up = 0 where the vehicle is, or, if it gives a latitude/
   longitude, fly there at the current altitude first. Its altitude is ignored.
 - RTL and LAND end the mission: later items are reported as ignored.
-- Non-navigation commands (DO_*, CONDITION_*) are ignored and reported; DO_JUMP is not
-  followed (the mission is flown once, in order). Other navigation commands (loiter
-  unlimited or turns, splines, VTOL, delay ...) raise :class:`MissionError`.
+- DO_JUMP (177) is followed with its repeat count (:mod:`uav_energy.missions.jumps`;
+  "repeat forever" refused, the expansion capped).
+- DO_CHANGE_SPEED (178) is reported as ignored: the six-stage model has no commanded
+  speed (a leg accelerates at full thrust over part of its length and brakes over the
+  rest, so its speed follows from its length and the rotor speed).
+- Other non-navigation commands (DO_*, CONDITION_*) are ignored and reported. Other
+  navigation commands (loiter unlimited, splines, VTOL, delay ...) raise
+  :class:`MissionError`.
 
 Positional items must use a global frame: relative altitude (GLOBAL_RELATIVE_ALT,
-3 or 6) or AMSL (GLOBAL, 0 or 5: up = z - the origin's AMSL altitude). NaN/inf
+3 or 6) or AMSL (GLOBAL, 0 or 5: up = z - the origin's AMSL altitude); terrain frames
+(GLOBAL_TERRAIN_ALT, 10 or 11) are refused: an altitude above the terrain needs a terrain
+model, which neither the planner, the monitor nor the simulator has. NaN/inf
 coordinates, latitudes outside [-90, 90], longitudes outside [-180, 180], altitudes more
 than 100 km above or below home and negative or non-finite hold times raise
 :class:`MissionError` naming the item.
@@ -52,7 +66,33 @@ from uav_energy.missions.items import (
     MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
     MissionItem,
 )
+from uav_energy.missions.jumps import MAX_EXPANDED_ITEMS, expand_jumps
 from uav_energy.missions.waypoint import MAX_ALTITUDE_M, MAX_HOLD_S, Waypoint
+
+__all__ = [
+    "CIRCLE_RATE_RAD_S",
+    "LOITER_SPEED_M_S",
+    "MAX_EXPANDED_ITEMS",
+    "GeoItem",
+    "IgnoredItem",
+    "Route",
+    "loiter_turns_time_s",
+    "read_route",
+    "start_position_m",
+]
+
+MAV_CMD_NAV_LOITER_TURNS = 18
+MAV_CMD_DO_CHANGE_SPEED = 178
+MAV_FRAME_GLOBAL_TERRAIN_ALT = 10
+MAV_FRAME_GLOBAL_TERRAIN_ALT_INT = 11
+
+LOITER_SPEED_M_S = 5.0
+"""The speed round a NAV_LOITER_TURNS circle: PX4's default multicopter cruise speed
+(MPC_XY_CRUISE, 5 m/s); ArduCopter's circle is also limited by its position controller's
+speed. The six-stage model has no cruise speed of its own to take."""
+CIRCLE_RATE_RAD_S = math.radians(20.0)
+"""ArduCopter's circle turns at most CIRCLE_RATE, 20 deg/s by default (AC_Circle): on a
+circle of less than 14.3 m radius that, not the speed, sets the time (18 s a turn)."""
 
 MAV_CMD_NAV_LAST = 95
 """Commands up to this one are navigation commands (common.xml)."""
@@ -87,12 +127,32 @@ COMMAND_NAMES: dict[int, str] = {
 SUPPORTED_NAV = (
     MAV_CMD_NAV_WAYPOINT,
     MAV_CMD_NAV_LOITER_TIME,
+    MAV_CMD_NAV_LOITER_TURNS,
     MAV_CMD_NAV_TAKEOFF,
     MAV_CMD_NAV_RETURN_TO_LAUNCH,
     MAV_CMD_NAV_LAND,
 )
 _RELATIVE_FRAMES = (MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
 _AMSL_FRAMES = (MAV_FRAME_GLOBAL, MAV_FRAME_GLOBAL_INT)
+_TERRAIN_FRAMES = (MAV_FRAME_GLOBAL_TERRAIN_ALT, MAV_FRAME_GLOBAL_TERRAIN_ALT_INT)
+_POSITIONAL = (
+    MAV_CMD_NAV_WAYPOINT,
+    MAV_CMD_NAV_LOITER_TIME,
+    MAV_CMD_NAV_LOITER_TURNS,
+    MAV_CMD_NAV_TAKEOFF,
+)
+"""The items whose position or altitude the vehicle flies to (LAND's altitude is ignored)."""
+
+
+def loiter_turns_time_s(turns: float, radius_m: float) -> float:
+    """The time of ``turns`` turns of a NAV_LOITER_TURNS circle of ``radius_m`` (its sign is
+    the direction): the length 2 pi |r| a turn at :data:`LOITER_SPEED_M_S`, or at the circle
+    rate (:data:`CIRCLE_RATE_RAD_S`, ArduCopter) where that is slower; a radius of 0 turns
+    in place at the circle rate."""
+    r = abs(radius_m)
+    speed_m_s = min(LOITER_SPEED_M_S, r * CIRCLE_RATE_RAD_S)
+    per_turn_s = 2.0 * math.pi / CIRCLE_RATE_RAD_S if r == 0.0 else 2.0 * math.pi * r / speed_m_s
+    return turns * per_turn_s
 
 
 def command_name(command: int) -> str:
@@ -122,6 +182,8 @@ class GeoItem:
     lat_deg: float
     lon_deg: float
     alt_m: float
+    param2: float = 0.0
+    param3: float = 0.0
 
     @staticmethod
     def from_mission_item(m: MissionItem) -> GeoItem:
@@ -135,6 +197,8 @@ class GeoItem:
             lat_deg=float(m.x) / 1.0e7,
             lon_deg=float(m.y) / 1.0e7,
             alt_m=float(m.z),
+            param2=float(m.param2),
+            param3=float(m.param3),
         )
 
 
@@ -157,6 +221,8 @@ class Route:
     waypoints: tuple[Waypoint, ...]
     ignored: tuple[IgnoredItem, ...]
     home_skipped: bool
+    notes: tuple[str, ...] = ()
+    """How items were read where it is not plain (jumps followed, loiter turns as hover)."""
 
 
 def is_home_item(item: GeoItem) -> bool:
@@ -177,6 +243,7 @@ class _Reader:
         self.source = source
         self.waypoints: list[Waypoint] = []
         self.ignored: list[IgnoredItem] = []
+        self.notes: list[str] = []
 
     def fail(self, it: GeoItem, reason: str, key: str | None = None) -> MissionError:
         return MissionError(
@@ -204,6 +271,7 @@ class _Reader:
     def altitude(self, it: GeoItem) -> float:
         if not math.isfinite(it.alt_m):
             raise self.fail(it, f"altitude must be finite, got {it.alt_m!r}", "z")
+        self.check_frame(it)
         if it.frame in _RELATIVE_FRAMES:
             up = it.alt_m
         elif it.frame in _AMSL_FRAMES:
@@ -222,6 +290,34 @@ class _Reader:
             )
         return up
 
+    def check_frame(self, it: GeoItem) -> None:
+        if it.frame in _TERRAIN_FRAMES:
+            raise self.fail(
+                it,
+                f"terrain frame {it.frame} (GLOBAL_TERRAIN_ALT): an altitude above the terrain "
+                "needs a terrain model, which this project does not have; use relative "
+                "altitude (frame 3) or AMSL (frame 0)",
+                "frame",
+            )
+
+    def loiter_turns(self, it: GeoItem) -> float:
+        turns, radius = it.param1, it.param3
+        if not (math.isfinite(turns) and turns >= 0.0):
+            raise self.fail(it, f"turns must be a finite number >= 0, got {turns!r}", "param1")
+        if not math.isfinite(radius):
+            raise self.fail(it, f"radius must be a finite number of m, got {radius!r}", "param3")
+        hold_s = loiter_turns_time_s(turns, radius)
+        if hold_s > MAX_HOLD_S:
+            raise self.fail(
+                it, f"{turns:g} turns take {hold_s:.3g} s, more than {MAX_HOLD_S:g} s", "param1"
+            )
+        self.notes.append(
+            f"item {it.seq} ({command_name(it.command)}): {turns:g} turns of radius "
+            f"{abs(radius):g} m, {hold_s:.1f} s at the radius, priced as a hover at the centre "
+            "(the model has no circle flight)"
+        )
+        return hold_s
+
     def horizontal(self, it: GeoItem) -> tuple[float, float] | None:
         """(east, north) of the item's latitude/longitude; None for 0/0 (= here)."""
         lat, lon = it.lat_deg, it.lon_deg
@@ -239,8 +335,8 @@ class _Reader:
     def read(self, it: GeoItem) -> str | None:
         """Fly one item; return the command's name if it ends the mission."""
         cmd = it.command
-        if cmd in (MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_TIME):
-            hold_s = self.hold(it)
+        if cmd in (MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_TIME, MAV_CMD_NAV_LOITER_TURNS):
+            hold_s = self.loiter_turns(it) if cmd == MAV_CMD_NAV_LOITER_TURNS else self.hold(it)
             up = self.altitude(it)
             en = self.horizontal(it) or self.pos[:2]
             self.go(it, (en[0], en[1], up), hold_s)
@@ -248,9 +344,7 @@ class _Reader:
             target = (self.pos[0], self.pos[1], self.altitude(it))
             if target == self.pos:
                 self.ignored.append(
-                    IgnoredItem(
-                        it.seq, cmd, "takeoff to the current altitude: the vehicle starts airborne"
-                    )
+                    IgnoredItem(it.seq, cmd, "takeoff to the current altitude: nothing to climb")
                 )
             self.go(it, target, skip_still=True)
         elif cmd == MAV_CMD_NAV_RETURN_TO_LAUNCH:
@@ -258,6 +352,7 @@ class _Reader:
             self.go(it, (0.0, 0.0, 0.0), skip_still=True)
             return "NAV_RETURN_TO_LAUNCH"
         elif cmd == MAV_CMD_NAV_LAND:
+            self.check_frame(it)
             land_at = self.horizontal(it)
             if land_at is not None:
                 self.go(it, (land_at[0], land_at[1], self.pos[2]), skip_still=True)
@@ -270,8 +365,10 @@ class _Reader:
             )
         else:
             reason = (
-                "not followed: the mission is flown once, in order"
-                if cmd == 177
+                "the six-stage model has no commanded speed: a leg accelerates at full thrust "
+                "over part of its length and brakes over the rest, so its speed follows from "
+                "its length and the rotor speed"
+                if cmd == MAV_CMD_DO_CHANGE_SPEED
                 else "not a navigation command"
             )
             self.ignored.append(IgnoredItem(it.seq, cmd, reason))
@@ -290,8 +387,9 @@ def read_route(
     items = list(items)
     home_skipped = bool(items) and (is_home_item(items[0]) if home is None else home)
     reader = _Reader(origin, start_m, source)
+    flown, jump_notes = expand_jumps(items[1:] if home_skipped else items, reader.fail)
     ended_by: str | None = None
-    for it in items[1:] if home_skipped else items:
+    for it in flown:
         if ended_by is not None:
             reader.ignored.append(
                 IgnoredItem(it.seq, it.command, f"after {ended_by}, which ends the mission")
@@ -301,19 +399,30 @@ def read_route(
     if not reader.waypoints:
         raise MissionError(
             source,
-            "no waypoint to fly (a mission needs a NAV_WAYPOINT, LOITER_TIME, TAKEOFF, LAND or RTL that moves the vehicle)",
+            "no waypoint to fly (a mission needs a NAV_WAYPOINT, LOITER_TIME, LOITER_TURNS, "
+            "TAKEOFF, LAND or RTL that moves the vehicle)",
         )
-    return Route(tuple(reader.waypoints), tuple(reader.ignored), home_skipped)
+    return Route(
+        tuple(reader.waypoints),
+        tuple(dict.fromkeys(reader.ignored)),  # a repeated item is listed once
+        home_skipped,
+        tuple(dict.fromkeys([*jump_notes, *reader.notes])),
+    )
 
 
-def first_altitude_m(
+def start_position_m(
     items: Sequence[GeoItem], *, origin: GeoOrigin, source: str, home: bool | None = None
-) -> float | None:
-    """Altitude above home of the first positional item (waypoint, loiter, takeoff), if any."""
+) -> Vector3 | None:
+    """Where a mission file's vehicle starts: on the ground at home if its first positional
+    item (waypoint, loiter, takeoff) is a NAV_TAKEOFF, else hovering above home at that
+    item's altitude; None without one."""
     items = list(items)
     if items and (is_home_item(items[0]) if home is None else home):
         items = items[1:]
     for it in items:
-        if it.command in (MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_TIME, MAV_CMD_NAV_TAKEOFF):
-            return _Reader(origin, (0.0, 0.0, 0.0), source).altitude(it)
+        if it.command == MAV_CMD_NAV_TAKEOFF:
+            _Reader(origin, (0.0, 0.0, 0.0), source).altitude(it)  # its errors first
+            return (0.0, 0.0, 0.0)
+        if it.command in _POSITIONAL:
+            return (0.0, 0.0, _Reader(origin, (0.0, 0.0, 0.0), source).altitude(it))
     return None

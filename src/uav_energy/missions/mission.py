@@ -199,6 +199,8 @@ class ItemImport:
     mission: Mission
     ignored: tuple[IgnoredItem, ...]
     home_skipped: bool
+    notes: tuple[str, ...] = ()
+    """How items were read where it is not plain (jumps followed, loiter turns as hover)."""
 
     @property
     def ignored_count(self) -> int:
@@ -220,7 +222,7 @@ def import_geo_items(
         mission = replace(template, start_m=start, waypoints=route.waypoints)
     except MissionError as err:
         raise err.with_source(source) from None
-    return ItemImport(mission, route.ignored, route.home_skipped)
+    return ItemImport(mission, route.ignored, route.home_skipped, route.notes)
 
 
 def import_items(

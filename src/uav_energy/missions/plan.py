@@ -4,7 +4,9 @@ Read: ``fileType`` must be "Plan" and ``version`` 1; ``mission`` must have ``ver
 2, ``firmwareType``, ``plannedHomePosition`` [lat, lon, alt AMSL] (the origin) and
 ``items``. Each SimpleItem (``command``, ``frame``, ``params[7]``, ``autoContinue``,
 optional ``doJumpId``) is a MAVLink mission item; its seq is its index + 1 (QGC numbers
-home 0). The items are read with float-degree coordinates by the same rules as
+home 0). A DO_JUMP's param1 names its target by ``doJumpId``, which QGC turns into the
+target's seq on upload; so is it here (QGC numbers ``doJumpId`` 1, 2 ... as the seqs
+when the plan has no complex item, and a plan without them is read by seq). The items are read with float-degree coordinates by the same rules as
 :meth:`Mission.from_items` (:mod:`uav_energy.missions.commands`), so a .plan keeps its
 full precision; :attr:`PlanFile.items` has them as MISSION_ITEM_INT (degE7) for an
 upload. A ComplexItem (survey, corridor or structure scan) is rejected: QGC expands it
@@ -31,9 +33,10 @@ from pathlib import Path
 from typing import Any
 
 from uav_energy.errors import MissionError
-from uav_energy.missions.commands import GeoItem, IgnoredItem, first_altitude_m
+from uav_energy.missions.commands import GeoItem, IgnoredItem, start_position_m
 from uav_energy.missions.geo import GeoOrigin
 from uav_energy.missions.items import (
+    MAV_CMD_DO_JUMP,
     MAV_CMD_NAV_WAYPOINT,
     MAV_FRAME_GLOBAL,
     MAV_FRAME_GLOBAL_INT,
@@ -55,7 +58,14 @@ _GLOBAL_FRAMES = (
     MAV_FRAME_GLOBAL_RELATIVE_ALT,
     MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
 )
-_PLAN_KEYS = {"param1": "params[0]", "x": "params[4]", "y": "params[5]", "z": "params[6]"}
+_PLAN_KEYS = {
+    "param1": "params[0]",
+    "param2": "params[1]",
+    "param3": "params[2]",
+    "x": "params[4]",
+    "y": "params[5]",
+    "z": "params[6]",
+}
 """MAVLink field -> the .plan key holding it, for errors."""
 _COMPLEX_HINT = (
     "QGC has no 'convert' button: upload the plan to a vehicle (or SITL), download it "
@@ -122,7 +132,7 @@ def _simple_item(src: str, i: int, obj: dict[str, Any]) -> tuple[GeoItem, Missio
             _check(src, v, "a number", key=f"params[{j}]", item=i)
     p = [_param(v) for v in params]
     command, frame = obj["command"], obj["frame"]
-    geo = GeoItem(i, i + 1, command, frame, p[0], p[4], p[5], p[6])
+    geo = GeoItem(i, i + 1, command, frame, p[0], p[4], p[5], p[6], p[1], p[2])
     return geo, _to_mission_item(i + 1, command, frame, p, obj["autoContinue"]), obj["autoContinue"]
 
 
@@ -211,6 +221,7 @@ def loads_plan(text: str, *, source: str = "<string>", template: Mission | None 
     raw_items = _get(src, mission, "items", "mission.", "an array")
 
     geo_items: list[GeoItem] = []
+    jump_ids: dict[object, int] = {}
     items = [_home_item(origin)]
     notes: list[str] = []
     for i, obj in enumerate(raw_items):
@@ -235,6 +246,7 @@ def loads_plan(text: str, *, source: str = "<string>", template: Mission | None 
                 src, f'must be "SimpleItem" or "ComplexItem", got {kind!r}', item=i, key="type"
             )
         geo, item, auto = _simple_item(src, i, obj)
+        jump_ids[obj.get("doJumpId")] = geo.seq
         geo_items.append(geo)
         items.append(item)
         if not auto:
@@ -242,14 +254,14 @@ def loads_plan(text: str, *, source: str = "<string>", template: Mission | None 
                 f"item {i}: autoContinue is false (the vehicle would wait there); flown as if true"
             )
 
+    geo_items, items = _jump_targets_as_seqs(geo_items, items, jump_ids)
     try:
         if template is None:
-            up = first_altitude_m(geo_items, origin=origin, source=src, home=False)
-            if up is None:
+            start = start_position_m(geo_items, origin=origin, source=src, home=False)
+            if start is None:
                 raise MissionError(
                     src, "no waypoint, loiter or takeoff to start from", key="mission.items"
                 )
-            start = (0.0, 0.0, up)
             template = Mission(Path(src).stem or "plan", origin, start, (Waypoint(start),))
         else:
             template = replace(template, origin=origin)
@@ -264,7 +276,7 @@ def loads_plan(text: str, *, source: str = "<string>", template: Mission | None 
     if speeds:
         given = ", ".join(f"{k} {v:g} m/s" for k, v in speeds.items())
         notes.insert(0, f"{given}: ignored, the physics decides the speed")
-    notes += [f"ignored {ig.describe()}" for ig in result.ignored]
+    notes += [*result.notes, *(f"ignored {ig.describe()}" for ig in result.ignored)]
     notes += _fence_and_rally_notes(src, data)
     return PlanFile(
         mission=result.mission,
@@ -276,6 +288,21 @@ def loads_plan(text: str, *, source: str = "<string>", template: Mission | None 
         ignored=result.ignored,
         notes=tuple(notes),
     )
+
+
+def _jump_targets_as_seqs(
+    geo_items: list[GeoItem], items: list[MissionItem], jump_ids: dict[object, int]
+) -> tuple[list[GeoItem], list[MissionItem]]:
+    """DO_JUMP targets from ``doJumpId`` to seq, as QGC converts them on upload (a target
+    that is no item's doJumpId is kept: the reader names it)."""
+    out_geo, out_items = list(geo_items), list(items)
+    for k, geo in enumerate(geo_items):
+        if geo.command != MAV_CMD_DO_JUMP or geo.param1 not in jump_ids:
+            continue
+        seq = float(jump_ids[geo.param1])
+        out_geo[k] = replace(geo, param1=seq)
+        out_items[k + 1] = replace(items[k + 1], param1=seq)  # items[0] is home
+    return out_geo, out_items
 
 
 def _fence_and_rally_notes(src: str, data: dict[str, Any]) -> list[str]:

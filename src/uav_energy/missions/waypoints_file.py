@@ -8,10 +8,11 @@ by tabs (any whitespace is accepted)::
 Item 0 is home (Mission Planner and MAVProxy write it there: NAV_WAYPOINT, usually in the
 absolute frame with the altitude AMSL): its latitude, longitude and altitude are the
 origin. The items are read with float-degree coordinates by the same rules as a .plan and
-as MAVLink items (:mod:`uav_energy.missions.commands`): waypoint, loiter time, takeoff,
-land, RTL; DO_* and CONDITION_* listed as ignored. Like a .plan, the file has no start
-position, forces, communication or DLC: the vehicle starts hovering above home at the
-altitude of the first waypoint (or takeoff or loiter).
+as MAVLink items (:mod:`uav_energy.missions.commands`): waypoint, loiter time and turns,
+takeoff, land, RTL, DO_JUMP followed; other DO_* and CONDITION_* listed as ignored. Like a
+.plan, the file has no start position, forces, communication or DLC: the vehicle starts on
+the ground at home if the first positional item is a takeoff, else hovering above home at
+the altitude of the first waypoint (or loiter).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from uav_energy.errors import MissionError
-from uav_energy.missions.commands import GeoItem, IgnoredItem, first_altitude_m
+from uav_energy.missions.commands import GeoItem, IgnoredItem, start_position_m
 from uav_energy.missions.geo import GeoOrigin
 from uav_energy.missions.items import MAV_CMD_NAV_WAYPOINT
 from uav_energy.missions.mission import Mission, import_geo_items
@@ -94,7 +95,7 @@ def _items(text: str, src: str) -> tuple[list[GeoItem], list[str]]:
             notes.append(
                 f"item {index}: autocontinue is 0 (the vehicle would wait there); flown as if 1"
             )
-        items.append(GeoItem(index, index, command, frame, p[0], lat, lon, alt))
+        items.append(GeoItem(index, index, command, frame, p[0], lat, lon, alt, p[1], p[2]))
     if not items:
         raise MissionError(src, "no mission items (not even home in item 0)")
     return items, notes
@@ -122,13 +123,12 @@ def loads_waypoints(text: str, *, source: str = "<string>") -> WaypointsFile:
     src = source
     items, notes = _items(text, src)
     origin = _origin(src, items[0])
-    up = first_altitude_m(items, origin=origin, source=src, home=True)
-    if up is None:
+    start = start_position_m(items, origin=origin, source=src, home=True)
+    if start is None:
         raise MissionError(src, "no waypoint, loiter or takeoff to start from (only home)")
-    start = (0.0, 0.0, up)
     template = Mission(Path(src).stem or "waypoints", origin, start, (Waypoint(start),))
     result = import_geo_items(items, template=template, source=src, home=True)
-    notes += [f"ignored {ig.describe()}" for ig in result.ignored]
+    notes += [*result.notes, *(f"ignored {ig.describe()}" for ig in result.ignored)]
     return WaypointsFile(result.mission, result.ignored, tuple(notes))
 
 

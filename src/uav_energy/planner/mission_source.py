@@ -10,7 +10,8 @@ by the monitor's :class:`~uav_energy.mavlink.decode.Decoder`. The mission is
 - else the MISSION_ITEM_INT (or MISSION_ITEM) messages of the first vehicle that sent any
   (the last copy of each seq; MISSION_COUNT, when seen, says how many there must be),
   read as a ``.waypoints`` file is: item 0 is home when it looks like ArduPilot's home,
-  the vehicle starts hovering above home at the first waypoint's altitude.
+  the vehicle starts hovering above home at the first waypoint's altitude (on the ground
+  at home when the first positional item is a NAV_TAKEOFF).
 
 The origin is the log's HOME_POSITION (the last one the vehicle sent) when it has one, else
 the home in item 0. A log with no mission item is one line saying so and what to do.
@@ -25,7 +26,7 @@ from typing import TYPE_CHECKING
 from uav_energy.errors import InputError, MissionError
 from uav_energy.logfile.format import RAW_TOPIC
 from uav_energy.missions.builtin import builtin_mission, builtin_names, load_mission_with_notes
-from uav_energy.missions.commands import GeoItem, first_altitude_m, is_home_item
+from uav_energy.missions.commands import GeoItem, is_home_item, start_position_m
 from uav_energy.missions.geo import GeoOrigin
 from uav_energy.missions.items import MAV_MISSION_TYPE_MISSION, MissionItem
 from uav_energy.missions.mission import Mission, import_geo_items
@@ -217,10 +218,9 @@ def mission_from_record(
             "not home): relative altitudes and the way home cannot be placed",
             hint="give the mission as a .plan or .waypoints file, which carries home",
         )
-    up = first_altitude_m(geo, origin=origin, source=src, home=home_item)
-    if up is None:
+    start = start_position_m(geo, origin=origin, source=src, home=home_item)
+    if start is None:
         raise MissionError(src, "the mission has no waypoint, loiter or takeoff to start from")
-    start = (0.0, 0.0, up)
     title = name or Path(src).stem or "mission"
     template = Mission(title, origin, start, (Waypoint(start),))
     result = import_geo_items(geo, template=template, source=src, home=home_item)
@@ -228,7 +228,7 @@ def mission_from_record(
         0, f"mission from {where}: {len(geo)} items" + (" (item 0 home)" if home_item else "")
     )
     notes += list(rec.import_notes)
-    notes += [f"ignored {ig.describe()}" for ig in result.ignored]
+    notes += [*result.notes, *(f"ignored {ig.describe()}" for ig in result.ignored)]
     return result.mission, tuple(notes)
 
 
