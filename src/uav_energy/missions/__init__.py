@@ -5,8 +5,10 @@ the origin (x = East, y = North, z = Up), the paper's frame.
 
 - :mod:`.geo`: :class:`GeoOrigin` (WGS84 <-> local tangent plane), ENU <-> NED.
 - :mod:`.waypoint`, :mod:`.mission`: the records, their validation, MAVLink items.
-- :mod:`.commands`: what MAVLink mission commands mean for the flight.
-- :mod:`.toml_file`, :mod:`.plan`: the project's TOML format and QGC .plan files.
+- :mod:`.commands`: what MAVLink mission commands mean for the flight; :mod:`.jumps`:
+  DO_JUMP followed; :mod:`.command_names`: the commands by name.
+- :mod:`.toml_file`, :mod:`.plan`, :mod:`.waypoints_file`: the project's TOML format, QGC
+  .plan files and Mission Planner .waypoints files.
 - :mod:`.builtin`: the built-in missions and :func:`load_mission`.
 - :mod:`.items`: MISSION_ITEM_INT as a frozen record.
 """

@@ -53,6 +53,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from uav_energy.errors import MissionError
+from uav_energy.missions.command_names import COMMAND_NAMES, command_name, is_nav_command
 from uav_energy.missions.geo import GeoOrigin, Vector3
 from uav_energy.missions.items import (
     MAV_CMD_NAV_LAND,
@@ -94,36 +95,6 @@ CIRCLE_RATE_RAD_S = math.radians(20.0)
 """ArduCopter's circle turns at most CIRCLE_RATE, 20 deg/s by default (AC_Circle): on a
 circle of less than 14.3 m radius that, not the speed, sets the time (18 s a turn)."""
 
-MAV_CMD_NAV_LAST = 95
-"""Commands up to this one are navigation commands (common.xml)."""
-_NAV_BEYOND_LAST = frozenset({213, 42702, 42703})  # NAV_SET_YAW_SPEED, ArduPilot script/attitude
-
-COMMAND_NAMES: dict[int, str] = {
-    16: "NAV_WAYPOINT",
-    17: "NAV_LOITER_UNLIM",
-    18: "NAV_LOITER_TURNS",
-    19: "NAV_LOITER_TIME",
-    20: "NAV_RETURN_TO_LAUNCH",
-    21: "NAV_LAND",
-    22: "NAV_TAKEOFF",
-    31: "NAV_LOITER_TO_ALT",
-    82: "NAV_SPLINE_WAYPOINT",
-    84: "NAV_VTOL_TAKEOFF",
-    85: "NAV_VTOL_LAND",
-    93: "NAV_DELAY",
-    112: "CONDITION_DELAY",
-    115: "CONDITION_YAW",
-    177: "DO_JUMP",
-    178: "DO_CHANGE_SPEED",
-    179: "DO_SET_HOME",
-    183: "DO_SET_SERVO",
-    201: "DO_SET_ROI",
-    203: "DO_DIGICAM_CONTROL",
-    205: "DO_MOUNT_CONTROL",
-    206: "DO_SET_CAM_TRIGG_DIST",
-    2000: "IMAGE_START_CAPTURE",
-}
-
 SUPPORTED_NAV = (
     MAV_CMD_NAV_WAYPOINT,
     MAV_CMD_NAV_LOITER_TIME,
@@ -153,17 +124,6 @@ def loiter_turns_time_s(turns: float, radius_m: float) -> float:
     speed_m_s = min(LOITER_SPEED_M_S, r * CIRCLE_RATE_RAD_S)
     per_turn_s = 2.0 * math.pi / CIRCLE_RATE_RAD_S if r == 0.0 else 2.0 * math.pi * r / speed_m_s
     return turns * per_turn_s
-
-
-def command_name(command: int) -> str:
-    """``MAV_CMD_<name> (<number>)`` where the name is known, else the number."""
-    name = COMMAND_NAMES.get(command)
-    return f"MAV_CMD_{name} ({command})" if name else f"command {command}"
-
-
-def is_nav_command(command: int) -> bool:
-    """True for navigation commands (they move the vehicle or hold it), as ArduPilot counts."""
-    return 16 <= command <= MAV_CMD_NAV_LAST or command in _NAV_BEYOND_LAST
 
 
 @dataclass(frozen=True)

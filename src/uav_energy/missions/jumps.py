@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 from typing import Protocol, TypeVar
 
 from uav_energy.errors import MissionError
+from uav_energy.missions.command_names import command_name
 from uav_energy.missions.items import MAV_CMD_DO_JUMP
 
 MAX_EXPANDED_ITEMS = 10_000
@@ -101,12 +102,11 @@ def expand_jumps(
             pc = target_index
         else:
             pc += 1
-    notes = [
-        f"item {items[i].seq} (MAV_CMD_DO_JUMP (177)): followed, back to item "
-        f"{items[t].seq} {_times(runs.get(i, 0))}"
-        if t < i
-        else f"item {items[i].seq} (MAV_CMD_DO_JUMP (177)): followed, on to item "
-        f"{items[t].seq} {_times(runs.get(i, 0))}"
-        for i, (t, _) in plans.items()
-    ]
+    notes = []
+    for i, (t, _) in plans.items():
+        way = "back" if t < i else "on"
+        notes.append(
+            f"item {items[i].seq} ({command_name(MAV_CMD_DO_JUMP)}): followed, {way} to item "
+            f"{items[t].seq} {_times(runs.get(i, 0))}"
+        )
     return flown, notes
