@@ -241,3 +241,20 @@ def test_a_mission_not_completed_gives_null_figures_and_says_why(duration_s, pac
     assert summary.mission_complete_charge_as is None
     assert summary.mission_incomplete_reason is not None
     assert summary.mission_incomplete_reason.startswith(reason)
+
+
+def test_the_truth_summary_records_when_the_mission_completed(tmp_path):
+    sock, port = _listener()
+    path = tmp_path / "rec.mcap"
+    sim = _sim(port, speed=0.0, duration_s=40.0)
+    with LogWriter(path, source="test") as w:
+        sim.writer = w
+        summary = sim.run()
+        sim.write_truth_summary(summary)
+    sock.close()
+    with LogReader(path) as reader:
+        (*_, (_, _, last)) = reader.json_messages("/truth/summary")
+    assert summary.mission_complete_time_s is not None
+    assert last["mission_complete_time_s"] == summary.mission_complete_time_s
+    assert last["mission_complete_charge_as"] == summary.mission_complete_charge_as
+    assert last["mission_incomplete_reason"] is None

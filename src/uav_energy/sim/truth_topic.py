@@ -114,6 +114,17 @@ TRUTH_SUMMARY_SCHEMA: dict[str, Any] = {
             **_NUM,
             "description": "on an empty pack: when the vehicle was down with its rotors stopped",
         },
+        "mission_complete_time_s": {
+            **_NUM,
+            "description": "when the mission's last item was done (its leg and hold); null: "
+            "not done, see mission_incomplete_reason",
+        },
+        "mission_complete_charge_as": {
+            **_NUM,
+            "description": "the charge drawn from all packs until then (discharge, before "
+            "any DLC harvest)",
+        },
+        "mission_incomplete_reason": {"type": ["string", "null"]},
     },
     "required": ["empty_time_s", "start_unix_ns"],
 }

@@ -450,6 +450,9 @@ class SyntheticVehicle:
             "perturb_fraction": summary.perturb_fraction,
             "seed": summary.seed,
             "disarm_time_s": summary.disarm_time_s,
+            "mission_complete_time_s": summary.mission_complete_time_s,
+            "mission_complete_charge_as": summary.mission_complete_charge_as,
+            "mission_incomplete_reason": summary.mission_incomplete_reason,
         }
         t_ns = self.unix_ns(summary.sim_time_s)
         self.writer.write_json(
