@@ -158,3 +158,41 @@ def test_sim_json_flies_a_waypoints_file_to_what_plan_json_prices(tmp_path, caps
     assert flown["mission_complete_charge_as"] == pytest.approx(
         planned["total_charge_as"], rel=1e-9
     )
+
+
+def test_the_monitor_replaying_that_flight_prices_what_plan_does_lap_after_lap(tmp_path):
+    """The simulator's recording of the file, replayed with the file as the mission: at
+    take-off the monitor's remaining mission is plan's total; all along, the time flown plus
+    the time left stays near it (within 3%: each re-price plans the current leg from rest),
+    so the jump's second lap is not priced as a first one (which would add ~70 s)."""
+    from uav_energy.estimator.config import MonitorConfig
+    from uav_energy.logfile.writer import LogWriter
+    from uav_energy.pipeline import replay_log
+    from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
+    from uav_energy.sinks.base import Callback
+
+    path = tmp_path / "every_item.waypoints"
+    path.write_text(WAYPOINTS_EVERY_ITEM + "\n", encoding="utf-8")
+    mission = load_mission(path)
+    record = tmp_path / "flight.mcap"
+    config = VehicleConfig(
+        connect="udpout:127.0.0.1:9", speed=0.0, duration_s=180.0, start_unix_s=1.8e9
+    )
+    sim = SyntheticVehicle(V, mission, SimOptions(), config)
+    with LogWriter(record, source="test") as writer:
+        sim.writer = writer
+        sim.write_truth_summary(sim.run())
+    sim.link.close()
+    preds = []
+    replay_log(
+        record,
+        MonitorConfig(mission=mission),
+        sinks=[Callback(lambda e: preds.append(e.prediction))],
+    )
+    plan = plan_mission(mission, V)
+    priced = [p for p in preds if p.mission_remaining_time_s is not None]
+    assert priced[0].mission_remaining_time_s == pytest.approx(plan.total_time_s, rel=1e-9)
+    assert priced[0].mission_remaining_charge_as == pytest.approx(plan.total_charge_as, rel=1e-9)
+    during = [p.elapsed_s + p.mission_remaining_time_s for p in priced if p.elapsed_s < 170.0]
+    assert len(during) > 1000
+    assert all(t == pytest.approx(plan.total_time_s, rel=0.03) for t in during)
