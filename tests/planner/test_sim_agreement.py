@@ -54,6 +54,22 @@ def test_the_paper_experiment_completes_when_and_with_the_charge_plan_prices():
     assert abs(t_err) < 1e-9 and abs(q_err) < 1e-9  # the same model, leg for leg
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="known gap: in the power balance the pricer divides by the nominal 11.1 V, the "
+    "simulator by the pack's terminal voltage (12.6 V full .. 9.9 V empty): the simulator "
+    "draws 3698.7 As where plan prices 4140.8 As (-10.7%; the survey on 3 packs -1.4%)",
+)
+def test_in_the_power_balance_the_paper_experiment_draws_the_charge_plan_prices():
+    mission = load_mission("paper")
+    engine = FlightEngine(V, mission, SimOptions(current_mode="power_balance"))
+    while engine.mission_complete is None:
+        engine.advance(30.0)
+    plan = plan_mission(mission, V, current_mode="power_balance")
+    assert engine.mission_complete.time_s == pytest.approx(plan.total_time_s, rel=1e-9)
+    assert engine.mission_complete.charge_as == pytest.approx(plan.total_charge_as, rel=REL)
+
+
 @pytest.mark.slow
 def test_the_survey_on_three_packs_completes_when_and_with_the_charge_plan_prices():
     t_err, q_err = _assert_agree(load_mission("survey"), 3)
