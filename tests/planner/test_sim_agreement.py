@@ -183,18 +183,20 @@ def test_the_monitor_replaying_that_flight_prices_what_plan_does_lap_after_lap(t
     so the jump's second lap is not priced as a first one (which would add ~70 s)."""
     from uav_energy.estimator.config import MonitorConfig
     from uav_energy.logfile.writer import LogWriter
+    from uav_energy.missions.builtin import load_mission_source
     from uav_energy.pipeline import replay_log
     from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
     from uav_energy.sinks.base import Callback
 
     path = tmp_path / "every_item.waypoints"
     path.write_text(WAYPOINTS_EVERY_ITEM + "\n", encoding="utf-8")
-    mission = load_mission(path)
+    source = load_mission_source(path)
+    mission = source.mission
     record = tmp_path / "flight.mcap"
     config = VehicleConfig(
         connect="udpout:127.0.0.1:9", speed=0.0, duration_s=180.0, start_unix_s=1.8e9
     )
-    sim = SyntheticVehicle(V, mission, SimOptions(), config)
+    sim = SyntheticVehicle(V, mission, SimOptions(), config, items=source.items)  # as `sim`
     with LogWriter(record, source="test") as writer:
         sim.writer = writer
         sim.write_truth_summary(sim.run())

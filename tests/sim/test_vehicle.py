@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 import os
 import random
 import socket
@@ -258,3 +259,64 @@ def test_the_truth_summary_records_when_the_mission_completed(tmp_path):
     assert last["mission_complete_time_s"] == summary.mission_complete_time_s
     assert last["mission_complete_charge_as"] == summary.mission_complete_charge_as
     assert last["mission_incomplete_reason"] is None
+
+
+EVERY_ITEM = "\n".join(
+    [
+        "QGC WPL 110",
+        "0\t1\t0\t16\t0\t0\t0\t0\t45.0\t-75.0\t100\t1",
+        "1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t25\t1",
+        "2\t0\t3\t178\t1\t8\t-1\t0\t0\t0\t0\t1",
+        "3\t0\t3\t16\t4\t0\t0\t0\t45.0009\t-75.0\t25\t1",
+        "4\t0\t3\t18\t1\t0\t12\t0\t45.0\t-74.9987\t30\t1",
+        "5\t0\t2\t177\t3\t1\t0\t0\t0\t0\t0\t1",
+        "6\t0\t2\t20\t0\t0\t0\t0\t0\t0\t0\t1",
+    ]
+)
+
+
+@pytest.mark.parametrize("own_items", [True, False])
+def test_a_ground_station_following_mission_current_is_on_the_waypoint_flown(tmp_path, own_items):
+    """What the vehicle serves and how MISSION_CURRENT numbers it agree: a station that
+    downloads the mission and reads it (the monitor's route tracker) is on the engine's
+    waypoint at every change of target, through the jump's second lap. With its own items
+    the vehicle serves the file as written (DO_JUMP and DO_CHANGE_SPEED kept, 7 items);
+    without, one waypoint item each (it numbered them 1..N but named the file's seqs)."""
+    from uav_energy.estimator.route import RouteTracker
+    from uav_energy.missions.builtin import load_mission_source
+
+    path = tmp_path / "every.waypoints"
+    path.write_text(EVERY_ITEM + "\n", encoding="utf-8")
+    source = load_mission_source(path)
+    sock, port = _listener()
+    sim = SyntheticVehicle(
+        PHANTOM2_E300,
+        source.mission,
+        SimOptions(),
+        VehicleConfig(connect=f"udpout:127.0.0.1:{port}", start_unix_s=1.8e9),
+        items=source.items if own_items else None,
+    )
+    sock.close()
+    served = sim.server.items
+    assert len(served) == (7 if own_items else len(source.mission.waypoints) + 1)
+    tracker = RouteTracker(None)
+    tracker.set_items(served)
+    assert tracker.mission is not None
+    flown = source.mission.waypoints
+    assert [w.seq for w in flown] == [1, 3, 4, 3, 4, 6, 6]  # takeoff, lap, lap, RTL (2 legs)
+    assert len(tracker.mission.waypoints) == len(flown)
+    changes = 0
+    while sim.engine.mission_complete is None:
+        sim.engine.advance(1.0)
+        for ev in sim.engine.pop_events():
+            if ev.kind == "current":
+                tracker.progress(sim.encoder.item_seq(ev.index), None, 0)
+                at = tracker.target_index
+                if at != ev.index:  # an RTL's two legs share its seq: the first of them
+                    assert own_items and at == ev.index - 1
+                    assert flown[at].seq == flown[ev.index].seq
+                theirs = tracker.mission.waypoints[at].position_m
+                assert math.dist(theirs, flown[at].position_m) < 0.01  # degE7 in the items
+                changes += 1
+    assert changes == len(flown)
+    assert sim.encoder.mission_current(sim.engine.sample()).total == len(served)

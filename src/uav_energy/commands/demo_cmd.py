@@ -101,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.estimator.config import MonitorConfig
     from uav_energy.estimator.monitor import EnergyMonitor
     from uav_energy.mavlink.decode import Decoder
-    from uav_energy.missions import load_mission
+    from uav_energy.missions.builtin import load_mission_source
     from uav_energy.outputs import check_outputs
     from uav_energy.sim.flight import SimOptions
     from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
@@ -119,7 +119,8 @@ def run(args: argparse.Namespace) -> int:
     if not args.duration > 0:
         raise InputError(f"--duration must be > 0 s, got {args.duration!r}")
     vehicle = vehicle_from(args)
-    mission = load_mission(args.mission)
+    source_file = load_mission_source(args.mission)
+    mission = source_file.mission
     options = SimOptions(seed=args.seed)
     stop = install_stop_handlers() if headless else threading.Event()
 
@@ -131,6 +132,7 @@ def run(args: argparse.Namespace) -> int:
         mission,
         options,
         VehicleConfig(connect=f"udpout:127.0.0.1:{port}", speed=speed, seed=args.seed),
+        items=source_file.items,  # the file's own items: MISSION_CURRENT names the file's seqs
     )
     sim_thread = threading.Thread(
         target=sim.run, kwargs={"stop": stop}, name="uav-energy-demo-sim", daemon=True

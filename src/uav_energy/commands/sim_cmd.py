@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from contextlib import nullcontext
 from dataclasses import asdict
 
@@ -163,7 +164,7 @@ def _rates(items: list[str]) -> dict[str, float]:
 def run(args: argparse.Namespace) -> int:
     from uav_energy.logfile.writer import LogWriter
     from uav_energy.mavlink.connection import signing_key_from
-    from uav_energy.missions import load_mission
+    from uav_energy.missions.builtin import load_mission_source
     from uav_energy.sim.faults import FaultConfig
     from uav_energy.sim.flight import SimOptions
     from uav_energy.sim.perturb import perturbed_vehicle
@@ -172,7 +173,10 @@ def run(args: argparse.Namespace) -> int:
     check_outputs({"--record": args.record}, [args.profile, args.mission])
     stop = install_stop_handlers()
     vehicle = perturbed_vehicle(vehicle_from(args), args.perturb, args.seed)
-    mission = load_mission(args.mission)
+    source = load_mission_source(args.mission)
+    mission = source.mission
+    for note in source.notes:
+        print(f"sim: note: {note}", file=sys.stderr)
     try:
         faults = FaultConfig(
             loss=args.loss,
@@ -208,7 +212,7 @@ def run(args: argparse.Namespace) -> int:
         faults=faults,
         perturb_fraction=args.perturb,
     )
-    sim = SyntheticVehicle(vehicle, mission, options, config)
+    sim = SyntheticVehicle(vehicle, mission, options, config, items=source.items)
     progress = Progress(enabled=not args.quiet)
 
     def show(s) -> None:
@@ -237,6 +241,7 @@ def run(args: argparse.Namespace) -> int:
                 summary = sim.run(stop=stop, progress=show)
             except KeyboardInterrupt:
                 summary = sim._summary(0.0)
+            summary.mission_notes = source.notes
             sim.write_truth_summary(summary)
         if pending is not None:
             pending.commit()

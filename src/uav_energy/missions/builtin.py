@@ -16,10 +16,12 @@ Built-ins are TOML files in ``uav_energy/data/missions`` (read with importlib.re
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
 from uav_energy.errors import MissionError
+from uav_energy.missions.items import MissionItem
 from uav_energy.missions.mission import Mission
 from uav_energy.missions.plan import load_plan
 from uav_energy.missions.toml_file import load_toml, loads_toml
@@ -60,10 +62,28 @@ def load_mission(spec: str | Path) -> Mission:
 def load_mission_with_notes(spec: str | Path) -> tuple[Mission, tuple[str, ...]]:
     """:func:`load_mission`, with one line for each thing the file holds that is not flown
     (ignored items, speeds, fences: a .plan's or a .waypoints file's notes)."""
+    source = load_mission_source(spec)
+    return source.mission, source.notes
+
+
+@dataclass(frozen=True)
+class MissionSource:
+    """A mission as loaded: the mission, the notes, and the file's own mission items."""
+
+    mission: Mission
+    notes: tuple[str, ...]
+    items: tuple[MissionItem, ...] | None
+    """Home (item 0) and every item of a .plan or .waypoints file as MISSION_ITEM_INT, as
+    a vehicle flying it would hold them; None for TOML and built-ins (no items of their
+    own: ``mission.to_items()`` gives one per waypoint)."""
+
+
+def load_mission_source(spec: str | Path) -> MissionSource:
+    """:func:`load_mission_with_notes`, with the file's items."""
     path = Path(spec)
     suffix = path.suffix.lower()
     if isinstance(spec, str) and spec in _BUILTINS:
-        return builtin_mission(spec), ()
+        return MissionSource(builtin_mission(spec), (), None)
     if suffix not in (".plan", ".toml", ".waypoints"):
         raise MissionError(
             f"mission '{spec}'",
@@ -74,8 +94,8 @@ def load_mission_with_notes(spec: str | Path) -> tuple[Mission, tuple[str, ...]]
         raise MissionError(str(path), "no such file", hint=_choices())
     if suffix == ".plan":
         plan = load_plan(path)
-        return plan.mission, plan.notes
+        return MissionSource(plan.mission, plan.notes, plan.items)
     if suffix == ".waypoints":
         wp = load_waypoints(path)
-        return wp.mission, wp.notes
-    return load_toml(path), ()
+        return MissionSource(wp.mission, wp.notes, wp.items)
+    return MissionSource(load_toml(path), (), None)

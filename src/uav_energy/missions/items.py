@@ -6,6 +6,8 @@ engine; it imports nothing of pymavlink (the adapter converts at the edge).
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 # MAV_CMD values the project understands (common.xml).
@@ -46,3 +48,40 @@ class MissionItem:
     current: int = 0
     autocontinue: int = 1
     mission_type: int = MAV_MISSION_TYPE_MISSION
+
+
+_GLOBAL_FRAMES = (
+    MAV_FRAME_GLOBAL,
+    MAV_FRAME_GLOBAL_INT,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+)
+
+
+def _int_coordinate(value: float, frame: int) -> int:
+    if not math.isfinite(value):
+        return 0
+    return round(value * (1.0e7 if frame in _GLOBAL_FRAMES else 1.0))
+
+
+def mission_item_from_floats(
+    seq: int, command: int, frame: int, params: Sequence[float], autocontinue: bool
+) -> MissionItem:
+    """A file's item (params 1..7 as floats, latitude/longitude in degrees, NaN = unset) as
+    MISSION_ITEM_INT for an upload: x, y in degE7 for global frames (0 for NaN); ``current``
+    on seq 1."""
+    p = list(params)
+    return MissionItem(
+        seq=seq,
+        command=command,
+        frame=frame,
+        param1=p[0],
+        param2=p[1],
+        param3=p[2],
+        param4=p[3],
+        x=_int_coordinate(p[4], frame),
+        y=_int_coordinate(p[5], frame),
+        z=p[6],
+        current=1 if seq == 1 else 0,
+        autocontinue=1 if autocontinue else 0,
+    )

@@ -43,6 +43,7 @@ from uav_energy.missions.items import (
     MAV_FRAME_GLOBAL_RELATIVE_ALT,
     MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
     MissionItem,
+    mission_item_from_floats,
 )
 from uav_energy.missions.mission import DEG_E7, Mission, import_geo_items
 from uav_energy.missions.waypoint import Waypoint
@@ -133,31 +134,8 @@ def _simple_item(src: str, i: int, obj: dict[str, Any]) -> tuple[GeoItem, Missio
     p = [_param(v) for v in params]
     command, frame = obj["command"], obj["frame"]
     geo = GeoItem(i, i + 1, command, frame, p[0], p[4], p[5], p[6], p[1], p[2])
-    return geo, _to_mission_item(i + 1, command, frame, p, obj["autoContinue"]), obj["autoContinue"]
-
-
-def _int_coordinate(value: float, frame: int) -> int:
-    if not math.isfinite(value):
-        return 0
-    scale = DEG_E7 if frame in _GLOBAL_FRAMES else 1.0
-    return round(value * scale)
-
-
-def _to_mission_item(seq: int, command: int, frame: int, p: list[float], auto: bool) -> MissionItem:
-    return MissionItem(
-        seq=seq,
-        command=command,
-        frame=frame,
-        param1=p[0],
-        param2=p[1],
-        param3=p[2],
-        param4=p[3],
-        x=_int_coordinate(p[4], frame),
-        y=_int_coordinate(p[5], frame),
-        z=p[6],
-        current=1 if seq == 1 else 0,
-        autocontinue=1 if auto else 0,
-    )
+    auto = obj["autoContinue"]
+    return geo, mission_item_from_floats(i + 1, command, frame, p, auto), auto
 
 
 def _parse(text: str, src: str) -> dict[str, Any]:

@@ -24,7 +24,11 @@ from pathlib import Path
 from uav_energy.errors import MissionError
 from uav_energy.missions.commands import GeoItem, IgnoredItem, start_position_m
 from uav_energy.missions.geo import GeoOrigin
-from uav_energy.missions.items import MAV_CMD_NAV_WAYPOINT
+from uav_energy.missions.items import (
+    MAV_CMD_NAV_WAYPOINT,
+    MissionItem,
+    mission_item_from_floats,
+)
 from uav_energy.missions.mission import Mission, import_geo_items
 from uav_energy.missions.waypoint import Waypoint
 
@@ -39,6 +43,8 @@ class WaypointsFile:
     mission: Mission
     ignored: tuple[IgnoredItem, ...]
     notes: tuple[str, ...]
+    items: tuple[MissionItem, ...] = ()
+    """Every line's item (home in item 0) as MISSION_ITEM_INT, for an upload."""
 
 
 def _number(src: str, line: int, column: str, text: str) -> float:
@@ -57,7 +63,7 @@ def _integer(src: str, line: int, column: str, text: str) -> int:
         ) from None
 
 
-def _items(text: str, src: str) -> tuple[list[GeoItem], list[str]]:
+def _items(text: str, src: str) -> tuple[list[GeoItem], list[MissionItem], list[str]]:
     lines = text.splitlines()
     if not lines or lines[0].strip() != HEADER:
         first = lines[0].strip() if lines else ""
@@ -65,6 +71,7 @@ def _items(text: str, src: str) -> tuple[list[GeoItem], list[str]]:
             src, f"not a .waypoints file: the first line must be {HEADER!r}, got {first!r}", line=1
         )
     items: list[GeoItem] = []
+    mission_items: list[MissionItem] = []
     notes: list[str] = []
     for n, raw in enumerate(lines[1:], start=2):
         if not raw.strip():
@@ -91,14 +98,18 @@ def _items(text: str, src: str) -> tuple[list[GeoItem], list[str]]:
             _number(src, n, name, c)
             for name, c in zip(("lat", "lon", "alt"), cols[8:11], strict=True)
         )
-        if _integer(src, n, "autocontinue", cols[11]) == 0:
+        auto = _integer(src, n, "autocontinue", cols[11]) != 0
+        if not auto:
             notes.append(
                 f"item {index}: autocontinue is 0 (the vehicle would wait there); flown as if 1"
             )
         items.append(GeoItem(index, index, command, frame, p[0], lat, lon, alt, p[1], p[2]))
+        mission_items.append(
+            mission_item_from_floats(index, command, frame, [*p, lat, lon, alt], auto)
+        )
     if not items:
         raise MissionError(src, "no mission items (not even home in item 0)")
-    return items, notes
+    return items, mission_items, notes
 
 
 def _origin(src: str, home: GeoItem) -> GeoOrigin:
@@ -121,7 +132,7 @@ def _origin(src: str, home: GeoItem) -> GeoOrigin:
 def loads_waypoints(text: str, *, source: str = "<string>") -> WaypointsFile:
     """A mission from .waypoints text; ``source`` names it in errors (see the module)."""
     src = source
-    items, notes = _items(text, src)
+    items, mission_items, notes = _items(text, src)
     origin = _origin(src, items[0])
     start = start_position_m(items, origin=origin, source=src, home=True)
     if start is None:
@@ -129,7 +140,7 @@ def loads_waypoints(text: str, *, source: str = "<string>") -> WaypointsFile:
     template = Mission(Path(src).stem or "waypoints", origin, start, (Waypoint(start),))
     result = import_geo_items(items, template=template, source=src, home=True)
     notes += [*result.notes, *(f"ignored {ig.describe()}" for ig in result.ignored)]
-    return WaypointsFile(result.mission, result.ignored, tuple(notes))
+    return WaypointsFile(result.mission, result.ignored, tuple(notes), tuple(mission_items))
 
 
 def load_waypoints(path: str | Path) -> WaypointsFile:

@@ -105,6 +105,11 @@ class TelemetryEncoder:
     ) -> None:
         self.vehicle = vehicle
         self.mission = mission
+        self.served_seqs: tuple[int, ...] | None = None
+        """The seq of each waypoint among the mission items the vehicle serves (None: items
+        1..N, as ``mission.to_items()`` numbers them)."""
+        self.served_count: int | None = None
+        """How many mission items the vehicle serves, home included (None: N + 1)."""
         self.start_unix_s = start_unix_s
         self.pole_pairs = pole_pairs
         self.rpm_noise_rad_s = rpm_noise_rad_s
@@ -224,14 +229,19 @@ class TelemetryEncoder:
             ]
         return []
 
+    def serve(self, seqs: tuple[int, ...] | None, count: int | None) -> None:
+        """Number MISSION_CURRENT / MISSION_ITEM_REACHED as the items served (see above)."""
+        self.served_seqs, self.served_count = seqs, count
+
     def item_seq(self, index: int) -> int:
-        wps = self.mission.waypoints
-        if 0 <= index < len(wps) and wps[index].seq >= 0:
-            return wps[index].seq
+        """The seq, among the items served, of the item waypoint ``index`` comes from."""
+        seqs = self.served_seqs
+        if seqs is not None and 0 <= index < len(seqs):
+            return seqs[index]
         return index + 1
 
     def mission_current(self, s: TruthSample) -> object:
-        total = len(self.mission.waypoints) + 1
+        total = self.served_count or len(self.mission.waypoints) + 1
         done = s.phase in ("loiter", "empty")
         return encode.mission_current(
             seq=self.item_seq(s.target_index), total=total, active=not done

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -103,6 +103,8 @@ class SimSummary:
     mission_incomplete_reason: str | None = None
     """Why the two above are null (the packs ran dry first, the run ended first); None
     when the mission completed."""
+    mission_notes: tuple[str, ...] = ()
+    """What the mission file holds that is not flown as written (set by the command)."""
 
 
 EMPTY_TEXT = "battery empty: cannot hold thrust, descending"
@@ -130,7 +132,11 @@ class SyntheticVehicle:
         config: VehicleConfig | None = None,
         *,
         link: Link | None = None,
+        items: Sequence[MissionItem] | None = None,
     ) -> None:
+        """``items``: the mission file's own items (home in item 0), served to a ground
+        station as they are, so a DO_JUMP or a DO_* keeps its seq and MISSION_CURRENT names
+        the item flown; None: ``mission.to_items()`` (one waypoint item each)."""
         self.vehicle = vehicle
         self.config = config or VehicleConfig()
         self.engine = FlightEngine(vehicle, mission, options)
@@ -156,9 +162,11 @@ class SyntheticVehicle:
             seed=c.seed,
         )
         self.faults = FaultInjector(c.faults)
+        served = list(items) if items else mission.to_items()
+        self.encoder.serve(tuple(w.seq for w in mission.waypoints) if items else None, len(served))
         self.server = MissionServer(
             self._send,
-            mission.to_items(),
+            served,
             system_id=c.system_id,
             component_id=c.component_id,
             on_replaced=self._on_mission_uploaded,
@@ -329,6 +337,7 @@ class SyntheticVehicle:
             raise
         self.mission_uploads += 1
         self.encoder.mission = mission
+        self.encoder.serve(tuple(w.seq for w in mission.waypoints), len(items))
         self._send(encode.statustext(f"mission replaced: {len(mission.waypoints)} waypoints", 6))
 
     # --- loop ---------------------------------------------------------------------------
