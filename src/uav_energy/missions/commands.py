@@ -105,7 +105,10 @@ SUPPORTED_NAV = (
 )
 _RELATIVE_FRAMES = (MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
 _AMSL_FRAMES = (MAV_FRAME_GLOBAL, MAV_FRAME_GLOBAL_INT)
-_TERRAIN_FRAMES = (MAV_FRAME_GLOBAL_TERRAIN_ALT, MAV_FRAME_GLOBAL_TERRAIN_ALT_INT)
+_TERRAIN_FRAMES = {
+    MAV_FRAME_GLOBAL_TERRAIN_ALT: "GLOBAL_TERRAIN_ALT",
+    MAV_FRAME_GLOBAL_TERRAIN_ALT_INT: "GLOBAL_TERRAIN_ALT_INT",
+}
 _POSITIONAL = (
     MAV_CMD_NAV_WAYPOINT,
     MAV_CMD_NAV_LOITER_TIME,
@@ -254,7 +257,7 @@ class _Reader:
         if it.frame in _TERRAIN_FRAMES:
             raise self.fail(
                 it,
-                f"terrain frame {it.frame} (GLOBAL_TERRAIN_ALT): an altitude above the terrain "
+                f"terrain frame {it.frame} ({_TERRAIN_FRAMES[it.frame]}): an altitude above the terrain "
                 "needs a terrain model, which this project does not have; use relative "
                 "altitude (frame 3) or AMSL (frame 0)",
                 "frame",
