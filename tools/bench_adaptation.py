@@ -79,6 +79,49 @@ class VehicleRun:
         return sum(abs(a) <= abs(b) + 1e-9 for a, b in pairs) / len(pairs)
 
 
+def baseline_wins(runs: list[VehicleRun]) -> dict[str, object]:
+    """Where the baseline beat the monitor, and why (issue 17 asks for every instant: this
+    says with numbers what that asks). The baseline's error is the capacity it is told
+    (the profile's) against the drawn pack's: nearly constant along a flight, and small
+    only on the vehicles whose drawn capacity happens to be the profile's. At such
+    instants beating it means being more exact than a lucky guess."""
+    ours = [
+        abs(a)
+        for r in runs
+        for a, b in zip(r.errors_pct, r.baseline_pct, strict=True)
+        if abs(a) > abs(b) + 1e-9
+    ]
+    theirs = [
+        abs(b)
+        for r in runs
+        for a, b in zip(r.errors_pct, r.baseline_pct, strict=True)
+        if abs(a) > abs(b) + 1e-9
+    ]
+    pooled = sum(len(r.errors_pct) for r in runs)
+    lucky = [r for r in runs if r.baseline_mean_abs_pct <= r.mean_abs_pct]
+    crossing = [
+        r for r in runs if min(r.baseline_pct) < 0 < max(r.baseline_pct)
+    ]  # the baseline's error changes sign within the flight
+    lost_on = sum(
+        sum(abs(a) > abs(b) + 1e-9 for a, b in zip(r.errors_pct, r.baseline_pct, strict=True))
+        for r in lucky + [c for c in crossing if c not in lucky]
+    )
+    return {
+        "share_pooled": len(ours) / pooled if pooled else None,
+        "baseline_abs_error_pct_there": {
+            "median": statistics.median(theirs) if theirs else None,
+            "max": max(theirs) if theirs else None,
+        },
+        "monitor_abs_error_pct_there": {
+            "median": statistics.median(ours) if ours else None,
+            "max": max(ours) if ours else None,
+        },
+        "vehicles_where_baseline_better_on_average": [r.seed for r in lucky],
+        "vehicles_where_baseline_crosses_truth": [r.seed for r in crossing],
+        "share_of_those_instants_on_these_vehicles": lost_on / len(ours) if ours else None,
+    }
+
+
 def truth_of(path: Path) -> float:
     with path.open("rb") as f:
         for _s, _c, msg in make_reader(f).iter_messages(topics=["/truth/summary"]):
@@ -179,6 +222,7 @@ def report(runs: list[VehicleRun]) -> dict[str, object]:
             sum(r.mean_abs_pct < r.baseline_mean_abs_pct for r in runs)
         ),
         "not_worse_than_baseline_share": min(r.not_worse for r in runs),
+        "baseline_better_at": baseline_wins(runs),
         "band_coverage": float(sum(covered) / len(covered)),
         "band_mean_rel_width": statistics.fmean(widths) if widths else None,
         "per_vehicle": [
