@@ -80,9 +80,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     calibrate_cmd.add_parser(sub)
     validate_cmd.add_parser(sub)
-    from uav_energy.commands import plan_cmd
+    from uav_energy.commands import batch_cmd, plan_cmd
 
     plan_cmd.add_parser(sub)
+    batch_cmd.add_parser(sub)
     from uav_energy.commands import fleet_cmd
 
     fleet_cmd.add_parser(sub)

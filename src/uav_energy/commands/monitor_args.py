@@ -7,6 +7,7 @@ import argparse
 from uav_energy.commands.arguments import PACKS, POLE_PAIRS, SYSTEM_ID, file_path, number
 from uav_energy.commands.common import add_profile_arg, vehicle_from
 from uav_energy.estimator.config import MonitorConfig
+from uav_energy.model.params import VehicleParams
 
 
 def add_monitor_args(p: argparse.ArgumentParser) -> None:
@@ -126,7 +127,14 @@ def _vec(
     return values  # type: ignore[return-value]
 
 
-def monitor_config(args: argparse.Namespace, log_mission_name: str | None = None) -> MonitorConfig:
+def monitor_config(
+    args: argparse.Namespace,
+    log_mission_name: str | None = None,
+    *,
+    vehicle: VehicleParams | None = None,
+) -> MonitorConfig:
+    """The monitor's configuration from the command's arguments; ``vehicle``: the
+    ``--profile`` already loaded (``batch`` loads it once, not once per log)."""
     from uav_energy.missions import builtin_names, load_mission
     from uav_energy.missions.waypoint import MAX_ALTITUDE_M, MAX_FORCE_N, MAX_HORIZONTAL_M
 
@@ -141,7 +149,7 @@ def monitor_config(args: argparse.Namespace, log_mission_name: str | None = None
             "--dlc-source", args.dlc_source, (MAX_HORIZONTAL_M,) * 2 + (MAX_ALTITUDE_M,), "m"
         ),
         dlc_source_power_w=args.dlc_power,
-        vehicle=vehicle_from(args),
+        vehicle=vehicle if vehicle is not None else vehicle_from(args),
         current_mode=args.current_mode,
         reserve_fraction=args.reserve,
         safety_factor=args.safety_factor,
