@@ -92,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
     from uav_energy.commands.common import vehicle_from
     from uav_energy.commands.monitor_args import monitor_config
     from uav_energy.fleet.batch import Tally, run_batch
-    from uav_energy.fleet.engine import DaskEngine, InProcessEngine
+    from uav_energy.fleet.engine import DaskEngine, InProcessEngine, check_scheduler
     from uav_energy.fleet.inputs import candidates, collect
     from uav_energy.fleet.store import RowStore
     from uav_energy.fleet.tasks import BatchSettings
@@ -105,6 +105,8 @@ def run(args: argparse.Namespace) -> int:
             f"--out {args.out}: the table exists",
             hint="--resume continues it; or remove it, or give another --out",
         )
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)  # before the logs are read
     vehicle = vehicle_from(args)
     progress = Progress(enabled=not args.json)
     stop = install_stop_handlers()
@@ -143,10 +145,9 @@ def run(args: argparse.Namespace) -> int:
         )
 
     try:
-        with engine:
-            outcome = run_batch(
-                inputs, settings, engine, store, stop, resume_done=resume_done, on_row=show
-            )
+        outcome = run_batch(
+            inputs, settings, engine, store, stop, resume_done=resume_done, on_row=show
+        )
     finally:
         progress.done()
     if args.json:

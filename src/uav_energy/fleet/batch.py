@@ -11,6 +11,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -72,8 +73,8 @@ def run_batch(
     resume_done: set[str] | None = None,
     on_row: Callable[[Tally], None] | None = None,
 ) -> BatchOutcome:
-    """Run every log of ``inputs`` not in ``resume_done`` (sha256) through ``engine``
-    (entered by the caller) into ``store``."""
+    """Run every log of ``inputs`` not in ``resume_done`` (sha256) through ``engine`` (a
+    context manager, entered only when there is a log to do) into ``store``."""
     done_before = resume_done or set()
     todo: list[LogInput] = [
         log for log in inputs.logs if log.sha256 is None or log.sha256 not in done_before
@@ -84,22 +85,23 @@ def run_batch(
     if on_row is not None:
         on_row(Tally(0, len(todo), 0, 0.0))
     try:
-        for row in engine.results(todo, settings, stop):
-            if row is None:  # interrupted in the middle of its log: no row
-                continue
-            store.add(row)
-            done += 1
-            if row.status != "ok":
-                failed += 1
-                failures.append({"source": row.source, "error": row.error or ""})
-            if on_row is not None:
-                on_row(Tally(done, len(todo), failed, time.monotonic() - started))
+        with engine if todo else nullcontext():
+            for row in engine.results(todo, settings, stop):
+                if row is None:  # interrupted in the middle of its log: no row
+                    continue
+                store.add(row)
+                done += 1
+                if row.status != "ok":
+                    failed += 1
+                    failures.append({"source": row.source, "error": row.error or ""})
+                if on_row is not None:
+                    on_row(Tally(done, len(todo), failed, time.monotonic() - started))
     finally:
         store.flush()  # on every way out: the rows done are in the file
     return BatchOutcome(
         out=str(store.path),
-        engine=engine.name,
-        workers=engine.workers,
+        engine=engine.name if todo else "not started (every log is in the table)",
+        workers=engine.workers if todo else 0,
         logs=len(inputs.logs),
         resumed=len(inputs.logs) - len(todo),
         done=done,

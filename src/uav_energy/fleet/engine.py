@@ -14,8 +14,10 @@ row). A stop cancels what has not finished; what has finished is yielded first.
 from __future__ import annotations
 
 import logging
+import signal
 import threading
 from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from typing import Any
 
 from uav_energy.errors import InputError, one_line
@@ -73,6 +75,49 @@ def _engine_failure(log: LogInput, settings: BatchSettings, exc: BaseException) 
     )
 
 
+def check_scheduler(address: str) -> None:
+    """A tcp:// scheduler that refuses connections is said at once (the client would try
+    for its whole timeout); other protocols are left to the client."""
+    import socket
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+    if parts.scheme != "tcp":
+        return
+    try:
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        host, port = None, None
+    if not host or port is None:
+        raise InputError(
+            f"--scheduler {address}: not an address",
+            hint="give tcp://HOST:PORT (e.g. the address `dask scheduler` prints)",
+        )
+    try:
+        socket.create_connection((host, port), timeout=10.0).close()
+    except OSError as exc:
+        raise InputError(
+            f"--scheduler {address}: cannot connect ({exc.strerror or exc})",
+            hint="start one with `dask scheduler`, or leave --scheduler out for a local cluster",
+        ) from None
+
+
+@contextmanager
+def _workers_ignore_interrupts() -> Iterator[None]:
+    """Ctrl-C reaches every process of the terminal's group, the local cluster's workers
+    too, which would die with tracebacks: they are started with SIGINT ignored (an ignored
+    signal stays ignored in the process started, Python included), and the batch alone
+    stops them, cleanly. In the main thread only (signals are set there)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 class DaskEngine:
     """A ``distributed.Client``: a local cluster of ``workers`` processes (None: one per
     core), or the scheduler at ``scheduler``."""
@@ -91,6 +136,7 @@ class DaskEngine:
         from distributed import Client, LocalCluster
 
         if self.scheduler is not None:
+            check_scheduler(self.scheduler)
             try:
                 self.client = Client(self.scheduler, timeout="10s")
             except (OSError, TimeoutError, ValueError) as exc:
@@ -102,14 +148,17 @@ class DaskEngine:
             self.workers = len(self.client.scheduler_info().get("workers", {}))
         else:
             n = self.requested or os.cpu_count() or 1
-            self.cluster = LocalCluster(
-                n_workers=n,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                dashboard_address=None,
-                silence_logs=logging.ERROR,
-            )
+            with _workers_ignore_interrupts():
+                self.cluster = LocalCluster(
+                    n_workers=n,
+                    threads_per_worker=1,
+                    processes=True,
+                    host="127.0.0.1",
+                    dashboard_address=None,
+                    # its HTTP server (health, metrics) on loopback too, on a free port
+                    scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                    silence_logs=logging.ERROR,
+                )
             self.client = Client(self.cluster)
             self.workers = n
         return self

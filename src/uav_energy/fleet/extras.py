@@ -23,7 +23,7 @@ def require(command: str, modules: tuple[str, ...]) -> None:
             importlib.import_module(name)
         except ImportError as exc:
             raise InputError(
-                f"uav-energy {command} needs the optional extra '{EXTRA}' ({name} is not "
-                f"installed: {exc})",
+                f"uav-energy {command} needs the optional extra '{EXTRA}' ({name} cannot be "
+                f"imported: {exc})",
                 hint=INSTALL,
             ) from None
