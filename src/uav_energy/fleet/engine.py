@@ -129,12 +129,17 @@ class DaskEngine:
         self.cluster: Any = None
         self.name = f"dask scheduler {scheduler}" if scheduler else "dask local cluster"
         self.workers = 0
+        self._entered = 0
 
     def __enter__(self) -> DaskEngine:
+        """Start the cluster or connect (once: entered again, the same client)."""
         import os
 
         from distributed import Client, LocalCluster
 
+        self._entered += 1
+        if self._entered > 1:
+            return self
         if self.scheduler is not None:
             check_scheduler(self.scheduler)
             try:
@@ -164,10 +169,14 @@ class DaskEngine:
         return self
 
     def __exit__(self, *_: object) -> None:
+        self._entered -= 1
+        if self._entered > 0:
+            return
         if self.client is not None:
             self.client.close()
         if self.cluster is not None:
             self.cluster.close()
+        self.client = self.cluster = None
 
     def results(
         self, logs: Sequence[LogInput], settings: BatchSettings, stop: threading.Event

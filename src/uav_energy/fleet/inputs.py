@@ -30,6 +30,7 @@ _CHUNK = 1 << 20
 @dataclass(frozen=True)
 class LogInput:
     path: str
+    """Absolute (links not followed): a worker elsewhere, in another folder, opens it."""
     sha256: str | None
     """None: the file could not be read (its row says why)."""
     read_error: str | None = None
@@ -160,11 +161,12 @@ def collect(
         try:
             digest = sha256_of(p)
         except OSError as exc:
-            logs.append(LogInput(str(p), None, f"{p}: cannot read the log: {exc.strerror}"))
+            where = os.path.abspath(p)
+            logs.append(LogInput(where, None, f"{where}: cannot read the log: {exc.strerror}"))
             continue
         if digest in seen_hashes:
             duplicates += 1
             continue
         seen_hashes.add(digest)
-        logs.append(LogInput(str(p), digest))
+        logs.append(LogInput(os.path.abspath(p), digest))
     return Inputs(tuple(logs), dict(skipped or {}), duplicates)

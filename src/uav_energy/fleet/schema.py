@@ -34,7 +34,8 @@ class FlightRow:
     """One log, as ``batch`` found it (see the module for the conventions)."""
 
     source: str
-    """The path as given (a file) or as found (inside a folder or through a glob)."""
+    """The log's absolute path (as given, or as found in a folder or through a glob, made
+    absolute; symlinks not followed)."""
     sha256: str | None
     """Hex digest of the file's bytes (None only when the file could not be read)."""
     log_kind: str
