@@ -7,6 +7,7 @@ import json
 import os
 import shutil
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -239,3 +240,40 @@ def test_without_the_fleet_extra_batch_says_which_extra_to_install(
         r = run_cli(["batch", str(flight_logs[0]), "--out", str(tmp_path / "t.parquet")])
     assert r.code == 2 and "(distributed cannot be imported" in r.stderr
     assert not (tmp_path / "t.parquet").exists()
+
+
+def test_fsspec_urls_are_read_as_local_paths_are(tmp_path, flight_logs):
+    fsspec = pytest.importorskip("fsspec")
+    folder = tmp_path / "logs"
+    folder.mkdir()
+    local = [shutil.copy(p, folder / p.name) for p in flight_logs[:2]]
+    (folder / "notes.md").write_text("x")
+    mem = fsspec.filesystem("memory")
+    for p in local:  # object storage, as far as the batch can tell
+        mem.pipe(f"/bucket/logs/{os.path.basename(p)}", Path(p).read_bytes())
+    mem.pipe("/bucket/logs/notes.md", b"x")
+    try:
+        tables = {}
+        for name, path in (
+            ("local", folder),
+            ("file", folder.as_uri()),
+            ("memory", "memory://bucket/logs"),
+        ):
+            out = tmp_path / f"{name}.parquet"
+            r = _batch(path, "--out", out, "--json")
+            assert r.code == 0, r.stderr
+            assert json.loads(r.stdout)["skipped"] == {".md": 1}
+            tables[name] = table(out)
+        strip = {"source", "run_id", "processed_at", "task_wall_s", "worker"}
+
+        def figures(rows):  # type: ignore[no-untyped-def]
+            return [{k: v for k, v in row.items() if k not in strip} for row in rows]
+
+        assert [r["status"] for r in tables["local"]] == ["ok", "ok"]
+        assert figures(tables["file"]) == figures(tables["local"])
+        assert figures(tables["memory"]) == figures(tables["local"])
+        assert tables["memory"][0]["source"].startswith("memory://")
+        r = _batch("memory://bucket/none", "--out", tmp_path / "x.parquet")
+        assert r.code == 2 and "memory://bucket/none: no such file or folder" in r.stderr
+    finally:
+        mem.rm("/bucket", recursive=True)

@@ -25,7 +25,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "calibrate, then one row of the table (docs/fleet.md). A log that cannot be read "
         "becomes an error row; the batch goes on. Needs the extra uav-energy[fleet].",
     )
-    p.add_argument("paths", nargs="+", metavar="PATH", help="log files, folders or globs")
+    p.add_argument(
+        "paths", nargs="+", metavar="PATH", help="log files, folders or globs; local or fsspec URLs"
+    )
     p.add_argument(
         "--out",
         type=file_path,

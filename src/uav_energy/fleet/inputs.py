@@ -7,6 +7,8 @@
   Betaflight blackbox log); every other file is skipped, and counted by extension.
 - One file reached twice (a folder and a file in it, a symlink) is read once; two files
   with the same bytes (a copy) are one flight, read once (by content hash).
+- A PATH may be an fsspec URL (``s3://bucket/logs/``): file, folder or glob alike
+  (:mod:`uav_energy.fleet.remote`).
 """
 
 from __future__ import annotations
@@ -19,7 +21,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from uav_energy.errors import InputError
+from uav_energy.errors import InputError, one_line
+from uav_energy.fleet import remote
 
 LOG_SUFFIXES = frozenset({".mcap", ".ulg", ".bin", ".tlog", ".bbl", ".bfl"})
 TEXT_SUFFIX = ".txt"
@@ -63,54 +66,58 @@ def is_glob(text: str) -> bool:
     return any(c in _GLOB_CHARS for c in text)
 
 
-def is_url(text: str) -> bool:
-    return "://" in text
-
-
-def _is_blackbox_text(path: Path) -> bool:
+def _is_blackbox_text(path: str) -> bool:
     from uav_energy.importers import BLACKBOX_MAGIC
 
     try:
-        with open(path, "rb") as f:
-            return f.read(len(BLACKBOX_MAGIC)) == BLACKBOX_MAGIC
-    except OSError:
+        if remote.is_url(path):
+            head = next(remote.chunks(path, len(BLACKBOX_MAGIC)), b"")
+        else:
+            with open(path, "rb") as f:
+                head = f.read(len(BLACKBOX_MAGIC))
+    except (OSError, InputError):
         return False
+    return head == BLACKBOX_MAGIC
 
 
-def _is_log_name(path: Path) -> bool:
-    suffix = path.suffix.lower()
+def _suffix(path: str) -> str:
+    return remote.suffix(path) if remote.is_url(path) else Path(path).suffix.lower()
+
+
+def _is_log_name(path: str) -> bool:
+    suffix = _suffix(path)
     return suffix in LOG_SUFFIXES or (suffix == TEXT_SUFFIX and _is_blackbox_text(path))
 
 
-def _walk(folder: Path) -> list[Path]:
-    out: list[Path] = []
+def _walk(folder: Path) -> list[str]:
+    out: list[str] = []
     for root, dirs, files in os.walk(folder, followlinks=False):
         dirs.sort()
-        out.extend(Path(root) / name for name in sorted(files))
+        out.extend(str(Path(root) / name) for name in sorted(files))
     return out
 
 
-def candidates(paths: Sequence[str]) -> tuple[list[Path], Counter[str]]:
-    """Every file the PATHs name, in order (duplicates kept), and the non-logs skipped."""
-    found: list[Path] = []
+def candidates(paths: Sequence[str]) -> tuple[list[str], Counter[str]]:
+    """Every file the PATHs name (local paths, fsspec URLs), in order (duplicates kept),
+    and the non-logs skipped."""
+    found: list[str] = []
     skipped: Counter[str] = Counter()
 
-    def take(p: Path) -> None:
+    def take(p: str) -> None:
         if _is_log_name(p):
             found.append(p)
         else:
-            skipped[p.suffix.lower() or "(none)"] += 1
+            skipped[_suffix(p) or "(none)"] += 1
 
     for given in paths:
-        if is_url(given):
-            raise InputError(
-                f"{given}: batch reads logs from the file system only (an fsspec URL is not "
-                "read yet)",
-                hint="mount the storage (e.g. s3fs, a shared file system) and give the path",
-            )
         p = Path(given)
-        if p.is_file():
-            found.append(p)  # named: read whatever its name (a non-log is an error row)
+        if remote.is_url(given) and not p.exists():
+            named, inside = remote.listing(given)
+            found += named
+            for f in inside:
+                take(f)
+        elif p.is_file():
+            found.append(given)  # named: read whatever its name (a non-log is an error row)
         elif p.is_dir():
             for f in _walk(p):
                 take(f)
@@ -123,7 +130,7 @@ def candidates(paths: Sequence[str]) -> tuple[list[Path], Counter[str]]:
                     for f in _walk(m):
                         take(f)
                 elif m.is_file():
-                    take(m)
+                    take(str(m))
         elif p.exists():
             raise InputError(f"{given}: not a file or a folder (a device, a pipe, a socket)")
         else:
@@ -131,16 +138,25 @@ def candidates(paths: Sequence[str]) -> tuple[list[Path], Counter[str]]:
     return found, skipped
 
 
-def sha256_of(path: Path) -> str:
+def sha256_of(path: str) -> str:
     digest = hashlib.sha256()
+    if remote.is_url(path):
+        for chunk in remote.chunks(path):
+            digest.update(chunk)
+        return digest.hexdigest()
     with open(path, "rb") as f:
         while chunk := f.read(_CHUNK):
             digest.update(chunk)
     return digest.hexdigest()
 
 
+def where(path: str) -> str:
+    """A URL as it is; a local path made absolute (links not followed)."""
+    return path if remote.is_url(path) else os.path.abspath(path)
+
+
 def collect(
-    found: Sequence[Path],
+    found: Sequence[str],
     skipped: Counter[str] | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> Inputs:
@@ -153,7 +169,7 @@ def collect(
     for i, p in enumerate(found):
         if progress is not None:
             progress(i, len(found))
-        real = os.path.realpath(p)
+        real = p if remote.is_url(p) else os.path.realpath(p)
         if real in seen_files:
             duplicates += 1
             continue
@@ -161,12 +177,15 @@ def collect(
         try:
             digest = sha256_of(p)
         except OSError as exc:
-            where = os.path.abspath(p)
-            logs.append(LogInput(where, None, f"{where}: cannot read the log: {exc.strerror}"))
+            why = exc.strerror or one_line(str(exc))
+            logs.append(LogInput(where(p), None, f"{where(p)}: cannot read the log: {why}"))
+            continue
+        except InputError as exc:
+            logs.append(LogInput(where(p), None, str(exc)))
             continue
         if digest in seen_hashes:
             duplicates += 1
             continue
         seen_hashes.add(digest)
-        logs.append(LogInput(os.path.abspath(p), digest))
+        logs.append(LogInput(where(p), digest))
     return Inputs(tuple(logs), dict(skipped or {}), duplicates)

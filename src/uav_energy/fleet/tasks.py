@@ -21,6 +21,7 @@ from typing import Any
 from uav_energy import __version__
 from uav_energy.errors import UavEnergyError, one_line
 from uav_energy.estimator.config import MonitorConfig
+from uav_energy.fleet import remote
 from uav_energy.fleet.inputs import LogInput
 from uav_energy.fleet.schema import FlightRow
 from uav_energy.model.params import VehicleParams
@@ -94,10 +95,11 @@ def process_log(log: LogInput, settings: BatchSettings, stop: Any = None) -> Fli
 
     if log.read_error is not None:
         return error(log.read_error)
-    base["log_kind"] = log_kind(log.path)
     try:
         with tempfile.TemporaryDirectory(prefix="uav-energy-batch-") as work:
-            fields = _replay(log.path, Path(work), settings, stop)
+            local = remote.fetch(log.path, Path(work)) if remote.is_url(log.path) else None
+            base["log_kind"] = log_kind(local or log.path)
+            fields = _replay(log.path, local, Path(work), settings, stop)
     except UavEnergyError as err:
         return error(message_of(err))
     except MemoryError:
@@ -115,13 +117,27 @@ def process_log(log: LogInput, settings: BatchSettings, stop: Any = None) -> Fli
     return finish(status="ok", **fields)
 
 
-def _replay(path: str, work: Path, settings: BatchSettings, stop: Any) -> dict[str, Any] | None:
+def _replay(
+    path: str, local: Path | None, work: Path, settings: BatchSettings, stop: Any
+) -> dict[str, Any] | None:
+    """The row's figures of the log at ``path`` (``local``: its copy, for a URL)."""
+    try:
+        return _replay_file(path, local or Path(path), work, settings, stop)
+    except UavEnergyError as err:
+        if local is None:
+            raise
+        raise _renamed(err, local, path) from None
+
+
+def _replay_file(
+    path: str, file: Path, work: Path, settings: BatchSettings, stop: Any
+) -> dict[str, Any] | None:
     from uav_energy.estimator.monitor import EnergyMonitor
     from uav_energy.fleet.summary_row import row_fields
     from uav_energy.logfile.reader import LogReader
     from uav_energy.pipeline import open_log, replay_log
 
-    mcap_path, _ = open_log(path, work)
+    mcap_path, _ = open_log(file, work)
     try:
         with LogReader(mcap_path) as r:
             mission_name = r.summary().metadata.get("mission")
@@ -134,7 +150,7 @@ def _replay(path: str, work: Path, settings: BatchSettings, stop: Any) -> dict[s
         return None
     for reason in (summary.problem, summary.nothing_done):
         if reason:
-            return {"error": _named(reason, mcap_path, path)}
+            return {"error": _named(_named(reason, mcap_path, path), file, path)}
     summary.source = path
     calibration: Any = None
     if settings.calibrate:
