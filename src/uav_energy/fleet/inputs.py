@@ -156,7 +156,7 @@ def where(path: str) -> str:
 
 
 def collect(
-    found: Sequence[str],
+    found: Sequence[str | os.PathLike[str]],
     skipped: Counter[str] | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> Inputs:
@@ -166,7 +166,8 @@ def collect(
     seen_hashes: set[str] = set()
     logs: list[LogInput] = []
     duplicates = 0
-    for i, p in enumerate(found):
+    for i, given in enumerate(found):
+        p = os.fspath(given)
         if progress is not None:
             progress(i, len(found))
         real = p if remote.is_url(p) else os.path.realpath(p)

@@ -1,7 +1,8 @@
 """The batch's table: rows kept in memory and written to one Parquet file as they come.
 
 The file is rewritten whole, beside its name and renamed over it when complete
-(:class:`uav_energy.outputs.PendingFile`), at most every ``flush_every_s`` and at the end:
+(:class:`uav_energy.outputs.PendingFile`), at most every ``flush_every_s`` (or ten times
+the last write's time, for a large table) and at the end:
 a reader (or a kill) never sees half a file, and an interrupted batch leaves every row
 that was written. Rows are sorted by ``source``, so two runs of the same logs give the
 same table whatever order their tasks finished in.
@@ -68,6 +69,7 @@ class RowStore:
         self.rows: dict[str, dict[str, Any]] = {}
         self._dirty = False
         self._last_flush = time.monotonic()
+        self._wait_s = flush_every_s
         self.flushes = 0
 
     def resume(self, profile: str, calibrated: bool) -> Resumed:
@@ -94,7 +96,7 @@ class RowStore:
         d = row.as_dict()
         self.rows[_key(d)] = d
         self._dirty = True
-        if time.monotonic() - self._last_flush >= self.flush_every_s:
+        if time.monotonic() - self._last_flush >= self._wait_s:
             self.flush()
 
     def flush(self) -> None:
@@ -104,6 +106,7 @@ class RowStore:
         import pyarrow as pa
         import pyarrow.parquet as pq
 
+        started = time.monotonic()
         rows = sorted(self.rows.values(), key=lambda r: (r["source"], r["sha256"] or ""))
         table = pa.Table.from_pylist(rows, schema=arrow_schema())
         try:
@@ -114,3 +117,5 @@ class RowStore:
         self._dirty = False
         self._last_flush = time.monotonic()
         self.flushes += 1
+        # a large table takes a while to write: at most a tenth of the time goes to it
+        self._wait_s = max(self.flush_every_s, 10.0 * (self._last_flush - started))
