@@ -75,6 +75,16 @@ def _engine_failure(log: LogInput, settings: BatchSettings, exc: BaseException) 
     )
 
 
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity, else the machine's count)."""
+    import os
+
+    try:
+        return max(len(os.sched_getaffinity(0)), 1)
+    except (AttributeError, OSError):  # not on every platform
+        return os.cpu_count() or 1
+
+
 def check_scheduler(address: str) -> None:
     """A tcp:// scheduler that refuses connections is said at once (the client would try
     for its whole timeout); other protocols are left to the client."""
@@ -133,7 +143,6 @@ class DaskEngine:
 
     def __enter__(self) -> DaskEngine:
         """Start the cluster or connect (once: entered again, the same client)."""
-        import os
 
         from distributed import Client, LocalCluster
 
@@ -152,7 +161,7 @@ class DaskEngine:
                 ) from None
             self.workers = len(self.client.scheduler_info().get("workers", {}))
         else:
-            n = self.requested or os.cpu_count() or 1
+            n = self.requested or usable_cores()
             with _workers_ignore_interrupts():
                 self.cluster = LocalCluster(
                     n_workers=n,
