@@ -277,3 +277,22 @@ def test_fsspec_urls_are_read_as_local_paths_are(tmp_path, flight_logs):
         assert r.code == 2 and "memory://bucket/none: no such file or folder" in r.stderr
     finally:
         mem.rm("/bucket", recursive=True)
+
+
+def test_a_log_the_engine_could_not_run_is_an_error_row_that_says_so(tmp_path, flight_logs):
+    from uav_energy.fleet.engine import _engine_failure
+    from uav_energy.fleet.inputs import LogInput
+    from uav_energy.fleet.tasks import BatchSettings
+    from uav_energy.model.params import PHANTOM2_E300
+
+    distributed = pytest.importorskip("distributed")
+    settings = BatchSettings(make_config=lambda _: None, vehicle=PHANTOM2_E300, run_id="r")  # type: ignore[arg-type,return-value]
+    log = LogInput(str(flight_logs[0]), "ab" * 32)
+    row = _engine_failure(log, settings, distributed.KilledWorker("task", "worker", 3))
+    assert (row.status, row.sha256, row.log_kind, row.run_id) == ("error", "ab" * 32, "mcap", "r")
+    assert (
+        row.error
+        == f"{flight_logs[0]}: the worker running it died each time it was tried (out of memory? a crash?)"
+    )
+    other = _engine_failure(log, settings, RuntimeError("lost"))
+    assert other.error is not None and other.error.endswith("(RuntimeError: lost)")

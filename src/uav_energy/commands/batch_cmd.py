@@ -180,7 +180,12 @@ def run(args: argparse.Namespace) -> int:
 def _print_outcome(o, skipped_line: str) -> None:  # type: ignore[no-untyped-def]
     rows = [
         ("table", o.out),
-        ("engine", f"{o.engine} ({o.workers} worker{'s' if o.workers != 1 else ''})"),
+        (
+            "engine",
+            f"{o.engine} ({o.workers} worker{'s' if o.workers != 1 else ''})"
+            if o.workers
+            else o.engine,
+        ),
         ("logs", f"{o.logs}" + (f" ({skipped_line})" if skipped_line else "")),
         ("already in the table", f"{o.resumed}"),
         ("done now", f"{o.done} ({o.failed} error rows) in {o.wall_s:.1f} s"),

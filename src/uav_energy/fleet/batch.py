@@ -82,7 +82,7 @@ def run_batch(
     started = time.monotonic()
     done = failed = 0
     failures: list[dict[str, str]] = []
-    if on_row is not None:
+    if on_row is not None and todo:
         on_row(Tally(0, len(todo), 0, 0.0))
     try:
         with engine if todo else nullcontext():
