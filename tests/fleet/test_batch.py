@@ -43,7 +43,7 @@ def test_a_damaged_log_and_random_bytes_among_good_ones_become_error_rows_with_t
         assert row["status"] == "error"
         assert says in row["error"] and "\n" not in row["error"]
         assert str(folder / name) in row["error"]  # the file the user has, not a temporary one
-        assert row["charge_as"] is None and row["duration_s"] is None  # no figure of a failure
+        assert row["consumed_model_as"] is None and row["duration_s"] is None  # no figure
     # the same messages in the outcome, and a one-line warning with the count
     warning = [ln for ln in r.stderr.splitlines() if ln.startswith("uav-energy: warning:")]
     assert len(warning) == 1 and warning[0].startswith("uav-energy: warning: 2 of 5 logs")
@@ -116,8 +116,11 @@ def test_the_row_holds_the_replay_summary_figures(tmp_path, flight_logs):
     summary = json.loads(r.stdout)
     assert row["status"] == "ok"
     assert row["duration_s"] == pytest.approx(summary["log_duration_s"], rel=1e-12)
-    assert row["charge_as"] == pytest.approx(summary["consumed_model_as"], rel=1e-12)
-    assert row["charge_measured_as"] == pytest.approx(summary["consumed_measured_as"], rel=1e-12)
+    for name in ("consumed_model_as", "consumed_measured_as"):
+        assert row[name] == pytest.approx(summary[name], rel=1e-12)
+    for name in ("airborne_s", "distance_m", "energy_j", "charge_as"):  # where it gives them
+        expected = summary.get(name)
+        assert row[name] == (None if expected is None else pytest.approx(expected, rel=1e-12))
     assert row["current_error_mean_a"] == pytest.approx(summary["current_error_mean_a"], rel=1e-12)
     assert row["consumed_error_as"] == pytest.approx(summary["consumed_error_as"], rel=1e-12)
     assert row["load_source"] == summary["load_source"]
@@ -180,10 +183,10 @@ def test_the_table_reads_in_duckdb(tmp_path, flight_logs):
     out = tmp_path / "t.parquet"
     assert _batch(*flight_logs[:2], "--out", out).code == 0
     got = duckdb.sql(
-        f"SELECT vehicle_id, count(*), sum(charge_as) FROM '{out}' WHERE status = 'ok' GROUP BY 1"
+        f"SELECT vehicle_id, count(*), sum(consumed_model_as) FROM '{out}' WHERE status = 'ok' GROUP BY 1"
     ).fetchall()
     rows = table(out)
-    assert got == [("sys1", 2, pytest.approx(sum(r["charge_as"] for r in rows)))]
+    assert got == [("sys1", 2, pytest.approx(sum(r["consumed_model_as"] for r in rows)))]
 
 
 def test_an_existing_table_is_kept_without_resume(tmp_path, flight_logs):

@@ -35,6 +35,7 @@ def _summary_with_phases() -> RunSummary:
     }
     s.start_time_utc = "2026-05-01T09:30:00+00:00"  # type: ignore[attr-defined]
     s.airborne_s, s.distance_m, s.energy_j = 280.0, 1500.0, 1.0e5  # type: ignore[attr-defined]
+    s.charge_as, s.model_energy_j, s.model_charge_as = 8000.0, 1.1e5, 8800.0  # type: ignore[attr-defined]
     return s
 
 
@@ -50,6 +51,12 @@ def test_the_phases_vehicle_and_start_time_of_the_summary_fill_their_columns():
     assert row["vehicle_id"] == "CubeOrange-sys3"
     assert row["start_time"] == datetime(2026, 5, 1, 9, 30, tzinfo=UTC)
     assert (row["airborne_s"], row["distance_m"], row["energy_j"]) == (280.0, 1500.0, 1.0e5)
+    assert (row["charge_as"], row["model_energy_j"], row["model_charge_as"]) == (
+        8000.0,
+        1.1e5,
+        8800.0,
+    )
+    assert row["consumed_model_as"] == 9000.0  # the whole log's, by the replay's own name
     why = json.loads(row["not_available"])
     assert not any(k.startswith(PHASES) for k in why)
     assert "start_time" not in why and "energy_j" not in why
@@ -65,7 +72,7 @@ def test_a_summary_without_them_leaves_the_columns_null_and_says_why():
 
 def test_a_nan_is_not_a_figure():
     s = RunSummary(source="a.mcap", log_duration_s=60.0, consumed_model_as=float("nan"))
-    assert row_fields(s, followed_system_id=None)["charge_as"] is None
+    assert row_fields(s, followed_system_id=None)["consumed_model_as"] is None
 
 
 def test_the_vehicle_id_is_the_best_identity_the_log_gives():

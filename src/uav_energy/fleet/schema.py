@@ -60,10 +60,16 @@ class FlightRow:
     airborne_s: float | None = None
     distance_m: float | None = None
     energy_j: float | None = None
+    """Measured while airborne (the packs' current x voltage): the figure the phases split."""
     charge_as: float | None = None
-    """The charge the flight drew, by the monitor's model (the figure the phases split)."""
-    charge_measured_as: float | None = None
-    """The vehicle's own coulomb counter (the flying pack's: docs/fleet.md)."""
+    """Measured while airborne, as ``energy_j``."""
+    model_energy_j: float | None = None
+    """The monitor's model of ``energy_j`` (the same airborne time)."""
+    model_charge_as: float | None = None
+    consumed_model_as: float | None = None
+    """The whole log's charge by the monitor's model (the replay's "charge used (model)")."""
+    consumed_measured_as: float | None = None
+    """The whole log's by the vehicle's coulomb counter (the flying pack's: docs/fleet.md)."""
     hover_time_s: float | None = None
     hover_energy_j: float | None = None
     hover_charge_as: float | None = None

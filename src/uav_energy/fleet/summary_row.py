@@ -18,14 +18,16 @@ if TYPE_CHECKING:
 NOT_IN_SUMMARY = "the replay summary does not give it (this version of uav-energy)"
 NOT_CALIBRATED = "not calibrated: give --calibrate (a per-log fit of the pack)"
 _SUMMARY_REASONS = {
-    "charge_as": "consumed_model_as",
-    "charge_measured_as": "consumed_measured_as",
+    "consumed_model_as": "consumed_model_as",
+    "consumed_measured_as": "consumed_measured_as",
     "consumed_error_as": "consumed_error_as",
     "current_error_mean_a": "current_error_mean_a",
     "prediction_error_pct": "max_abs_error_pct_after_20pct",
     "truth_empty_time_s": "truth_empty_time_s",
 }
 _PHASE_KEYS = ("time_s", "energy_j", "charge_as")
+_FLIGHT = ("airborne_s", "distance_m", "energy_j", "charge_as", "model_energy_j", "model_charge_as")
+"""The summary's figures of the airborne flight (docs/phases.md), by the same names."""
 
 
 def _number(value: object) -> float | None:
@@ -155,11 +157,9 @@ def row_fields(
         **identity(summary, followed_system_id),
         "start_time": _time(getattr(summary, "start_time_utc", None)),
         "duration_s": _number(summary.log_duration_s),
-        "airborne_s": _number(getattr(summary, "airborne_s", None)),
-        "distance_m": _number(getattr(summary, "distance_m", None)),
-        "energy_j": _number(getattr(summary, "energy_j", None)),
-        "charge_as": _number(summary.consumed_model_as),
-        "charge_measured_as": _number(summary.consumed_measured_as),
+        **{name: _number(getattr(summary, name, None)) for name in _FLIGHT},
+        "consumed_model_as": _number(summary.consumed_model_as),
+        "consumed_measured_as": _number(summary.consumed_measured_as),
         **_phase_fields(summary, why),
         "load_source": summary.load_source,
         "current_error_mean_a": _number(summary.current_error_mean_a),
@@ -176,7 +176,7 @@ def row_fields(
     for name, key in _SUMMARY_REASONS.items():
         if out[name] is None:
             why[name] = summary.not_available.get(key, NOT_IN_SUMMARY)
-    for name in ("start_time", "airborne_s", "distance_m", "energy_j"):
+    for name in ("start_time", *_FLIGHT):
         if out[name] is None:
             why.setdefault(name, summary.not_available.get(name, NOT_IN_SUMMARY))
     if out["system_id"] is None:
