@@ -133,9 +133,9 @@ def test_the_row_holds_the_replay_summary_figures(tmp_path, flight_logs):
     why = json.loads(row["not_available"])
     assert row["prediction_error_pct"] is None
     assert why["prediction_error_pct"] == summary["not_available"]["max_abs_error_pct_after_20pct"]
-    assert (
-        row["internal_resistance_ohm"] is None and "--calibrate" in why["internal_resistance_ohm"]
-    )
+    assert row["internal_resistance_ohm"] is None
+    assert "--calibrate" in why["internal_resistance_ohm"]
+    assert row["internal_resistance_note"] == why["internal_resistance_ohm"]
 
 
 def test_calibrate_fills_the_capacity_with_its_uncertainty_and_says_why_a_figure_is_left_null(
@@ -151,6 +151,8 @@ def test_calibrate_fills_the_capacity_with_its_uncertainty_and_says_why_a_figure
         # the simulator's pack voltage does not sag (R_int 0): nothing to identify, and said
         assert row["internal_resistance_ohm"] is None
         assert json.loads(row["not_available"])["internal_resistance_ohm"].startswith("calibration")
+        assert row["internal_resistance_note"].startswith("not identifiable")
+        assert row["capacity_note"]  # the fit's own words
 
 
 def test_every_column_of_the_contract_is_in_the_parquet_schema_with_its_type(tmp_path, flight_logs):

@@ -98,6 +98,9 @@ class FlightRow:
     capacity_std_as: float | None = None
     internal_resistance_ohm: float | None = None
     internal_resistance_std_ohm: float | None = None
+    capacity_note: str | None = None
+    """How the capacity was found, or why it was not (the fit's own words)."""
+    internal_resistance_note: str | None = None
     drawable_charge_as: float | None = None
     """What the monitor learnt of the charge one pack can give (its available well)."""
     drawable_charge_std_as: float | None = None

@@ -99,8 +99,8 @@ def _phase_fields(summary: RunSummary, why: dict[str, str]) -> dict[str, float |
 
 def _pack_fields(
     summary: RunSummary, calibration: CalibrationResult | str | None, why: dict[str, str]
-) -> dict[str, float | None]:
-    out: dict[str, float | None] = dict.fromkeys(
+) -> dict[str, float | str | None]:
+    out: dict[str, float | str | None] = dict.fromkeys(
         (
             "capacity_as",
             "capacity_std_as",
@@ -115,6 +115,7 @@ def _pack_fields(
         for key in ("capacity", "internal_resistance"):
             unit = "as" if key == "capacity" else "ohm"
             why[f"{key}_{unit}"] = why[f"{key}_std_{unit}"] = reason
+            out[f"{key}_note"] = reason
     else:
         pack = calibration.pack
         for key, unit, note in (
@@ -122,6 +123,7 @@ def _pack_fields(
             ("internal_resistance", "ohm", pack.internal_resistance_note),
         ):
             est = pack.estimate(f"{key}_{unit}")
+            out[f"{key}_note"] = note
             if est is not None and est.identified:
                 out[f"{key}_{unit}"] = _number(est.value)
                 out[f"{key}_std_{unit}"] = _number(est.std)
