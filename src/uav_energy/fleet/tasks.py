@@ -151,7 +151,6 @@ def _replay_file(
     for reason in (summary.problem, summary.nothing_done):
         if reason:
             return {"error": _named(_named(reason, mcap_path, path), file, path)}
-    summary.source = path
     calibration: Any = None
     if settings.calibrate:
         calibration = _calibrate(mcap_path, path, settings.vehicle)
