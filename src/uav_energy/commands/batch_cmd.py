@@ -78,6 +78,10 @@ def monitor_defaults() -> argparse.Namespace:
     return p.parse_args([])
 
 
+def _logs(n: int) -> str:
+    return f"{n} log{'s' if n != 1 else ''}"
+
+
 def _duration(seconds: float | None) -> str:
     if seconds is None:
         return "--"
@@ -160,7 +164,7 @@ def run(args: argparse.Namespace) -> int:
         first = outcome.failures[0]
         print(
             one_line(
-                f"uav-energy: warning: {outcome.failed} of {outcome.done} logs are error rows "
+                f"uav-energy: warning: {outcome.failed} of {_logs(outcome.done)} are error rows "
                 f"(first: {first['error']})"
             ),
             file=sys.stderr,
@@ -168,7 +172,7 @@ def run(args: argparse.Namespace) -> int:
     if outcome.interrupted:
         print(
             one_line(
-                f"uav-energy: interrupted: {outcome.done} logs written to {outcome.out}, "
+                f"uav-energy: interrupted: {_logs(outcome.done)} written to {outcome.out}, "
                 f"{outcome.not_done} not done (batch --resume does them)"
             ),
             file=sys.stderr,
