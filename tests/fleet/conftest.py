@@ -14,8 +14,6 @@ import pytest
 import uav_energy
 from tests.cli_guard import main
 
-pytest.importorskip("pyarrow", reason="the fleet extra (pip install 'uav-energy[fleet]')")
-
 FLIGHT_S = 60
 LOG_COUNT = 10
 DISCARD = "udpout:127.0.0.1:9"

@@ -133,9 +133,19 @@ def test_the_row_holds_the_replay_summary_figures(tmp_path, flight_logs):
     why = json.loads(row["not_available"])
     assert row["prediction_error_pct"] is None
     assert why["prediction_error_pct"] == summary["not_available"]["max_abs_error_pct_after_20pct"]
-    assert row["internal_resistance_ohm"] is None
-    assert "--calibrate" in why["internal_resistance_ohm"]
-    assert row["internal_resistance_note"] == why["internal_resistance_ohm"]
+    # the pack columns are the fleet's pack health of the log (uav_energy.fleet.pack_health)
+    from uav_energy.commands.batch_cmd import monitor_defaults
+    from uav_energy.commands.monitor_args import monitor_config
+    from uav_energy.fleet.pack_health import estimate_pack_health
+
+    health = estimate_pack_health(log, monitor_config(monitor_defaults(), "survey"))
+    assert row["pack_from"] == "pack health"
+    for name in ("capacity_as", "capacity_std_as", "internal_resistance_ohm"):
+        expected = getattr(health, name)
+        assert row[name] == (None if expected is None else pytest.approx(expected, rel=1e-12))
+    assert (row["internal_resistance_note"], row["capacity_note"]) == health.notes
+    if row["internal_resistance_ohm"] is None:  # R_int 0: the voltage does not sag
+        assert why["internal_resistance_ohm"] == f"pack health: {health.notes[0]}"
 
 
 def test_calibrate_fills_the_capacity_with_its_uncertainty_and_says_why_a_figure_is_left_null(
@@ -144,7 +154,7 @@ def test_calibrate_fills_the_capacity_with_its_uncertainty_and_says_why_a_figure
     out = tmp_path / "t.parquet"
     assert _batch(*flight_logs[:2], "--out", out, "--calibrate").code == 0
     for row in table(out):
-        assert row["calibrated"] is True
+        assert row["calibrated"] is True and row["pack_from"] == "calibration"
         assert row["capacity_std_as"] > 0
         # the simulator drew the capacity; the fit from 60 s of flight finds it within 10%
         assert row["capacity_as"] == pytest.approx(row["truth_capacity_as"], rel=0.10)

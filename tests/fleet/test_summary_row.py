@@ -13,10 +13,16 @@ from pathlib import Path
 import pytest
 
 from uav_energy.fleet.schema import PHASES, vehicle_id
-from uav_energy.fleet.summary_row import NOT_IN_SUMMARY, row_fields
+from uav_energy.fleet.summary_row import (
+    NOT_IN_SUMMARY,
+    PackFigures,
+    pack_not_found,
+    row_fields,
+)
 from uav_energy.pipeline import RunSummary
 
 SRC = Path(__file__).resolve().parents[2] / "src" / "uav_energy"
+NO_PACK = pack_not_found("pack health", "not identifiable: the log has no battery report")
 
 
 def _summary_with_phases() -> RunSummary:
@@ -40,7 +46,7 @@ def _summary_with_phases() -> RunSummary:
 
 
 def test_the_phases_vehicle_and_start_time_of_the_summary_fill_their_columns():
-    row = row_fields(_summary_with_phases(), followed_system_id=1)
+    row = row_fields(_summary_with_phases(), followed_system_id=1, pack=NO_PACK)
     for i, phase in enumerate(PHASES):
         assert row[f"{phase}_time_s"] == pytest.approx(10.0 * (i + 1))
         assert row[f"{phase}_energy_j"] == pytest.approx(2000.0 * (i + 1))
@@ -63,7 +69,9 @@ def test_the_phases_vehicle_and_start_time_of_the_summary_fill_their_columns():
 
 
 def test_a_summary_without_them_leaves_the_columns_null_and_says_why():
-    row = row_fields(RunSummary(source="a.mcap", log_duration_s=60.0), followed_system_id=7)
+    row = row_fields(
+        RunSummary(source="a.mcap", log_duration_s=60.0), followed_system_id=7, pack=NO_PACK
+    )
     why = json.loads(row["not_available"])
     for name in ("hover_time_s", "cruise_energy_j", "hover_power_w", "start_time", "energy_j"):
         assert row[name] is None and why[name] == NOT_IN_SUMMARY
@@ -72,7 +80,7 @@ def test_a_summary_without_them_leaves_the_columns_null_and_says_why():
 
 def test_a_nan_is_not_a_figure():
     s = RunSummary(source="a.mcap", log_duration_s=60.0, consumed_model_as=float("nan"))
-    assert row_fields(s, followed_system_id=None)["consumed_model_as"] is None
+    assert row_fields(s, followed_system_id=None, pack=NO_PACK)["consumed_model_as"] is None
 
 
 def test_the_vehicle_id_is_the_best_identity_the_log_gives():
@@ -110,3 +118,27 @@ def test_the_fleet_extra_is_imported_only_when_used_and_dask_only_by_the_engine(
         if anywhere & {"dask", "distributed"}:
             users.append(rel)
     assert users == ["fleet/engine.py"]
+
+
+def test_the_pack_columns_say_which_estimator_gave_them_and_why_a_figure_is_missing():
+    summary = RunSummary(source="a.mcap", log_duration_s=60.0)
+    pack = PackFigures(
+        "pack health",
+        capacity_as=30000.0,
+        capacity_std_as=None,
+        internal_resistance_note="not identifiable: the current barely varies",
+        capacity_note="from 12 steps of the remaining %",
+    )
+    row = row_fields(summary, followed_system_id=1, pack=pack)
+    why = json.loads(row["not_available"])
+    assert (row["pack_from"], row["capacity_as"], row["capacity_std_as"]) == (
+        "pack health",
+        30000.0,
+        None,
+    )
+    assert why["capacity_std_as"] == "pack health: the figure has no standard error"
+    assert row["internal_resistance_ohm"] is None
+    assert why["internal_resistance_ohm"] == (
+        "pack health: not identifiable: the current barely varies"
+    )
+    assert row["capacity_note"] == "from 12 steps of the remaining %"

@@ -56,8 +56,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     vehicle.add_argument(
         "--calibrate",
         action="store_true",
-        help="calibrate the pack on each log alone (internal resistance, capacity, with "
-        "their standard errors, where the log identifies them)",
+        help="the pack columns from calibrate's fit of each log alone (default: the fleet's "
+        "pack health: internal resistance and capacity with their standard errors, where "
+        "the log identifies them)",
     )
     p.add_argument(
         "--resume",

@@ -99,8 +99,11 @@ class FlightRow:
     internal_resistance_ohm: float | None = None
     internal_resistance_std_ohm: float | None = None
     capacity_note: str | None = None
-    """How the capacity was found, or why it was not (the fit's own words)."""
+    """How the capacity was found, or why it was not (the estimator's own words)."""
     internal_resistance_note: str | None = None
+    pack_from: str | None = None
+    """Which estimator gave the pack columns: "pack health" (uav_energy.fleet.pack_health,
+    the default) or "calibration" (``--calibrate``)."""
     drawable_charge_as: float | None = None
     """What the monitor learnt of the charge one pack can give (its available well)."""
     drawable_charge_std_as: float | None = None

@@ -1,11 +1,13 @@
 """A log's row (:class:`~uav_energy.fleet.schema.FlightRow` fields) from what its replay
-summarised (:class:`uav_energy.pipeline.RunSummary`) and, with ``--calibrate``, what its
-calibration identified. Every figure left null gets its reason in ``not_available``."""
+summarised (:class:`uav_energy.pipeline.RunSummary`) and what its pack told
+(:class:`PackFigures`: the fleet's pack health, or with ``--calibrate`` the calibration's
+fit). Every figure left null gets its reason in ``not_available``."""
 
 from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import TYPE_CHECKING, Any
 
@@ -13,10 +15,10 @@ from uav_energy.fleet.schema import PHASES, vehicle_id
 
 if TYPE_CHECKING:
     from uav_energy.calibration.calibrate import CalibrationResult
+    from uav_energy.fleet.pack_health import PackHealth
     from uav_energy.pipeline import RunSummary
 
 NOT_IN_SUMMARY = "the replay summary does not give it (this version of uav-energy)"
-NOT_CALIBRATED = "not calibrated: give --calibrate (a per-log fit of the pack)"
 _SUMMARY_REASONS = {
     "consumed_model_as": "consumed_model_as",
     "consumed_measured_as": "consumed_measured_as",
@@ -97,40 +99,78 @@ def _phase_fields(summary: RunSummary, why: dict[str, str]) -> dict[str, float |
     return out
 
 
-def _pack_fields(
-    summary: RunSummary, calibration: CalibrationResult | str | None, why: dict[str, str]
-) -> dict[str, float | str | None]:
-    out: dict[str, float | str | None] = dict.fromkeys(
-        (
-            "capacity_as",
-            "capacity_std_as",
-            "internal_resistance_ohm",
-            "internal_resistance_std_ohm",
-            "drawable_charge_as",
-            "drawable_charge_std_as",
-        )
+@dataclass(frozen=True)
+class PackFigures:
+    """A row's pack columns, from one estimator: the fleet's pack health
+    (:mod:`uav_energy.fleet.pack_health`, by default) or ``--calibrate``'s fit."""
+
+    by: str
+    """``"pack health"`` or ``"calibration"``."""
+    capacity_as: float | None = None
+    capacity_std_as: float | None = None
+    internal_resistance_ohm: float | None = None
+    internal_resistance_std_ohm: float | None = None
+    capacity_note: str = ""
+    internal_resistance_note: str = ""
+    """How each figure was found, or why it is None (the estimator's own words)."""
+
+
+def pack_not_found(by: str, reason: str) -> PackFigures:
+    """The estimator could not read the log at all."""
+    return PackFigures(by, capacity_note=reason, internal_resistance_note=reason)
+
+
+def pack_from_health(health: PackHealth) -> PackFigures:
+    r_note, c_note = health.notes
+    return PackFigures(
+        "pack health",
+        _number(health.capacity_as),
+        _number(health.capacity_std_as),
+        _number(health.internal_resistance_ohm),
+        _number(health.internal_resistance_std_ohm),
+        c_note,
+        r_note,
     )
-    if calibration is None or isinstance(calibration, str):
-        reason = NOT_CALIBRATED if calibration is None else calibration
-        for key in ("capacity", "internal_resistance"):
-            unit = "as" if key == "capacity" else "ohm"
-            why[f"{key}_{unit}"] = why[f"{key}_std_{unit}"] = reason
-            out[f"{key}_note"] = reason
-    else:
-        pack = calibration.pack
-        for key, unit, note in (
-            ("capacity", "as", pack.capacity_note),
-            ("internal_resistance", "ohm", pack.internal_resistance_note),
-        ):
-            est = pack.estimate(f"{key}_{unit}")
-            out[f"{key}_note"] = note
-            if est is not None and est.identified:
-                out[f"{key}_{unit}"] = _number(est.value)
-                out[f"{key}_std_{unit}"] = _number(est.std)
-            else:
-                why[f"{key}_{unit}"] = why[f"{key}_std_{unit}"] = f"calibration: {note}"
+
+
+def pack_from_calibration(result: CalibrationResult) -> PackFigures:
+    pack = result.pack
+    figures: dict[str, float | None] = {}
+    for name, std_name in (
+        ("capacity_as", "capacity_std_as"),
+        ("internal_resistance_ohm", "internal_resistance_std_ohm"),
+    ):
+        est = pack.estimate(name)
+        identified = est is not None and est.identified
+        figures[name] = _number(est.value) if identified and est is not None else None
+        figures[std_name] = _number(est.std) if identified and est is not None else None
+    return PackFigures(
+        "calibration",
+        capacity_note=pack.capacity_note,
+        internal_resistance_note=pack.internal_resistance_note,
+        **figures,
+    )
+
+
+def _pack_fields(
+    summary: RunSummary, pack: PackFigures, why: dict[str, str]
+) -> dict[str, float | str | None]:
+    out: dict[str, float | str | None] = {"pack_from": pack.by}
+    for key, unit in (("capacity", "as"), ("internal_resistance", "ohm")):
+        value, std = getattr(pack, f"{key}_{unit}"), getattr(pack, f"{key}_std_{unit}")
+        note = getattr(pack, f"{key}_note")
+        out[f"{key}_{unit}"], out[f"{key}_std_{unit}"], out[f"{key}_note"] = value, std, note
+        if value is None:
+            why[f"{key}_{unit}"] = f"{pack.by}: {note}"
+        if std is None:
+            why[f"{key}_std_{unit}"] = (
+                f"{pack.by}: {note}"
+                if value is None
+                else (f"{pack.by}: the figure has no standard error")
+            )
     fit = summary.model_fit
     learnt = (fit or {}).get("pack")
+    out["drawable_charge_as"] = out["drawable_charge_std_as"] = None
     if learnt:
         out["drawable_charge_as"] = _number(learnt.get("drawable_as"))
         out["drawable_charge_std_as"] = _number(learnt.get("drawable_sigma_as"))
@@ -145,13 +185,10 @@ def _pack_fields(
 
 
 def row_fields(
-    summary: RunSummary,
-    *,
-    followed_system_id: int | None,
-    calibration: CalibrationResult | str | None = None,
+    summary: RunSummary, *, followed_system_id: int | None, pack: PackFigures
 ) -> dict[str, Any]:
-    """The figures of an ok row (``calibration``: the result, the reason it failed, or
-    None without ``--calibrate``)."""
+    """The figures of an ok row (``pack``: its pack columns, from pack health or
+    ``--calibrate``)."""
     why: dict[str, str] = {}
     truth = summary.truth_profile or {}
     battery = truth.get("battery") or {}
@@ -166,7 +203,7 @@ def row_fields(
         "load_source": summary.load_source,
         "current_error_mean_a": _number(summary.current_error_mean_a),
         "consumed_error_as": _number(summary.consumed_error_as),
-        **_pack_fields(summary, calibration, why),
+        **_pack_fields(summary, pack, why),
         "prediction_error_pct": _number(summary.max_abs_error_pct_after_20pct),
         "truth_empty_time_s": _number(summary.truth_empty_time_s),
         "truth_vehicle": _text(truth.get("name")),

@@ -24,6 +24,12 @@ from uav_energy.estimator.config import MonitorConfig
 from uav_energy.fleet import remote
 from uav_energy.fleet.inputs import LogInput
 from uav_energy.fleet.schema import FlightRow
+from uav_energy.fleet.summary_row import (
+    PackFigures,
+    pack_from_calibration,
+    pack_from_health,
+    pack_not_found,
+)
 from uav_energy.model.params import VehicleParams
 
 
@@ -151,10 +157,11 @@ def _replay_file(
     for reason in (summary.problem, summary.nothing_done):
         if reason:
             return {"error": _named(_named(reason, mcap_path, path), file, path)}
-    calibration: Any = None
     if settings.calibrate:
-        calibration = _calibrate(mcap_path, path, settings.vehicle)
-    return row_fields(summary, followed_system_id=monitor.system_id, calibration=calibration)
+        pack = _calibrate(mcap_path, path, settings.vehicle)
+    else:
+        pack = _pack_health(mcap_path, path, config)
+    return row_fields(summary, followed_system_id=monitor.system_id, pack=pack)
 
 
 def _renamed(err: UavEnergyError, temporary: Path, source: str) -> UavEnergyError:
@@ -162,11 +169,22 @@ def _renamed(err: UavEnergyError, temporary: Path, source: str) -> UavEnergyErro
     return err
 
 
-def _calibrate(mcap_path: Path, source: str, vehicle: VehicleParams) -> Any:
-    """The calibration of this log alone, or why it could not be made."""
+def _calibrate(mcap_path: Path, source: str, vehicle: VehicleParams) -> PackFigures:
+    """The pack as the calibration of this log alone found it, or why it could not."""
     from uav_energy.calibration.calibrate import calibrate_logs
 
     try:
-        return calibrate_logs([mcap_path], vehicle)
+        return pack_from_calibration(calibrate_logs([mcap_path], vehicle))
     except UavEnergyError as err:
-        return f"calibration refused the log: {_named(message_of(err), mcap_path, source)}"
+        why = f"refused the log: {_named(message_of(err), mcap_path, source)}"
+        return pack_not_found("calibration", why)
+
+
+def _pack_health(mcap_path: Path, source: str, config: MonitorConfig) -> PackFigures:
+    """The pack health of this log (:mod:`uav_energy.fleet.pack_health`), or why not."""
+    from uav_energy.fleet.pack_health import estimate_pack_health
+
+    try:
+        return pack_from_health(estimate_pack_health(mcap_path, config))
+    except UavEnergyError as err:
+        return pack_not_found("pack health", _named(message_of(err), mcap_path, source))
