@@ -13,7 +13,7 @@ import pytest
 
 from tests.importers import ULOG_NAME, Imported, read_back, real_log
 from uav_energy.importers import REPORT_TOPIC, ImportReport, import_log, report_json_schema
-from uav_energy.importers.ulog import NO_ESC_STATUS
+from uav_energy.importers.ulog_file import NO_ESC_STATUS
 from uav_energy.mavlink.dialect import mavlink
 from uav_energy.mavlink.json_codec import message_to_dict
 
