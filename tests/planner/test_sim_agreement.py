@@ -54,20 +54,47 @@ def test_the_paper_experiment_completes_when_and_with_the_charge_plan_prices():
     assert abs(t_err) < 1e-9 and abs(q_err) < 1e-9  # the same model, leg for leg
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known gap: in the power balance the pricer divides by the nominal 11.1 V, the "
-    "simulator by the pack's terminal voltage (12.6 V full .. 9.9 V empty): the simulator "
-    "draws 3698.7 As where plan prices 4140.8 As (-10.7%; the survey on 3 packs -1.4%)",
-)
-def test_in_the_power_balance_the_paper_experiment_draws_the_charge_plan_prices():
-    mission = load_mission("paper")
-    engine = FlightEngine(V, mission, SimOptions(current_mode="power_balance"))
-    while engine.mission_complete is None:
+def _fly_power_balance(mission: Mission, packs: int | None) -> FlightEngine:
+    engine = FlightEngine(V, mission, SimOptions(current_mode="power_balance", pack_count=packs))
+    while engine.mission_complete is None and engine.empty_time_s is None:
         engine.advance(30.0)
+    return engine
+
+
+def test_in_the_power_balance_the_paper_experiment_draws_the_charge_plan_prices():
+    """Both draw the power at the flying pack's voltage (model.power_balance: the simulator
+    per 0.02 s step, the planner per stage and hold): measured 3698.72793 As both, 1e-8
+    apart (at the nominal 11.1 V the plan priced 4140.8 As, 11.9% more)."""
+    mission = load_mission("paper")
+    engine = _fly_power_balance(mission, None)
     plan = plan_mission(mission, V, current_mode="power_balance")
+    assert engine.mission_complete is not None
     assert engine.mission_complete.time_s == pytest.approx(plan.total_time_s, rel=1e-9)
-    assert engine.mission_complete.charge_as == pytest.approx(plan.total_charge_as, rel=REL)
+    assert engine.mission_complete.charge_as == pytest.approx(plan.total_charge_as, rel=1e-7)
+
+
+@pytest.mark.slow
+def test_in_the_power_balance_the_survey_on_three_packs_draws_the_charge_plan_prices():
+    """Two hand-overs, each pack flown from 12.6 V down to 9.9 V: measured 86201.1963 As
+    both, 8e-10 apart (at the nominal voltage the plan priced 87390.8 As)."""
+    mission = load_mission("survey")
+    engine = _fly_power_balance(mission, 3)
+    plan = plan_mission(mission, V, packs=3, current_mode="power_balance")
+    assert engine.mission_complete is not None
+    assert engine.mission_complete.time_s == pytest.approx(plan.total_time_s, rel=1e-9)
+    assert engine.mission_complete.charge_as == pytest.approx(plan.total_charge_as, rel=1e-7)
+
+
+@pytest.mark.slow
+def test_in_the_power_balance_the_survey_on_two_packs_runs_dry_when_plan_says():
+    """The current rises as each pack's voltage falls: dry at 450.854 s (simulator) vs
+    450.855 s (planner: the DLC harvest along a leg by Simpson's rule, as in the paper mode)."""
+    mission = load_mission("survey")
+    engine = _fly_power_balance(mission, 2)
+    plan = plan_mission(mission, V, packs=2, current_mode="power_balance")
+    assert engine.mission_complete is None
+    assert plan.empty_time_s is not None and engine.empty_time_s is not None
+    assert engine.empty_time_s == pytest.approx(plan.empty_time_s, rel=1e-4)
 
 
 @pytest.mark.slow
@@ -214,3 +241,41 @@ def test_the_monitor_replaying_that_flight_prices_what_plan_does_lap_after_lap(t
     during = [p.elapsed_s + p.mission_remaining_time_s for p in priced if p.elapsed_s < 170.0]
     assert len(during) > 1000
     assert all(t == pytest.approx(plan.total_time_s, rel=0.03) for t in during)
+
+
+def test_in_the_power_balance_the_monitor_prices_at_take_off_the_charge_plan_does(tmp_path):
+    """The simulator's power-balance flight of the file, replayed in the power balance: the
+    monitor's first remaining-mission charge is plan's, 20694 As (both draw the power at the
+    packs' voltages from full; measured 9e-5 apart: the charge the monitor's packs gave in the
+    0.1 s before its first price, 1.2 mV less on the way)."""
+    from uav_energy.estimator.config import MonitorConfig
+    from uav_energy.logfile.writer import LogWriter
+    from uav_energy.missions.builtin import load_mission_source
+    from uav_energy.pipeline import replay_log
+    from uav_energy.sim.vehicle import SyntheticVehicle, VehicleConfig
+    from uav_energy.sinks.base import Callback
+
+    path = tmp_path / "every_item.waypoints"
+    path.write_text(WAYPOINTS_EVERY_ITEM + "\n", encoding="utf-8")
+    source = load_mission_source(path)
+    mission = source.mission
+    record = tmp_path / "flight.mcap"
+    config = VehicleConfig(
+        connect="udpout:127.0.0.1:9", speed=0.0, duration_s=10.0, start_unix_s=1.8e9
+    )
+    options = SimOptions(current_mode="power_balance")
+    sim = SyntheticVehicle(V, mission, options, config, items=source.items)
+    with LogWriter(record, source="test") as writer:
+        sim.writer = writer
+        sim.write_truth_summary(sim.run())
+    sim.link.close()
+    preds = []
+    replay_log(
+        record,
+        MonitorConfig(mission=mission, current_mode="power_balance"),
+        sinks=[Callback(lambda e: preds.append(e.prediction))],
+    )
+    plan = plan_mission(mission, V, current_mode="power_balance")
+    first = next(p for p in preds if p.mission_remaining_time_s is not None)
+    assert first.mission_remaining_time_s == pytest.approx(plan.total_time_s, rel=1e-9)
+    assert first.mission_remaining_charge_as == pytest.approx(plan.total_charge_as, rel=2e-4)

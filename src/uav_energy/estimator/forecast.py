@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
 import numpy as np
@@ -32,6 +32,13 @@ from uav_energy.model import dlc
 from uav_energy.model.motor import MotorCoefficients
 from uav_energy.model.pack import PackBank, PackCells, flight_time_s, run_profile_flight
 from uav_energy.model.params import VehicleParams
+from uav_energy.model.power_balance import (
+    Balance,
+    balance_of,
+    flight_time_at_power_s,
+    profile_charge_as,
+    run_profile_at_power,
+)
 
 NS = 1_000_000_000
 BAND_Z = 1.645
@@ -134,6 +141,14 @@ def scaled(cost: Cost | None, k: float) -> Cost | None:
     )
 
 
+def drawn_at_the_packs(cost: Cost | None, bank: PackBank, balance: Balance) -> Cost | None:
+    """``cost`` with its charge as the power balance draws it from ``bank``: at the packs'
+    voltages along the way (its currents are priced at the nominal voltage)."""
+    if cost is None:
+        return None
+    return replace(cost, charge_as=profile_charge_as(bank, cost.segments, balance))
+
+
 @dataclass
 class Priced:
     time_ns: int
@@ -177,6 +192,10 @@ class Forecaster:
         mission_cost, return_cost, error = self._costs(mon, route)
         k = mon.current_scale()
         mission_cost, return_cost = scaled(mission_cost, k), scaled(return_cost, k)
+        balance = balance_of(mon.vehicle, mon.config.current_mode)
+        if balance is not None:  # the charges as drawn at the packs' voltages from now on
+            mission_cost = drawn_at_the_packs(mission_cost, mon.bank, balance)
+            return_cost = drawn_at_the_packs(return_cost, mon.bank, balance)
         priced = self._price(mon, mission_cost, error, now_ns)
         priced.return_cost = return_cost
         self.priced = priced
@@ -248,14 +267,28 @@ class Forecaster:
             # without one there is no evidence for a verdict (the mission's cost still stands)
             return Priced(now_ns, cost, None, None, None, NO_MODEL_CURRENT)
         c = mon.config
-        t_fail, bank_end = run_profile_flight(
-            mon.bank, list(cost.segments), mon.charge_a, mon.reserve_as
-        )
+        balance = balance_of(mon.vehicle, c.current_mode)
+        if balance is not None:  # drawn at the packs' voltages (model.power_balance)
+            flown = run_profile_at_power(
+                mon.bank, cost.segments, balance, mon.charge_a, mon.reserve_as
+            )
+            t_fail, bank_end = flown.failed_at_s, flown.bank
+        else:
+            t_fail, bank_end = run_profile_flight(
+                mon.bank, list(cost.segments), mon.charge_a, mon.reserve_as
+            )
         if t_fail is not None:
             margin = t_fail - cost.time_s
             feasible = False
         else:
-            margin = flight_time_s(bank_end, cost.end_hover_current_a, mon.charge_a, mon.reserve_as)
+            if balance is not None:
+                margin = flight_time_at_power_s(
+                    bank_end, cost.end_hover_current_a, balance, mon.charge_a, mon.reserve_as
+                )
+            else:
+                margin = flight_time_s(
+                    bank_end, cost.end_hover_current_a, mon.charge_a, mon.reserve_as
+                )
             margin = margin if math.isfinite(margin) else 1e9
             feasible = True
         u = relative_uncertainty(mon, cost.time_s + max(margin, 0.0))

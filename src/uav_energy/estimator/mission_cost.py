@@ -4,7 +4,10 @@ Every leg is planned from rest at its start: the legs between the route's own po
 ``motion.plan_leg`` (all at once, vectorised, once per route), the current leg from where the
 vehicle is (and the one after it) in plain floats each time the route is re-priced. The
 six-stage model has no in-flight entry; the error is the unspent braking of one leg.
-Battery currents per stage and while hovering come from ``model.load``.
+Battery currents per stage and while hovering come from ``model.load``. In the power balance
+they are priced at the nominal voltage and stand for a power: whoever flies them on the packs
+draws that power at the flying pack's voltage (:mod:`uav_energy.model.power_balance`, as the
+simulator does), and the charge of a route is the charge so drawn.
 """
 
 from __future__ import annotations
@@ -33,7 +36,8 @@ class Cost:
     energy_j: float
     charge_as: float
     segments: tuple[tuple[float, float], ...]
-    """(battery discharge current A, duration s), in flight order."""
+    """(battery discharge current A, duration s), in flight order (the power balance's at
+    the nominal voltage: :class:`~uav_energy.model.power_balance.Balance`)."""
     end_hover_current_a: float
 
 

@@ -55,6 +55,7 @@ from uav_energy.model.pack import (
     PackCells,
     advance_flight,
 )
+from uav_energy.model.voltage import open_circuit_voltage_v
 from uav_energy.samples import (
     BatterySample,
     HeartbeatSample,
@@ -404,12 +405,22 @@ class EnergyMonitor(LoadInputs, PackReports):
         pack_v = self.measured.voltage_v if self.measured is not None else None
         if pack_v is not None and not math.isfinite(pack_v):
             pack_v = None
+        if pack_v is None and self.config.current_mode == "power_balance":
+            pack_v = self._model_pack_voltage_v()  # unmeasured: the model pack's, as the sim's
         i_bat = float(
             battery_current_from_rotors_a(
                 self.vehicle, self.currents, powers, comm, self.config.current_mode, pack_v
             )
         )
         self.discharge_a = 0.0 if self.empty else i_bat
+
+    def _model_pack_voltage_v(self) -> float | None:
+        """The flying pack's open-circuit voltage from the monitor's KiBaM (None: none
+        flies): the power balance's divisor when the vehicle reports no voltage."""
+        d = self._cells.discharging_index
+        if d is None:
+            return None
+        return open_circuit_voltage_v(self.vehicle.battery, self._cells.y1[d])
 
     def _dlc(self) -> tuple[float, float, float | None]:
         src = self.dlc_source()

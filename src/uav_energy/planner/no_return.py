@@ -23,7 +23,9 @@ import numpy as np
 from uav_energy.errors import InfeasibleError
 from uav_energy.estimator.mission_cost import RouteSpec, return_spec
 from uav_energy.model.pack import run_profile_flight
-from uav_energy.planner.pricing import LegPlan, PackState, Vec3, fly, split_hold, state_of_charge
+from uav_energy.model.power_balance import run_profile_at_power
+from uav_energy.planner.pack_flight import PackState, fly, state_of_charge
+from uav_energy.planner.pricing import LegPlan, Vec3, split_hold
 
 HOME_M: Vec3 = (0.0, 0.0, 0.0)
 """The monitor's return target "home": the origin, on the ground."""
@@ -70,10 +72,11 @@ def point_at(plan: LegPlan, leg: int, s: float) -> tuple[Vec3, float, PackState]
             np.array([p]), np.zeros(1), np.zeros(1), r.travel_comm_w, r.rotor_speed_rad_s
         )
         travel, holding = list(pr.price(a, [spec])[0].segments), []
-    state = fly(start, travel, pr.travel_harvest_a(a, p), plan.reserve_as)
+    state = fly(start, travel, pr.travel_harvest_a(a, p), plan.reserve_as, pr.balance)
     if s > 1.0 and holding:
         ((i_hold, hold),) = holding
-        state = fly(state, [(i_hold, (s - 1.0) * hold)], pr.harvest_a(b), plan.reserve_as)
+        hold_part = [(i_hold, (s - 1.0) * hold)]
+        state = fly(state, hold_part, pr.harvest_a(b), plan.reserve_as, pr.balance)
     return p, before + f * this.distance_m, state
 
 
@@ -89,9 +92,16 @@ def evaluate(plan: LegPlan, leg: int, s: float) -> RoutePoint:
             ret = None  # the way home cannot be flown (a wind too strong for that leg)
         if ret is not None:
             t_ret, q_ret = ret.time_s, ret.charge_as
-            t_fail, _ = run_profile_flight(
-                state.bank, list(ret.segments), pr.travel_harvest_a(p, HOME_M), plan.reserve_as
-            )
+            harvest = pr.travel_harvest_a(p, HOME_M)
+            if pr.balance is not None:  # drawn at the packs' voltages on the way home
+                flown = run_profile_at_power(
+                    state.bank, ret.segments, pr.balance, harvest, plan.reserve_as
+                )
+                t_fail, q_ret = flown.failed_at_s, flown.charge_as
+            else:
+                t_fail, _ = run_profile_flight(
+                    state.bank, list(ret.segments), harvest, plan.reserve_as
+                )
             can = t_fail is None
     return RoutePoint(leg, s, p, dist, state.time_s, state_of_charge(state.bank), can, t_ret, q_ret)
 

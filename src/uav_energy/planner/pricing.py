@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -37,8 +37,9 @@ from uav_energy.missions.mission import Mission
 from uav_energy.model import dlc, hover
 from uav_energy.model.load import CurrentMode, charge_current_a
 from uav_energy.model.motor import MotorCoefficients, coefficients
-from uav_energy.model.pack import PackBank, flight_time_s, run_profile_flight
+from uav_energy.model.pack import PackBank, flight_time_s
 from uav_energy.model.params import VehicleParams
+from uav_energy.model.power_balance import Balance, balance_of, flight_time_at_power_s
 from uav_energy.planner.leg_detail import (
     DlcAt,
     discharging_pack,
@@ -47,39 +48,12 @@ from uav_energy.planner.leg_detail import (
     pack_states_of_charge,
     stage_times_s,
 )
+from uav_energy.planner.pack_flight import PackState, fly, state_of_charge
 from uav_energy.planner.wind import Wind
 
 Vec3 = tuple[float, float, float]
 MAX_PACKS = 16
 """``batteries_required`` is searched over 1 .. this many packs (the CLI's --packs range)."""
-
-
-class PackState(NamedTuple):
-    """The packs at a point of the route: the bank, the time flown, and when (if ever) the
-    last pack above the reserve ran out on the way there."""
-
-    bank: PackBank
-    time_s: float
-    failed_at_s: float | None = None
-
-
-def fly(
-    state: PackState, segments: Sequence[tuple[float, float]], charge_a: float, reserve_as: float
-) -> PackState:
-    """``state`` after flying ``segments`` [(discharge A, s), ...] with a DLC charge current
-    (:func:`run_profile_flight`); past a failure only the time runs on."""
-    duration = float(sum(d for _, d in segments))
-    if state.failed_at_s is not None or not segments:
-        return PackState(state.bank, state.time_s + duration, state.failed_at_s)
-    t_fail, bank = run_profile_flight(state.bank, list(segments), charge_a, reserve_as)
-    failed = None if t_fail is None else state.time_s + t_fail
-    return PackState(bank, state.time_s + duration, failed)
-
-
-def state_of_charge(bank: PackBank) -> float:
-    """All packs' charge (available + bound) over their capacities, as the monitor's."""
-    total = sum(p.state.available_charge_as + p.state.bound_charge_as for p in bank.packs)
-    return total / sum(p.battery.capacity_as for p in bank.packs)
 
 
 @dataclass(frozen=True)
@@ -149,6 +123,11 @@ class Priced(NamedTuple):
     mode: CurrentMode
     force_n: np.ndarray
     mission: Mission
+
+    @property
+    def balance(self) -> Balance | None:
+        """How the priced currents are drawn (None: as priced, the paper's accounting)."""
+        return balance_of(self.vehicle, self.mode)
 
     def price(self, start_m: Vec3, specs: list[RouteSpec]) -> list[Cost]:
         return price_routes(self.vehicle, self.coeffs, self.mode, start_m, self.force_n, specs)
@@ -280,15 +259,24 @@ def price_legs(
         travel, holding = split_hold(cost, hold)
         i_travel, i_hold = priced.travel_harvest_a(a, b), priced.harvest_a(b)
         starts.append(with_reserve)
-        with_reserve = fly(with_reserve, travel, i_travel, reserve)
-        with_reserve = fly(with_reserve, holding, i_hold, reserve)
-        for seg, charge in [*((s, i_travel) for s in travel), *((s, i_hold) for s in holding)]:
-            to_empty = fly(to_empty, [seg], charge, 0.0)
+        balance = priced.balance
+        with_reserve = fly(with_reserve, travel, i_travel, reserve, balance)
+        with_reserve = fly(with_reserve, holding, i_hold, reserve, balance)
+        leg_start_as = to_empty.charge_as
+        for seg in travel:
+            to_empty = fly(to_empty, [seg], i_travel, 0.0, balance)
+            trace.append(trace_point(to_empty))
+        travel_as = to_empty.charge_as - leg_start_as
+        for seg in holding:
+            to_empty = fly(to_empty, [seg], i_hold, 0.0, balance)
             trace.append(trace_point(to_empty))
         travel_time = float(sum(d for _, d in travel))
         held = priced.price(b, [hold_spec(route, i, b)])[0] if hold > 0 else None
         hold_energy = 0.0 if held is None else held.energy_j
         hold_charge = 0.0 if held is None else held.charge_as
+        if balance is not None:  # the charge as flown, at the packs' voltages
+            hold_charge = to_empty.charge_as - leg_start_as - travel_as
+            cost = replace(cost, charge_as=to_empty.charge_as - leg_start_as)
         legs.append(
             Leg(
                 index=i,
@@ -319,6 +307,8 @@ def price_legs(
             )
         )
         a = b
+    if priced.balance is not None:
+        total = replace(total, charge_as=to_empty.charge_as)
     return LegPlan(
         priced,
         route,
@@ -340,9 +330,11 @@ def margin_s(plan: LegPlan) -> float:
     if end.failed_at_s is not None:
         return end.failed_at_s - end.time_s
     last = plan.legs[-1].end_m
-    return flight_time_s(
-        end.bank, plan.total.end_hover_current_a, plan.priced.harvest_a(last), plan.reserve_as
-    )
+    i_hover, harvest = plan.total.end_hover_current_a, plan.priced.harvest_a(last)
+    balance = plan.priced.balance
+    if balance is not None:
+        return flight_time_at_power_s(end.bank, i_hover, balance, harvest, plan.reserve_as)
+    return flight_time_s(end.bank, i_hover, harvest, plan.reserve_as)
 
 
 def feasible_with(plan: LegPlan, packs: int) -> bool:
@@ -350,8 +342,9 @@ def feasible_with(plan: LegPlan, packs: int) -> bool:
     state = PackState(full_bank(plan.priced.vehicle, packs), 0.0)
     for leg in plan.legs:
         travel, holding = split_hold(leg.cost, leg.hold_s)
-        state = fly(state, travel, leg.travel_charge_a, plan.reserve_as)
-        state = fly(state, holding, plan.priced.harvest_a(leg.end_m), plan.reserve_as)
+        balance = plan.priced.balance
+        state = fly(state, travel, leg.travel_charge_a, plan.reserve_as, balance)
+        state = fly(state, holding, plan.priced.harvest_a(leg.end_m), plan.reserve_as, balance)
         if state.failed_at_s is not None:
             return False
     return True

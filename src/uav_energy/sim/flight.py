@@ -42,6 +42,11 @@ from uav_energy.model.motor import (
 )
 from uav_energy.model.pack import PackBank, PackRole, advance_flight
 from uav_energy.model.params import VehicleParams
+from uav_energy.model.power_balance import (
+    advance_flight_at_power,
+    flying_intake_a,
+    stretch_current_a,
+)
 from uav_energy.model.trajectory import LegTimeline
 from uav_energy.sim.gusts import GustModel
 
@@ -393,7 +398,21 @@ class FlightEngine:
         cmd, _, _, _, _ = self._commands(seg, seg.elapsed_s + 0.5 * h)
         current = self._evaluate(seg.elapsed_s + 0.5 * h, h, cmd)
         before = self.bank
-        self.bank, events = advance_flight(self.bank, current["discharge"], current["charge"], h)
+        drawn: float | None = None
+        if self.options.current_mode == "power_balance":
+            # the current follows the flying pack's voltage, solved over the step (and cut
+            # where a pack empties): the rule the pricer uses for its stages and holds
+            self.bank, events, drawn = advance_flight_at_power(
+                self.bank,
+                current["power"],
+                self.vehicle.avionics.current_a,
+                current["charge"],
+                h,
+            )
+        else:
+            self.bank, events = advance_flight(
+                self.bank, current["discharge"], current["charge"], h
+            )
         self._count_packs(before, h)
         powered_s = h
         for ev in events:
@@ -403,7 +422,7 @@ class FlightEngine:
                 self._acc.events.append(Event(self.empty_time_s, "empty"))
             else:
                 self._acc.events.append(Event(self.t + ev.offset_s, "swap", ev.pack_index))
-        self._account(current, powered_s)
+        self._account(current, powered_s, drawn)
         if self.empty_time_s is not None:
             self._start_descent(seg, cmd, powered_s)
             seg.elapsed_s += powered_s
@@ -507,9 +526,16 @@ class FlightEngine:
                 v = voltage.terminal_voltage_v(b.battery, b.state, drawn / h)
                 self._acc.pack_energy_j[i] += drawn * v
 
-    def _account(self, current: dict[str, float], dt: float) -> None:
-        self._acc.consumed_charge_as += current["discharge"] * dt
-        self._acc.consumed_energy_j += current["discharge"] * current["pack_voltage"] * dt
+    def _account(self, current: dict[str, float], dt: float, drawn_as: float | None) -> None:
+        """The flight's counters over a step powered for ``dt``: the charge drawn (the
+        discharge current integrated; ``drawn_as`` when the power balance solved it), and
+        its energy at the terminal voltage at the step's start."""
+        if drawn_as is None:
+            self._acc.consumed_charge_as += current["discharge"] * dt
+            self._acc.consumed_energy_j += current["discharge"] * current["pack_voltage"] * dt
+        else:
+            self._acc.consumed_charge_as += drawn_as
+            self._acc.consumed_energy_j += drawn_as * current["pack_voltage"]
 
     def _evaluate(
         self, t_seg_mid: float, h: float, cmd: np.ndarray | None = None
@@ -531,24 +557,30 @@ class FlightEngine:
         e_r = np.where(powered, rotor_voltage_v(m, v_mid, a_mid), 0.0)
         comm = seg.comm_power_w
         idx = self.bank.index_of(PackRole.DISCHARGING)
-        # the power balance divides by the open-circuit voltage (under a sag it is implicit)
-        pack_v = (
-            voltage.terminal_voltage_v(self.vehicle.battery, self.bank.packs[idx].state)
-            if idx is not None
-            else 0.0
-        )
-        i_dis = float(
-            battery_current_from_rotors_a(
-                self.vehicle,
-                i_r,
-                e_r * i_r,
-                comm,
-                self.options.current_mode,
-                pack_v if pack_v > 0 else None,
-            )
-        )
         d, ps, p0 = self._dlc()
         i_ch = float(charge_current_a(self.vehicle, p0))
+        power_w = float(np.sum(e_r * i_r)) + comm
+        if self.options.current_mode == "power_balance" and idx is not None:
+            # the power through the flying pack's open-circuit voltage over the step (the
+            # sag is not fed back: docs/model.md): :mod:`uav_energy.model.power_balance`
+            pack = self.bank.packs[idx]
+            offered = flying_intake_a(self.bank, idx, i_ch)
+            i_dis = stretch_current_a(
+                pack.battery,
+                pack.state.available_charge_as,
+                pack.state.bound_charge_as,
+                power_w,
+                self.vehicle.avionics.current_a,
+                offered,
+                h,
+            )
+        else:
+            i_dis = float(
+                battery_current_from_rotors_a(
+                    self.vehicle, i_r, e_r * i_r, comm, self.options.current_mode, None
+                )
+            )
+        pack_v = 0.0
         if idx is not None:  # at the pack's terminals: the I R_int sag under this current
             drawn_a = -self.bank.signed_current_a(idx, i_dis, i_ch)
             pack_v = voltage.terminal_voltage_v(
@@ -566,7 +598,7 @@ class FlightEngine:
             float(d),
             float(ps),
         )
-        return {"discharge": i_dis, "charge": i_ch, "pack_voltage": pack_v}
+        return {"discharge": i_dis, "charge": i_ch, "pack_voltage": pack_v, "power": power_w}
 
     def _dlc(self) -> tuple[float, float, float]:
         src = self.mission.dlc_source_m

@@ -1,0 +1,46 @@
+"""The monitor in the power balance draws the rotors' power at a pack voltage: the one the
+vehicle measures, else its own KiBaM's (model.power_balance's divisor, as the simulator's),
+not the nominal 11.1 V."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from uav_energy.estimator.config import MonitorConfig
+from uav_energy.estimator.monitor import EnergyMonitor
+from uav_energy.model import hover
+from uav_energy.model.kibam import KibamState
+from uav_energy.model.motor import rotor_power_w
+from uav_energy.model.params import PHANTOM2_E300
+from uav_energy.samples import RotorSample
+
+V = PHANTOM2_E300
+T0 = 1_800_000_000 * 10**9
+V_H = float(
+    hover.hover_rotor_speed_rad_s(V.airframe, hover.external_force_n(V.airframe, (0, 0, 0)))
+)
+POWER_W = 4 * float(rotor_power_w(V.motor, V_H))
+
+
+def _current_at(mode: str, state_of_charge: float) -> float:
+    mon = EnergyMonitor(MonitorConfig(current_mode=mode))  # type: ignore[arg-type]
+    bank = mon.bank
+    first = dataclasses.replace(bank.packs[0], state=KibamState.full(V.battery, state_of_charge))
+    mon.bank = dataclasses.replace(bank, packs=(first, *bank.packs[1:]))
+    mon.update(RotorSample(T0, 1, 0, (V_H,) * 4))
+    return mon.discharge_a
+
+
+@pytest.mark.parametrize(("state_of_charge", "volts"), [(1.0, 12.6), (0.5, 11.25), (0.2, 10.44)])
+def test_unmeasured_the_power_balance_divides_by_the_model_packs_open_circuit_voltage(
+    state_of_charge, volts
+):
+    # at equilibrium y1 / (omega B) is the state of charge: 3 x (3.3 + 0.9 soc) V
+    expected = POWER_W / volts + V.avionics.current_a
+    assert _current_at("power_balance", state_of_charge) == pytest.approx(expected, rel=1e-12)
+
+
+def test_the_papers_accounting_does_not_depend_on_the_packs_voltage():
+    assert _current_at("paper", 0.2) == pytest.approx(_current_at("paper", 1.0), rel=1e-15)
