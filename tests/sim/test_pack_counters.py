@@ -86,3 +86,41 @@ def test_a_pack_being_charged_counts_down():
     assert received > 10.0 * 20.0 * 0.99  # the hover alone: 200 As
     assert charging.consumed_charge_as == pytest.approx(-received, rel=1e-3)
     assert charging.consumed_energy_j < 0
+
+
+def _fly_sampling(mission, step_s: float):
+    """The survey flown as bundled (2 full packs, the second charging) until empty, sampled
+    every ``step_s``: the last sample, and the charge the charging pack took as its reported
+    current says (integrated over the samples)."""
+    eng = FlightEngine(V, mission, SimOptions())
+    taken = 0.0
+    while eng.empty_time_s is None:
+        eng.advance(step_s)
+        s = eng.sample()
+        for p in s.packs:
+            if p.role == "charging":
+                full = p.available_charge_as + p.bound_charge_as >= V.battery.capacity_as
+                laser = 0.0 if full else min(s.charge_current_a, V.battery.max_charge_current_a)
+                assert p.current_a == pytest.approx(laser, abs=1e-12)  # the laser's, only
+                taken += p.current_a * step_s
+    return s, taken
+
+
+def test_the_idle_packs_charging_current_is_the_laser_at_home_and_the_packs_balance_the_draw():
+    """The bundled survey has a 300 W DLC source at home: the pack not flying charges from it
+    (4.3 A near home, 2.6 A on the far lanes; the paper's "WPT recharges the other"), nothing flows
+    from the flying pack to it. So the packs' counters fall short of what the vehicle drew
+    by what the laser put in: measured 58663.8 - 57587.6 = 1076.18 As, the charging current
+    integrated over 0.1 s samples 1076.2 As."""
+    s, taken = _fly_sampling(load_mission("survey"), 0.1)
+    packs = sum(p.consumed_charge_as for p in s.packs)
+    assert taken > 1000.0
+    assert s.consumed_charge_as - packs == pytest.approx(taken, rel=2e-3)
+
+
+def test_with_nothing_charging_from_outside_the_packs_counters_sum_to_what_the_vehicle_drew():
+    s, taken = _fly_sampling(NO_DLC, 1.0)
+    assert taken == 0.0
+    assert sum(p.consumed_charge_as for p in s.packs) == pytest.approx(
+        s.consumed_charge_as, rel=1e-12
+    )
