@@ -5,6 +5,7 @@ not the nominal 11.1 V."""
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import pytest
 
@@ -14,7 +15,9 @@ from uav_energy.model import hover
 from uav_energy.model.kibam import KibamState
 from uav_energy.model.motor import rotor_power_w
 from uav_energy.model.params import PHANTOM2_E300
-from uav_energy.samples import RotorSample
+from uav_energy.samples import BatterySample, RotorSample
+
+NAN = math.nan
 
 V = PHANTOM2_E300
 T0 = 1_800_000_000 * 10**9
@@ -44,3 +47,16 @@ def test_unmeasured_the_power_balance_divides_by_the_model_packs_open_circuit_vo
 
 def test_the_papers_accounting_does_not_depend_on_the_packs_voltage():
     assert _current_at("paper", 0.2) == pytest.approx(_current_at("paper", 1.0), rel=1e-15)
+
+
+@pytest.mark.parametrize("volts", [12.3, math.nan])
+def test_current_only_the_power_balance_scales_the_hover_power_at_the_packs_voltage(volts):
+    """The measured current flows at the pack's voltage (the measured one, else the model
+    pack's): the model's hover current it is scaled against is the hover power at it."""
+    mon = EnergyMonitor(MonitorConfig(pack_count=1, current_mode="power_balance"))
+    for k in range(251):  # 50 s of reports at 5 Hz, 120 A
+        mon.update(BatterySample(T0 + k * 200_000_000, 1, 0, volts, 120.0, NAN, NAN, NAN))
+    at = volts if math.isfinite(volts) else mon.model_pack_voltage_v()
+    assert at is not None and 10.0 < at < 12.6
+    i_hover = POWER_W / at + V.avionics.current_a
+    assert mon.current_scale() == pytest.approx(mon.load.value / i_hover, rel=1e-12)

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 from uav_energy.estimator import load_source as rung
 from uav_energy.estimator.pack_reports import COUNTER_SLACK_AS, MAX_PLAUSIBLE_A
 from uav_energy.model import hover
-from uav_energy.model.load import hover_battery_current_a
+from uav_energy.model.load import discharge_current_a, hover_battery_current_a
 from uav_energy.samples import BatterySample, ImuSample, MotorCommandSample, RotorSample
 
 if TYPE_CHECKING:
@@ -58,6 +58,7 @@ class LoadInputs:
         def _integrate_to(self, t_ns: int) -> None: ...
         def _advance_packs(self, load_a: float, dt: float) -> None: ...
         def _on_rotors(self, s: RotorSample) -> None: ...
+        def model_pack_voltage_v(self) -> float | None: ...
         def hover_speed_rad_s(self) -> float: ...
 
     def _take_rung(self, source: str, t_ns: int) -> bool:
@@ -145,7 +146,17 @@ class LoadInputs:
         if not math.isfinite(v_h):
             return 1.0
         c = self.config
-        i_hover = hover_battery_current_a(self.vehicle, v_h, c.current_mode, 0.0)
+        if c.current_mode == "power_balance":
+            # the model's hover power at the voltage the measured current flows at (the
+            # scaled costs are drawn at the packs' voltages: model.power_balance)
+            m = self.measured
+            volts = m.voltage_v if m is not None and m.voltage_v > 0 else None  # NaN: model
+            volts = volts or self.model_pack_voltage_v()
+            i_hover = float(
+                discharge_current_a(self.vehicle, [v_h] * 4, 0.0, 0.0, c.current_mode, volts)
+            )
+        else:
+            i_hover = hover_battery_current_a(self.vehicle, v_h, c.current_mode, 0.0)
         if not i_hover > 0.0 or not self.load.value > 0.0:
             return 1.0
         return self.load.value / i_hover

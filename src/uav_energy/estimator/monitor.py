@@ -406,7 +406,7 @@ class EnergyMonitor(LoadInputs, PackReports):
         if pack_v is not None and not math.isfinite(pack_v):
             pack_v = None
         if pack_v is None and self.config.current_mode == "power_balance":
-            pack_v = self._model_pack_voltage_v()  # unmeasured: the model pack's, as the sim's
+            pack_v = self.model_pack_voltage_v()  # unmeasured: the model pack's, as the sim's
         i_bat = float(
             battery_current_from_rotors_a(
                 self.vehicle, self.currents, powers, comm, self.config.current_mode, pack_v
@@ -414,7 +414,7 @@ class EnergyMonitor(LoadInputs, PackReports):
         )
         self.discharge_a = 0.0 if self.empty else i_bat
 
-    def _model_pack_voltage_v(self) -> float | None:
+    def model_pack_voltage_v(self) -> float | None:
         """The flying pack's open-circuit voltage from the monitor's KiBaM (None: none
         flies): the power balance's divisor when the vehicle reports no voltage."""
         d = self._cells.discharging_index
