@@ -18,7 +18,7 @@ def _pm(value: float | None, std: float | None, scale: float, digits: int) -> st
 
 def _trend_text(t: Trend, scale: float, unit: str, per: str) -> str:
     if t.slope is None:
-        return f"n/a per {per} ({t.note})"
+        return f"n/a per {per}"  # why: once, after both (vehicle_lines)
     return f"{_pm(t.slope, t.slope_std, scale, 4 if scale > 1 else 1)} {unit} per {per}"
 
 
@@ -29,7 +29,8 @@ def _start(f: FlightLine) -> str:
 def vehicle_lines(v: VehicleReport) -> list[str]:
     starts = [f.start_time for f in v.flights if f.start_time is not None]
     span = f" ({min(starts):%Y-%m-%d} .. {max(starts):%Y-%m-%d})" if starts else ""
-    out = [f"vehicle {v.vehicle_id}: {len(v.flights)} flights{span}"]
+    n = len(v.flights)
+    out = [f"vehicle {v.vehicle_id}: {n} flight{'' if n == 1 else 's'}{span}"]
     out.append(
         f"  {'#':>3}  {'start (UTC)':<16}  {'R_int (mOhm)':>16}  {'capacity (As)':>16}  "
         f"{'hover (W)':>9}  {'hover (J/min)':>13}  flag"
@@ -43,17 +44,18 @@ def vehicle_lines(v: VehicleReport) -> list[str]:
             f"{_pm(f.capacity_as, f.capacity_std_as, 1.0, 0):>16}  {hover_w:>9}  {per_min:>13}  "
             f"{'OUTLIER' if f.outlier else ''}"
         )
-    r1 = _trend_text(v.resistance_per_flight, 1e3, "mOhm", "flight")
-    r2 = _trend_text(v.resistance_per_day, 1e3, "mOhm", "day")
-    c1 = _trend_text(v.capacity_per_flight, 1.0, "As", "flight")
-    c2 = _trend_text(v.capacity_per_day, 1.0, "As", "day")
-    out.append(f"  internal resistance trend  {r1}, {r2} ({v.resistance_per_flight.note})")
-    out.append(f"  capacity trend  {c1}, {c2} ({v.capacity_per_flight.note})")
+    for label, per_flight, per_day, scale, unit in (
+        ("internal resistance", v.resistance_per_flight, v.resistance_per_day, 1e3, "mOhm"),
+        ("capacity", v.capacity_per_flight, v.capacity_per_day, 1.0, "As"),
+    ):
+        a = _trend_text(per_flight, scale, unit, "flight")
+        b = _trend_text(per_day, scale, unit, "day")
+        notes = per_flight.note
+        if per_day.note and per_day.note != per_flight.note:
+            notes += f"; per day: {per_day.note}"
+        out.append(f"  {label} trend  {a}, {b} ({notes})")
     h = v.hover_energy_per_min_per_flight
-    out.append(
-        f"  hover energy trend  {_trend_text(h, 1.0, 'J/min', 'flight')}"
-        + (f" ({h.note})" if h.slope is not None else "")
-    )
+    out.append(f"  hover energy trend  {_trend_text(h, 1.0, 'J/min', 'flight')} ({h.note})")
     flagged = [f for f in v.flights if f.outlier]
     if flagged:
         for f in flagged:

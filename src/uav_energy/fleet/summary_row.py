@@ -90,7 +90,10 @@ def _phase_fields(summary: RunSummary, why: dict[str, str]) -> dict[str, float |
     out["hover_power_w"] = _number((hover or {}).get("mean_power_w"))
     for name, value in out.items():
         if value is None:
-            if not isinstance(phases, dict):
+            said = summary.not_available.get("phases") if summary.not_available else None
+            if said:
+                why[name] = said  # the replay's own reason (e.g. no position with velocity)
+            elif not isinstance(phases, dict):
                 why[name] = NOT_IN_SUMMARY
             elif name.startswith("hover_") and not (hover or {}).get("time_s"):
                 why[name] = "the flight has no hover"

@@ -75,7 +75,10 @@ def weighted_trend(
     ]
     n = len(rows)
     if n < MIN_FLIGHTS_FOR_TREND:
-        return _none(n, f"no trend: {n} flights with a figure (needs >= {MIN_FLIGHTS_FOR_TREND})")
+        return _none(
+            n,
+            f"no trend: {n} flight{'' if n == 1 else 's'} with a figure (needs >= {MIN_FLIGHTS_FOR_TREND})",
+        )
     xs = np.array([r[0] for r in rows])
     ys = np.array([r[1] for r in rows])
     if float(np.ptp(xs)) == 0.0:
