@@ -79,46 +79,62 @@ class VehicleRun:
         return sum(abs(a) <= abs(b) + 1e-9 for a, b in pairs) / len(pairs)
 
 
+def _seconds_to_a_crossing(run: VehicleRun) -> list[float]:
+    """Per instant, the time to the nearest sign change of the baseline's error (inf if it
+    never changes sign)."""
+    t = [f * run.truth_s for f in run.fractions]
+    cross = [
+        0.5 * (t[k] + t[k + 1])
+        for k in range(len(t) - 1)
+        if (run.baseline_pct[k] < 0) != (run.baseline_pct[k + 1] < 0)
+    ]
+    if not cross:
+        return [math.inf] * len(t)
+    return [min(abs(x - c) for c in cross) for x in t]
+
+
 def baseline_wins(runs: list[VehicleRun]) -> dict[str, object]:
     """Where the baseline beat the monitor, and why (issue 17 asks for every instant: this
-    says with numbers what that asks). The baseline's error is the capacity it is told
-    (the profile's) against the drawn pack's: nearly constant along a flight, and small
-    only on the vehicles whose drawn capacity happens to be the profile's. At such
-    instants beating it means being more exact than a lucky guess."""
-    ours = [
-        abs(a)
-        for r in runs
-        for a, b in zip(r.errors_pct, r.baseline_pct, strict=True)
-        if abs(a) > abs(b) + 1e-9
-    ]
-    theirs = [
-        abs(b)
-        for r in runs
-        for a, b in zip(r.errors_pct, r.baseline_pct, strict=True)
-        if abs(a) > abs(b) + 1e-9
-    ]
-    pooled = sum(len(r.errors_pct) for r in runs)
-    lucky = [r for r in runs if r.baseline_mean_abs_pct <= r.mean_abs_pct]
-    crossing = [
-        r for r in runs if min(r.baseline_pct) < 0 < max(r.baseline_pct)
-    ]  # the baseline's error changes sign within the flight
-    lost_on = sum(
-        sum(abs(a) > abs(b) + 1e-9 for a, b in zip(r.errors_pct, r.baseline_pct, strict=True))
-        for r in lucky + [c for c in crossing if c not in lucky]
-    )
+    says with numbers what that asks). The baseline's error saw-tooths with the 50 s load
+    average across the survey's legs and hovers and passes through zero; next to such a
+    crossing it is exact by chance, and beating it there asks the monitor to be more exact
+    than a lucky guess."""
+    ours: list[float] = []
+    theirs: list[float] = []
+    near: list[float] = []
+    everywhere: list[float] = []
+    for r in runs:
+        dist = _seconds_to_a_crossing(r)
+        everywhere += dist
+        for a, b, d in zip(r.errors_pct, r.baseline_pct, dist, strict=True):
+            if abs(a) > abs(b) + 1e-9:
+                ours.append(abs(a))
+                theirs.append(abs(b))
+                near.append(d)
+    pooled = len(everywhere)
+
+    def stats(xs: list[float]) -> dict[str, float | None]:
+        finite = [x for x in xs if math.isfinite(x)]
+        return {
+            "median": statistics.median(finite) if finite else None,
+            "max": max(xs) if xs else None,
+        }
+
     return {
         "share_pooled": len(ours) / pooled if pooled else None,
-        "baseline_abs_error_pct_there": {
-            "median": statistics.median(theirs) if theirs else None,
-            "max": max(theirs) if theirs else None,
-        },
-        "monitor_abs_error_pct_there": {
-            "median": statistics.median(ours) if ours else None,
-            "max": max(ours) if ours else None,
-        },
-        "vehicles_where_baseline_better_on_average": [r.seed for r in lucky],
-        "vehicles_where_baseline_crosses_truth": [r.seed for r in crossing],
-        "share_of_those_instants_on_these_vehicles": lost_on / len(ours) if ours else None,
+        "baseline_abs_error_pct_there": stats(theirs),
+        "monitor_abs_error_pct_there": stats(ours),
+        "seconds_to_a_baseline_crossing_there": stats(near),
+        "seconds_to_a_baseline_crossing_all_instants": stats(everywhere),
+        "share_there_within_10_s_of_a_crossing": (
+            sum(d <= 10.0 for d in near) / len(near) if near else None
+        ),
+        "share_of_all_instants_within_10_s_of_a_crossing": (
+            sum(d <= 10.0 for d in everywhere) / len(everywhere) if everywhere else None
+        ),
+        "vehicles_where_baseline_better_on_average": [
+            r.seed for r in runs if r.baseline_mean_abs_pct <= r.mean_abs_pct
+        ],
     }
 
 
@@ -276,14 +292,23 @@ def main(argv: list[str] | None = None) -> int:
         help="what drives the monitor's load (current: the measured current only)",
     )
     ap.add_argument("--plot", type=Path, default=None)
+    ap.add_argument(
+        "--logs",
+        type=Path,
+        default=None,
+        help="keep the flown logs in this folder and reuse those already there (same seed)",
+    )
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     runs = []
     with tempfile.TemporaryDirectory(prefix="bench-adapt-") as tmp:
+        folder = args.logs or Path(tmp)
+        folder.mkdir(parents=True, exist_ok=True)
         for k in range(args.vehicles):
             seed = args.first_seed + k
-            log = Path(tmp) / f"v{seed}.mcap"
-            fly(seed, args.perturb, log)
+            log = folder / f"v{seed}-p{args.perturb:g}.mcap"
+            if not log.exists():
+                fly(seed, args.perturb, log)
             run = evaluate(log, seed, None if args.adapt == "on" else False, args.rotor_source)
             runs.append(run)
             print(
@@ -292,7 +317,8 @@ def main(argv: list[str] | None = None) -> int:
                 f"band covers {100 * sum(run.covered) / len(run.covered):.0f}%",
                 file=sys.stderr,
             )
-            log.unlink()
+            if args.logs is None:
+                log.unlink()
     rep = report(runs)
     if args.plot:
         plot(runs, args.plot)
