@@ -27,11 +27,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
 
 from uav_energy.errors import InfeasibleError
 from uav_energy.model.params import BatteryParams
+from uav_energy.model.roots import brentq_floats
 
 FloatArray = NDArray[np.float64]
 
@@ -180,6 +179,8 @@ def wells_ode(
     atol: float = 1e-9,
 ) -> KibamState:
     """Integrate eqs. well1-well2 numerically (scipy, DOP853): a cross-check of the closed form."""
+    from scipy.integrate import solve_ivp  # here: scipy.integrate takes ~0.5 s to import
+
     w = battery.splitting_factor
     kf = battery.rate_constant_per_s
 
@@ -379,7 +380,8 @@ def _newton_discharge(
 def _brent(f: Callable[[float], float], hi: float) -> float:
     if f(hi) > 0.0:  # only by rounding at the exact bound
         return hi
-    return float(brentq(f, 0.0, hi, xtol=1e-9, rtol=4 * np.finfo(float).eps, maxiter=200))
+    # scipy's brentq step for step (the same root), without importing scipy.optimize
+    return brentq_floats(f, 0.0, hi, xtol=1e-9, rtol=4 * np.finfo(float).eps, maxiter=200)
 
 
 def time_to_empty_profile_s(
