@@ -27,7 +27,6 @@ from uav_energy.commands.common import (
     interactive,
     vehicle_from,
 )
-from uav_energy.sim.flight import fly_to_empty
 
 INTERACTIVE_SPEED = 10.0
 HEADLESS_SPEED = 20.0
@@ -196,6 +195,8 @@ def _headless(
     sim_time = sim.last_sample.time_s
     truth, truth_from = sim.engine.empty_time_s, "the simulator (the pack emptied during the demo)"
     if truth is None:
+        from uav_energy.sim.flight import fly_to_empty
+
         truth = fly_to_empty(vehicle, mission, options, TRUTH_LIMIT_S)
         truth_from = "the flight engine flying the same mission to the end"
     p = monitor.latest

@@ -18,10 +18,9 @@ import os
 import sys
 from collections.abc import Callable, Collection, Iterator, Mapping
 from dataclasses import dataclass
+from functools import cache
 from types import MappingProxyType
 from typing import Any
-
-from pymavlink import DFReader
 
 from uav_energy.errors import InputError
 
@@ -47,21 +46,28 @@ class DataFlashDamage:
     reason: str
 
 
-class _SequentialReader(DFReader.DFReader_binary):  # type: ignore[misc]
-    """DFReader_binary without its up-front index and clock: records in file order only."""
+@cache
+def _sequential_reader() -> type:
+    """DFReader_binary without its up-front index and clock: records in file order only.
+    Made on first use: pymavlink's DFReader imports mavutil and every dialect (~0.25 s),
+    which a process that reads no DataFlash log (a replay of an MCAP log) does not need."""
+    from pymavlink import DFReader
 
-    def init_arrays(self, progress_callback: Any = None) -> None:
-        self.offsets: list[list[int]] = [[] for _ in range(256)]
-        self.counts = [0] * 256
-        self._count = 0
-        self.name_to_id: dict[str, int] = {}
-        self.id_to_name: dict[int, str] = {}
-        self.offset = 0
+    class _SequentialReader(DFReader.DFReader_binary):  # type: ignore[misc]
+        def init_arrays(self, progress_callback: Any = None) -> None:
+            self.offsets: list[list[int]] = [[] for _ in range(256)]
+            self.counts = [0] * 256
+            self._count = 0
+            self.name_to_id: dict[str, int] = {}
+            self.id_to_name: dict[int, str] = {}
+            self.offset = 0
 
-    init_arrays_fast = init_arrays
+        init_arrays_fast = init_arrays
 
-    def init_clock(self) -> None:
-        self.clock = None
+        def init_clock(self) -> None:
+            self.clock = None
+
+    return _SequentialReader
 
 
 _QUIET = io.StringIO()
@@ -90,7 +96,7 @@ class DataFlashLog:
         ``fields`` holding just ``TimeUS`` (when they have one)."""
         if self.size == 0:
             return
-        reader = _quiet(lambda: _SequentialReader(self.path))
+        reader = _quiet(lambda: _sequential_reader()(self.path))
         try:
             yield from self._walk(reader, None if decode is None else frozenset(decode))
         finally:

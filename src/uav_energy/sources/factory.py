@@ -5,10 +5,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from uav_energy.mavlink.decode import Decoder
-from uav_energy.sources.live import LiveSource
 from uav_energy.sources.replay import ReplaySource
+
+if TYPE_CHECKING:
+    from uav_energy.sources.live import LiveSource
 
 
 @dataclass(frozen=True)
@@ -35,6 +38,10 @@ class ReplaySpec:
 
 
 def open_live(spec: LiveSpec) -> LiveSource:
+    # imported here: the live link brings pymavlink's mavutil, which imports every dialect
+    # (~0.3 s), where a replay needs none of it
+    from uav_energy.sources.live import LiveSource
+
     return LiveSource(
         spec.connect,
         decoder=Decoder(pole_pairs=spec.pole_pairs),
