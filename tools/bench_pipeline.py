@@ -1,38 +1,45 @@
 #!/usr/bin/env python3
-"""Benchmark of the monitor's replay pipeline on a one-hour synthetic flight.
+"""Benchmark of a whole replay against the standard tools, as whole processes.
 
-1. Makes (once, cached in --work) a one-hour flight of the synthetic vehicle with ESC
-   telemetry at 50 Hz: the survey, then loitering, on packs six times Table I's so it lasts.
-2. In one process, times the bare read-and-decode of that file with the standard tools (the
-   mcap library's reader + pymavlink parse + our decoder to samples), the pipeline's own
-   read-and-decode (the replay source: our chunk reader + the fast decoders, no monitor),
-   and the whole pipeline (read + decode + monitor + MCAP export); reports the throughput
-   ratio pipeline / bare (goal >= 0.8), pipeline / our read-and-decode, the cost of one
-   prediction update (the pipeline with predictions every 0.1 s minus the same without),
-   where the time goes, and how much time per prediction the goal leaves. Every run takes
-   part in each of --repeats rounds, in turn; the best of each run is used.
-3. Peak memory (ru_maxrss of a fresh subprocess) of the pipeline over the one-hour log, and
-   over the first hour and the whole of a --long-hours log (the one-hour frames repeated
-   with shifted times, raw channel only): it must stay flat.
+1. Makes (once, cached in --work) one-hour flights of the synthetic vehicle (the survey, then
+   loitering, on packs six times Table I's so it lasts): one at the simulator's default rates
+   (ESC telemetry at 10 Hz) and one with ESC telemetry at 50 Hz; the vehicle's profile as a
+   TOML file for ``--profile``.
+2. Times, from spawn to exit, as separate processes in turn (baseline, ours, baseline, ours,
+   ... so the machine's noise hits both):
+   - the standard-tools baseline: a process that reads the file with the mcap library's
+     reader (``mcap.reader.make_reader``) and parses every frame with pymavlink, nothing else;
+   - ours: ``uav-energy replay LOG --headless --export P --profile VEHICLE``;
+   - the old baseline (the one this bench used before, in a process of its own): the same
+     read and parse plus our decoder to samples, on the 50 Hz log.
+   It prints the ratio baseline time / our time (>= 1.0: the replay is at least as fast as
+   reading the file with the standard tools) for each log, best-of (the best time of each)
+   and the median of the rounds' own ratios.
+3. ``--memory``: peak memory (ru_maxrss of the child) of our process over the one-hour
+   default-rate log and over a --long-hours log (the hour's raw frames repeated with
+   shifted times): it must stay flat.
 
-Machines are noisy: read the ratios. Usage:
-  python tools/bench_pipeline.py [--work out/bench] [--long-hours 10] [--skip-memory]
-                                 [--repeats 5]
+``--quick``: a 10-minute default-rate log, 2 rounds (a smoke test). Machines are noisy: read
+the ratios, not the seconds. Usage:
+  python tools/bench_pipeline.py [--work out/bench] [--rounds 3] [--quick]
+                                 [--memory [--long-hours 10]]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import resource
+import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+UAV_ENERGY = [sys.executable, "-m", "uav_energy"]
 
 
 def big_vehicle():  # type: ignore[no-untyped-def]
@@ -41,7 +48,9 @@ def big_vehicle():  # type: ignore[no-untyped-def]
     return replace(PHANTOM2_E300, battery=replace(PHANTOM2_E300.battery, capacity_as=6 * 36000.0))
 
 
-def make_hour_log(path: Path) -> None:
+def make_flight_log(path: Path, duration_s: float, rates_hz: dict[str, float] | None) -> None:
+    """The survey then loitering, ``duration_s`` of it, at the simulator's default rates
+    (``rates_hz`` None) or with the given ones, recorded as fast as it computes."""
     from uav_energy.logfile.writer import LogWriter
     from uav_energy.missions import load_mission
     from uav_energy.sim.flight import SimOptions
@@ -54,25 +63,28 @@ def make_hour_log(path: Path) -> None:
         VehicleConfig(
             connect="udpout:127.0.0.1:9",
             speed=0.0,
-            duration_s=3600.0,
+            duration_s=duration_s,
             start_unix_s=1.8e9,
-            rates_hz={"ESC_TELEMETRY_1_TO_4": 50.0},
+            rates_hz=rates_hz,
         ),
     )
     t0 = time.perf_counter()
-    with LogWriter(path, source="tools/bench_pipeline.py", metadata={"mission": "survey"}) as w:
+    tmp = path.with_name(path.name + ".part")
+    with LogWriter(tmp, source="tools/bench_pipeline.py", metadata={"mission": "survey"}) as w:
         sim.writer = w
         sim.run(
             progress=lambda s: print(
-                f"\r  making the one-hour log: {s.time_s:6.0f} s", end="", file=sys.stderr
+                f"\r  making {path.name}: {s.time_s:6.0f} s", end="", file=sys.stderr
             ),
             progress_every_s=60.0,
         )
     sim.link.close()
+    tmp.replace(path)
     print(f"\r  made {path} in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
 
 
 def make_long_log(hour: Path, path: Path, hours: int) -> None:
+    """``hours`` copies of ``hour``'s raw frames, one after the other in log time."""
     from uav_energy.logfile.reader import LogReader
     from uav_energy.logfile.writer import LogWriter
     from uav_energy.mavlink.frames import FrameParser
@@ -84,21 +96,40 @@ def make_long_log(hour: Path, path: Path, hours: int) -> None:
         for t, fr in r.frames():
             frames.append((t - t0, fr))
     span = frames[-1][0] + 10_000_000
+    tmp = path.with_name(path.name + ".part")
     with LogWriter(
-        path, source="tools/bench_pipeline.py (repeated)", metadata={"mission": "survey"}
+        tmp, source="tools/bench_pipeline.py (repeated)", metadata={"mission": "survey"}
     ) as w:
         for h in range(hours):
             for dt, fr in frames:
                 for m in parser.parse(fr):
-                    w.write_mavlink(
-                        fr, m, t0 + h * span + dt, decoded=False, publish_time_ns=t0 + h * span + dt
-                    )
+                    t = t0 + h * span + dt
+                    w.write_mavlink(fr, m, t, decoded=False, publish_time_ns=t)
+    tmp.replace(path)
 
 
-def bare(path: Path) -> tuple[int, float]:
-    """The baseline: the standard tools, read and decoded with nothing else. The mcap
-    library's reader over the raw channel, pymavlink parsing every frame, our decoder to
-    samples."""
+# --- the children: each runs in a process of its own ---------------------------------------
+
+
+def baseline_child(path: str) -> None:
+    """The standard tools and nothing else: the mcap library's reader over the raw channel,
+    pymavlink (the ardupilotmega dialect, MAVLink 2) parsing every frame."""
+    os.environ.setdefault("MAVLINK20", "1")
+    from mcap.reader import make_reader
+    from pymavlink.dialects.v20 import ardupilotmega
+
+    mav = ardupilotmega.MAVLink(None)
+    mav.robust_parsing = True
+    n = 0
+    with open(path, "rb") as f:
+        for _schema, _channel, message in make_reader(f).iter_messages(topics=["/mavlink/raw"]):
+            n += len(mav.parse_buffer(message.data) or ())
+    print(json.dumps({"messages": n}))
+
+
+def old_baseline_child(path: str) -> None:
+    """The baseline this bench used before: the same read and parse, plus our decoder to
+    samples (``FrameParser(fast=False)`` is pymavlink on every frame)."""
     from mcap.reader import make_reader
 
     from uav_energy.mavlink.decode import Decoder
@@ -106,206 +137,190 @@ def bare(path: Path) -> tuple[int, float]:
 
     parser, decoder = FrameParser(fast=False), Decoder()
     n = 0
-    t0 = time.perf_counter()
     with open(path, "rb") as f:
         for _schema, _channel, message in make_reader(f).iter_messages(topics=["/mavlink/raw"]):
             for m in parser.parse(message.data):
                 decoder.decode(m, message.log_time)
                 n += 1
-    return n, time.perf_counter() - t0
+    print(json.dumps({"messages": n}))
 
 
-def read_decode_ours(path: Path) -> tuple[int, float]:
-    """The pipeline's own read and decode (the replay source: our chunk reader, rotor
-    frames decoded straight to samples, the fast frame decoder for the rest), with no
-    monitor: what the estimate and the export add is the rest."""
-    from uav_energy.sources.replay import ReplaySource
-
-    n = 0
-    t0 = time.perf_counter()
-    src = ReplaySource(path)
-    try:
-        for item in src:
-            n += 1
-            _ = item.samples
-    finally:
-        src.close()
-    return n, time.perf_counter() - t0
+# --- timing whole processes ----------------------------------------------------------------
 
 
-def pipeline(
-    path: Path,
-    export: Path | None,
-    prediction_period_s: float = 0.1,
-    end_s: float | None = None,
-    adapt: bool | None = None,
-) -> tuple[int, int, float]:
-    from uav_energy.estimator.config import MonitorConfig
-    from uav_energy.missions import load_mission
-    from uav_energy.pipeline import replay_log
-    from uav_energy.sinks.export import PredictionExporter
+@dataclass(frozen=True)
+class ProcessRun:
+    """One child process, from spawn to exit."""
 
-    cfg = MonitorConfig(
-        vehicle=big_vehicle(),
-        mission=load_mission("survey"),
-        prediction_period_s=prediction_period_s,
-        adapt=adapt,
-    )
-    t0 = time.perf_counter()
-    if export is not None:
-        with PredictionExporter(export, source="bench") as ex:
-            s = replay_log(path, cfg, exporter=ex, end_s=end_s)
-    else:
-        s = replay_log(path, cfg, end_s=end_s)
-    return s.frames, s.predictions, time.perf_counter() - t0
+    wall_s: float
+    cpu_s: float  # user + system of the child
+    peak_rss_mb: float  # the child's ru_maxrss
+    stdout: str
 
 
-def _status_mb(field: str) -> float | None:
-    """A memory figure of this process from /proc/self/status (Linux), in MB."""
-    try:
-        for line in Path("/proc/self/status").read_text().splitlines():
-            if line.startswith(field + ":"):
-                return int(line.split()[1]) / 1024
-    except OSError:
-        pass
-    return None
-
-
-def memory_child(path: str, end_s: float | None = None) -> None:
-    frames, preds, secs = pipeline(Path(path), None, end_s=end_s)
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(
-        json.dumps(
-            {
-                "frames": frames,
-                "predictions": preds,
-                "seconds": secs,
-                "peak_rss_mb": peak_mb,
-                # the log is memory-mapped: pages of it that were read count in RSS as
-                # file-backed memory (RssFile), which the kernel can drop; a leak shows in
-                # the anonymous memory (RssAnon)
-                "rss_anon_mb": _status_mb("RssAnon"),
-                "rss_file_mb": _status_mb("RssFile"),
-            }
+def run_process(argv: list[str], env: dict[str, str]) -> ProcessRun:
+    """Spawns ``argv`` and waits for it with ``os.wait4``: that child's own resource use
+    (RUSAGE_CHILDREN would mix all the children waited for so far)."""
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        t0 = time.perf_counter()
+        p = subprocess.Popen(argv, stdout=out, stderr=err, env=env)
+        _, status, usage = os.wait4(p.pid, 0)
+        wall = time.perf_counter() - t0
+        p.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        stdout, stderr = out.read().decode(errors="replace"), err.read().decode(errors="replace")
+    if p.returncode != 0:
+        raise SystemExit(
+            f"bench_pipeline: {' '.join(argv)} exited with {p.returncode}: {stderr.strip()[-500:]}"
         )
+    return ProcessRun(wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024, stdout)
+
+
+def child_env() -> dict[str, str]:
+    """This process's environment, with the package this bench runs from first on the path
+    (a worktree's ``src``, not an installed copy)."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(
+        p for p in (str(ROOT / "src"), env.get("PYTHONPATH", "")) if p
     )
+    return env
+
+
+def ours_argv(log: Path, export: Path, vehicle: Path) -> list[str]:
+    return [
+        *UAV_ENERGY,
+        "replay",
+        str(log),
+        "--headless",
+        "--export",
+        str(export),
+        "--profile",
+        str(vehicle),
+    ]
+
+
+def me(child: str, log: Path) -> list[str]:
+    return [sys.executable, str(Path(__file__).resolve()), child, str(log)]
+
+
+def ratios(base: list[float], ours: list[float]) -> tuple[float, float, list[float]]:
+    """best-of ratio (best baseline time / our best time), the median of the rounds' own
+    ratios, and those ratios sorted."""
+    per_round = sorted(b / o for b, o in zip(base, ours, strict=True))
+    return min(base) / min(ours), statistics.median(per_round), per_round
+
+
+def load_average() -> str:
+    try:
+        one, five, fifteen = os.getloadavg()
+    except OSError:
+        return "load n/a: os.getloadavg failed"
+    return f"load average {one:.2f} / {five:.2f} / {fifteen:.2f} on {os.cpu_count()} cores"
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--work", type=Path, default=ROOT / "out" / "bench")
+    ap.add_argument("--work", type=Path, default=ROOT / "out" / "bench", help="the log cache")
+    ap.add_argument("--rounds", type=int, default=3, help="rounds, each baseline then ours")
+    ap.add_argument("--quick", action="store_true", help="a 10-minute log, 2 rounds")
+    ap.add_argument("--memory", action="store_true", help="peak RSS over 1 h and --long-hours")
     ap.add_argument("--long-hours", type=int, default=10)
-    ap.add_argument("--skip-memory", action="store_true")
-    ap.add_argument(
-        "--repeats", type=int, default=5, help="rounds of bare decode and pipeline (best of)"
-    )
-    ap.add_argument("--memory-child", default=None, help=argparse.SUPPRESS)
-    ap.add_argument("--memory-end-s", type=float, default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--baseline-child", default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--old-baseline-child", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
-    if args.memory_child:
-        memory_child(args.memory_child, args.memory_end_s)
+    if args.baseline_child:
+        baseline_child(args.baseline_child)
         return 0
+    if args.old_baseline_child:
+        old_baseline_child(args.old_baseline_child)
+        return 0
+    if args.rounds < 1:
+        ap.error("--rounds must be >= 1")
+    rounds = 2 if args.quick else args.rounds
     args.work.mkdir(parents=True, exist_ok=True)
-    hour = args.work / "flight_1h_esc50hz.mcap"
-    if not hour.exists():
-        make_hour_log(hour)
-    # the bare decode and the whole pipeline alternately, --repeats times each: the best of
-    # each is compared (the least disturbed by the rest of the machine), and each pair's
-    # ratio shows the spread
-    # the split's three runs (our read + decode; the pipeline without predictions and
-    # export; with predictions, without export) take part in every round too
-    bares, pipes, cpu_bares, cpu_pipes, ours, fews, alls = [], [], [], [], [], [], []
-    offs: list[float] = []
-    for i in range(args.repeats):
+    vehicle = args.work / "vehicle_6x.toml"
+    if not vehicle.exists():
+        from uav_energy.profile_file import dumps_profile
+
+        vehicle.write_text(dumps_profile(big_vehicle()), encoding="utf-8")
+    # (label, file, duration, rates): the logs, made once
+    if args.quick:
+        logs = [("default rates, 10 min", args.work / "flight_10min_default.mcap", 600.0, None)]
+    else:
+        logs = [
+            ("default rates, 1 h", args.work / "flight_1h_default.mcap", 3600.0, None),
+            (
+                "ESC at 50 Hz, 1 h",
+                args.work / "flight_1h_esc50hz.mcap",
+                3600.0,
+                {"ESC_TELEMETRY_1_TO_4": 50.0},
+            ),
+        ]
+    for _label, path, duration, rates in logs:
+        if not path.exists():
+            make_flight_log(path, duration, rates)
+    # the old baseline on the 50 Hz log (the one it was measured on), on the quick log in --quick
+    old_on = logs[-1][1]
+    env = child_env()
+    export = args.work / "export_bench.mcap"
+    times: dict[tuple[str, Path], list[ProcessRun]] = {}
+    print(f"  {load_average()} at the start", file=sys.stderr)
+    for i in range(rounds):
+        print(f"  round {i + 1}/{rounds}", file=sys.stderr)
+        for _label, path, _d, _r in logs:
+            runs = [
+                ("baseline", me("--baseline-child", path)),
+                ("ours", ours_argv(path, export, vehicle)),
+            ]
+            if path == old_on:
+                runs.append(("old baseline", me("--old-baseline-child", path)))
+            for kind, argv in runs:
+                times.setdefault((kind, path), []).append(run_process(argv, env))
+    print(
+        f"whole processes, spawn to exit; {rounds} rounds interleaved; {load_average()} at the end"
+    )
+    for label, path, _d, _r in logs:
+        base = [r.wall_s for r in times[("baseline", path)]]
+        ours = [r.wall_s for r in times[("ours", path)]]
+        best, median, per_round = ratios(base, ours)
+        n = json.loads(times[("baseline", path)][0].stdout)["messages"]
         print(
-            f"  round {i + 1}/{args.repeats}: bare decode, the pipeline, the split", file=sys.stderr
+            f"{label} ({path.name}, {path.stat().st_size / 1e6:.1f} MB, {n} messages): "
+            f"baseline (mcap reader + pymavlink) best {min(base):.2f} s, median "
+            f"{statistics.median(base):.2f} s; ours best {min(ours):.2f} s, median "
+            f"{statistics.median(ours):.2f} s"
         )
-        c0 = time.process_time()
-        n_bare, t = bare(hour)
-        cpu_bares.append(time.process_time() - c0)
-        bares.append(t)
-        c0 = time.process_time()
-        frames, preds, t = pipeline(hour, args.work / "export_1h.mcap")
-        cpu_pipes.append(time.process_time() - c0)
-        pipes.append(t)
-        n_ours, t = read_decode_ours(hour)
-        ours.append(t)
-        _, preds_few, t = pipeline(hour, None, prediction_period_s=3600.0)
-        fews.append(t)
-        alls.append(pipeline(hour, None)[2])
-        offs.append(pipeline(hour, None, adapt=False)[2])
-    t_bare, t_pipe = min(bares), min(pipes)
-    t_ours, t_few, t_all = min(ours), min(fews), min(alls)
-    pairs = sorted(b / p for b, p in zip(bares, pipes, strict=True))
-    per_prediction_ms = (t_all - t_few) / max(preds - preds_few, 1) * 1e3
-    print(f"one-hour log: {frames} frames, {hour.stat().st_size / 1e6:.1f} MB")
-    print(
-        f"bare read+decode (mcap reader + pymavlink): {t_bare:7.2f} s  ({n_bare / t_bare:9.0f} msg/s)"
-    )
-    print(
-        f"our read+decode (replay source): {t_ours:7.2f} s  ({n_ours / t_ours:9.0f} msg/s)"
-        f"  = {t_bare / t_ours:.2f} x bare"
-    )
-    print(f"pipeline (decode+estimate+export): {t_pipe:7.2f} s  ({frames / t_pipe:9.0f} msg/s)")
-    print(
-        f"ratio pipeline / bare throughput: {t_bare / t_pipe:.2f}  (goal >= 0.8; best of "
-        f"{args.repeats} each; the rounds' own ratios: "
-        + ", ".join(f"{r:.2f}" for r in pairs)
-        + f"; their median {statistics.median(pairs):.2f})"
-    )
-    print(
-        f"the same in CPU time (what the process itself used): "
-        f"{min(cpu_bares) / min(cpu_pipes):.2f}; rounds "
-        + ", ".join(
-            f"{r:.2f}" for r in sorted(b / p for b, p in zip(cpu_bares, cpu_pipes, strict=True))
+        print(
+            f"  ratio baseline / ours: best-of {best:.2f}, median of rounds {median:.2f} "
+            f"(rounds {', '.join(f'{r:.2f}' for r in per_round)}; goal >= 1.0)"
         )
-    )
-    print(f"ratio pipeline / our read+decode: {t_ours / t_pipe:.2f}")
-    print(
-        f"per prediction update: {per_prediction_ms:.3f} ms ({preds} predictions, every 0.1 s of flight)"
-    )
-    print(f"pipeline without predictions or export / bare: {t_bare / t_few:.2f}")
-    t_off = min(offs)
-    print(
-        f"the cost of learning the vehicle (--adapt on against off, no export): "
-        f"{t_all - t_off:+.2f} s ({100 * (t_all - t_off) / t_off:+.1f}%); without it the "
-        f"ratio would be {t_bare / (t_pipe - (t_all - t_off)):.2f}"
-    )
-    # where the time goes, and what the goal leaves for each prediction
-    budget_us = (t_bare / 0.8 - t_few) / max(preds - preds_few, 1) * 1e6
-    print(
-        f"split: read+decode {t_ours:.2f} s, estimate {t_few - t_ours:.2f} s, "
-        f"predictions {t_all - t_few:.2f} s, export {t_pipe - t_all:.2f} s"
-    )
-    print(
-        f"prediction + export: {(t_pipe - t_few) / max(preds - preds_few, 1) * 1e6:.0f} us each; "
-        f"the 0.8 goal leaves {budget_us:.0f} us each"
-    )
-    if not args.skip_memory:
-        long = args.work / f"flight_{args.long_hours}h_esc50hz.mcap"
+        cpu_base = [r.cpu_s for r in times[("baseline", path)]]
+        cpu_ours = [r.cpu_s for r in times[("ours", path)]]
+        cpu_best, cpu_median, _ = ratios(cpu_base, cpu_ours)
+        print(
+            f"  the same in the children's CPU time (user + system; less disturbed by a busy "
+            f"machine): baseline best {min(cpu_base):.2f} s, ours best {min(cpu_ours):.2f} s, "
+            f"ratio best-of {cpu_best:.2f}, median {cpu_median:.2f}"
+        )
+        if path == old_on:
+            old = [r.wall_s for r in times[("old baseline", path)]]
+            o_best, o_median, o_rounds = ratios(old, ours)
+            print(
+                f"  old baseline (+ our decoder to samples) best {min(old):.2f} s: ratio "
+                f"best-of {o_best:.2f}, median {o_median:.2f} "
+                f"(rounds {', '.join(f'{r:.2f}' for r in o_rounds)})"
+            )
+    if args.memory:
+        hour = logs[0][1]
+        long = args.work / f"flight_{args.long_hours}h_default.mcap"
         if not long.exists():
             print(f"  making the {args.long_hours}-hour log ...", file=sys.stderr)
             make_long_log(hour, long, args.long_hours)
-        # the long log is the hour's raw frames only, so its chunks hold more messages than
-        # the hour's log (which also has decoded topics): compare it with its own first hour
-        runs = (
-            ("1-hour log", hour, None),
-            (f"{args.long_hours}-hour log, first hour", long, 3600.0),
-            (f"{args.long_hours}-hour log, all", long, None),
-        )
-        for label, path, end in runs:
-            extra = [] if end is None else ["--memory-end-s", str(end)]
-            out = subprocess.run(
-                [sys.executable, __file__, "--memory-child", str(path), *extra],
-                capture_output=True,
-                text=True,
-                check=True,
-            )
-            r = json.loads(out.stdout)
-            print(
-                f"peak RSS, {label}: {r['peak_rss_mb']:7.1f} MB  ({r['frames']} frames in {r['seconds']:.0f} s)"
-                f"; at the end: anonymous {r['rss_anon_mb']} MB, mapped file {r['rss_file_mb']} MB"
-            )
+        for label, path in ((logs[0][0], hour), (f"{args.long_hours} h repeated", long)):
+            r = run_process(ours_argv(path, export, vehicle), env)
+            print(f"peak RSS of the replay, {label}: {r.peak_rss_mb:.1f} MB ({r.wall_s:.1f} s)")
+    export.unlink(missing_ok=True)
     return 0
 
 
