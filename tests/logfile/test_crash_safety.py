@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import os
 import signal
 import subprocess
@@ -192,6 +193,7 @@ def test_a_write_interrupted_inside_mcap_leaves_a_summary_that_matches_the_messa
             w.write_mavlink(
                 *link.frame(mavlink.MAVLink_heartbeat_message(2, 3, 81, i, 4, 3)), T0_NS + i
             )
+        w._direct = None  # mcap's own add_message (the path without DirectAppend)
         builder = w._internals[1]
         real = builder.add_message
 
@@ -200,6 +202,47 @@ def test_a_write_interrupted_inside_mcap_leaves_a_summary_that_matches_the_messa
             raise KeyboardInterrupt
 
         builder.add_message = interrupted
+        w.write_mavlink(
+            *link.frame(mavlink.MAVLink_heartbeat_message(2, 3, 81, 9, 4, 3)), T0_NS + 9
+        )
+    got, error = _read(path)
+    assert error is None and len(got) == 10  # 5 frames, each raw + JSON
+    with LogReader(path) as reader:
+        summary = reader.summary()
+    assert summary.has_summary and summary.message_count == len(got)
+    assert summary.end_log_time_ns == T0_NS + 4
+
+
+class _InterruptedBuffer(io.BytesIO):
+    """A chunk buffer whose ``write`` number ``at`` raises KeyboardInterrupt (a signal)."""
+
+    def __init__(self, content: bytes, at: int) -> None:
+        super().__init__()
+        super().write(content)
+        self.writes, self.at = 0, at
+
+    def write(self, b):  # type: ignore[override]
+        self.writes += 1
+        if self.writes == self.at:
+            raise KeyboardInterrupt
+        return super().write(b)
+
+
+@pytest.mark.parametrize("at", [1, 2], ids=["in the record head", "in the payload"])
+def test_a_write_interrupted_inside_the_direct_append_leaves_the_file_as_before_it(tmp_path, at):
+    """DirectAppend (mcap's add_message, faster): a signal raising part way through a
+    message takes back its counts, its index entry and its bytes; the file reads back with
+    the messages before it and a summary that matches them."""
+    path = tmp_path / "interrupted.mcap"
+    link = Link()
+    with pytest.raises(KeyboardInterrupt), LogWriter(path, source="test", clock=FakeClock()) as w:
+        for i in range(5):
+            w.write_mavlink(
+                *link.frame(mavlink.MAVLink_heartbeat_message(2, 3, 81, i, 4, 3)), T0_NS + i
+            )
+        assert w._direct is not None
+        record_writer = w._direct.chunk.record_writer
+        record_writer._buffer = _InterruptedBuffer(record_writer._buffer.getvalue(), at)
         w.write_mavlink(
             *link.frame(mavlink.MAVLink_heartbeat_message(2, 3, 81, 9, 4, 3)), T0_NS + 9
         )

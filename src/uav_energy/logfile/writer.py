@@ -27,6 +27,7 @@ from mcap.writer import Writer as McapWriter
 from uav_energy import __version__
 from uav_energy.errors import InputError, UavEnergyError
 from uav_energy.logfile import format as fmt
+from uav_energy.logfile.mcap_append import DirectAppend
 from uav_energy.mavlink.json_codec import is_known, json_schema_for, message_to_dict, schema_name
 
 _COMPRESSION = {
@@ -194,6 +195,7 @@ class LogWriter:
                 getattr(self._mcap, "_Writer__statistics", None),
                 getattr(self._mcap, "_Writer__chunk_builder", None),
             )
+            self._direct = DirectAppend.of(self._mcap)  # mcap's add_message, faster
             self._mcap.add_metadata(
                 fmt.METADATA_NAME,
                 {
@@ -416,6 +418,10 @@ class LogWriter:
         self, topic: str, channel_id: int, log_time_ns: int, publish_ns: int, data: bytes
     ) -> None:
         count = self._counts.get(topic, 0)
+        if self._direct is not None:
+            self._direct.append(channel_id, log_time_ns, publish_ns, data, count % 2**32)
+            self._counts[topic] = count + 1
+            return
         stats, chunk = self._internals
         before = (
             None
