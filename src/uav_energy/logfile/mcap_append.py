@@ -34,6 +34,7 @@ class DirectAppend:
     stats: Any
     chunk: Any
     maybe_finalize: Callable[[], None]
+    chunk_size_bytes: int  # the writer closes the chunk once it holds more than this
 
     @classmethod
     def of(cls, writer: Any) -> DirectAppend | None:
@@ -43,8 +44,10 @@ class DirectAppend:
         stats = getattr(writer, "_Writer__statistics", None)
         chunk = getattr(writer, "_Writer__chunk_builder", None)
         maybe_finalize = getattr(writer, "_Writer__maybe_finalize_chunk", None)
+        chunk_size = getattr(writer, "_Writer__chunk_size", None)
         if (
             chunk is None
+            or not isinstance(chunk_size, int)
             or not callable(maybe_finalize)
             or not isinstance(
                 getattr(getattr(chunk, "record_writer", None), "_buffer", None), io.BytesIO
@@ -65,7 +68,7 @@ class DirectAppend:
             )
         ):
             return None
-        return cls(stats, chunk, maybe_finalize)
+        return cls(stats, chunk, maybe_finalize, chunk_size)
 
     def append(
         self, channel_id: int, log_time_ns: int, publish_ns: int, data: bytes, sequence: int
@@ -121,7 +124,8 @@ class DirectAppend:
         except BaseException:
             self._undo(channel_id, before, on_channel, in_index, pos)
             raise
-        self.maybe_finalize()
+        if buf.tell() > self.chunk_size_bytes:  # __maybe_finalize_chunk's own test, inline
+            self.maybe_finalize()
 
     def _undo(
         self,
