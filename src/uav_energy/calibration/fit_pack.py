@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -172,7 +173,7 @@ def calibrate_pack(flights: list[FlightData], base: BatteryParams) -> PackCalibr
     series = _series(flights)
     r_fit, r_note = fit_internal_resistance(series, base)
     c_fit, c_note = fit_capacity(flights, base)
-    changes: dict[str, float] = {}
+    changes: dict[str, Any] = {}  # BatteryParams' scalars (its OCV curve is a tuple)
     if r_fit is not None and r_fit.estimates[0].identified:
         changes["internal_resistance_ohm"] = r_fit.estimates[0].value
     params = [f.capacity_param_as for f in flights if f.capacity_param_as]

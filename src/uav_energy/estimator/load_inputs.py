@@ -29,8 +29,7 @@ if TYPE_CHECKING:
 NS = 1_000_000_000
 DERIVED_RUNGS = {"commands": rung.COMMANDS, "thrust": rung.THRUST}
 """Rotor samples the monitor made itself, by the rung they came from."""
-ARMED_STATES = (4, 5, 6)
-"""MAV_STATE_ACTIVE, CRITICAL, EMERGENCY: the vehicle is armed (its motors may lift)."""
+ARMED_STATES = rung.ARMED_STATES
 THRUST_TAU_S = 0.25
 """The accelerometer's thrust is averaged over about this (vibration)."""
 

@@ -25,6 +25,8 @@ NONE = "none"
 RUNGS = (ESC_RPM, COMMANDS, THRUST, CURRENT_ONLY)
 """Best first."""
 
+ARMED_STATES = (4, 5, 6)
+"""MAV_STATE_ACTIVE, CRITICAL, EMERGENCY: the vehicle is armed (its motors may lift)."""
 CHOICES = ("auto", "commands", "thrust", "current")
 """What a user may ask for: the best rung the data has, or at most commands / thrust /
 current only (to compare the rungs on one log, and against what a flight stack does)."""

@@ -116,6 +116,8 @@ class PackFit:
         self.rounding: str | None = None
         """How the vehicle rounds its remaining %, once a fresh full pack showed it."""
         self._boundary_shift = 0.0
+        self.voltage_tried = [False] * pack_count
+        """The pack's first report was read for a voltage placement (once per pack)."""
         self.version = 0
         self._total_cache: tuple[int, tuple[float, float] | None] | None = None
 
@@ -193,6 +195,28 @@ class PackFit:
         self.x[0] = min(max(self.x[0], b_prior / PLAUSIBLE), b_prior * PLAUSIBLE)
         self.noise = max(STEP_NOISE, self.noise * NOISE_DECAY)
         self.steps += 1
+        self.version += 1
+        return True
+
+    def place(self, pack: int, fill: float, sigma: float, consumed_as: float) -> bool:
+        """Pack ``pack`` placed at ``fill`` +- ``sigma`` by something other than a remaining
+        % (its voltage through the profile's curve), as its prior: a later remaining %
+        refines it (or, far off, places it again). ``consumed_as``: its counter now (any
+        reference when it has none). True when taken."""
+        ok = math.isfinite(fill) and math.isfinite(sigma) and math.isfinite(consumed_as)
+        if not (0 <= pack < self.n) or self._seen[pack] or not ok:
+            return False
+        i = 1 + pack
+        self._seen[pack] = True
+        self.placed_now = True
+        self.last_q[pack] = consumed_as
+        self._last_fill[pack] = None  # not a remaining %: the next one is no step
+        self._step_q[pack] = consumed_as
+        self._full_from_q[pack] = None
+        self.x[i] = min(max(fill, 0.0), 1.0) + self.x[0] * consumed_as
+        self.P[i, :] = self.P[0, :] * consumed_as
+        self.P[:, i] = self.P[:, 0] * consumed_as
+        self.P[i, i] = self.P[0, 0] * consumed_as**2 + sigma**2
         self.version += 1
         return True
 

@@ -16,6 +16,7 @@ from dataclasses import replace
 from typing import TYPE_CHECKING
 
 from uav_energy.estimator import load_source as rung
+from uav_energy.estimator.pack_voltage import place_from_voltage
 from uav_energy.model.kibam import KibamState
 from uav_energy.model.load import comm_current_a
 from uav_energy.model.pack import Pack, PackBank, PackRole
@@ -29,6 +30,7 @@ if TYPE_CHECKING:
     from uav_energy.estimator.stats import ErrorStats
     from uav_energy.model.pack import PackCells
     from uav_energy.model.params import VehicleParams
+    from uav_energy.samples import HeartbeatSample
 
 NS = 1_000_000_000
 PACKS_SETTLE_S = 10.0
@@ -55,6 +57,7 @@ class PackReports:
         bank: PackBank
         _cells: PackCells
         measured: BatterySample | None
+        heartbeat: HeartbeatSample | None
         latest: Prediction | None
         last_seen_ns: dict[str, int]
         load_source: str
@@ -107,7 +110,8 @@ class PackReports:
                 # no coulomb counter: the model's own drawn charge stands in for it, so
                 # the remaining % still places the pack
                 counter = self.consumed_model_as
-            if self.adaptation.observe_pack(pack, s.remaining_fraction, counter):
+            placed = self.adaptation.observe_pack(pack, s.remaining_fraction, counter)
+            if placed or self._place_by_voltage(pack, s, counter):
                 self._apply_pack(pack)
         if len(self._cells.y1) > 1:
             if pack != (self._cells.discharging_index or 0):
@@ -135,6 +139,30 @@ class PackReports:
         self.current_error.update(self.discharge_a - s.current_a, s.current_a)
         if abs(s.time_ns - rotors_at) <= FRESH_ROTORS_NS and not self.empty:
             self._observe_current(s)
+
+    def _place_by_voltage(self, pack: int, s: BatterySample, counter: float) -> bool:
+        """The flying pack's first report with no usable remaining % but a voltage: placed
+        where the profile's open-circuit voltage curve puts it (:mod:`.pack_voltage`), or
+        kept full and the note says why. Once per pack. True when placed."""
+        fit = self.adaptation.pack
+        fill = s.remaining_fraction
+        if self.adaptation.frozen or fit.seen(pack) or fit.voltage_tried[pack]:
+            return False
+        if math.isfinite(fill) and 0.0 <= fill <= 1.0:
+            return False  # a remaining % places it (its counter is what was missing)
+        if pack != (self._cells.discharging_index or 0) or not s.voltage_v > 0:
+            return False
+        fit.voltage_tried[pack] = True
+        hb = self.heartbeat
+        disarmed = hb is not None and hb.system_status not in rung.ARMED_STATES
+        placed = place_from_voltage(
+            self.bank.packs[pack].battery, pack, s.voltage_v, s.current_a, disarmed
+        )
+        self.adaptation.notes.append(placed.why)
+        if placed.fill is None:
+            return False
+        q = counter if math.isfinite(counter) else self.consumed_model_as
+        return fit.place(pack, placed.fill, placed.sigma, q)
 
     def _correct_gap(self, s: BatterySample) -> None:
         """A gap in the rotor data was charged at the averaged load (all a live monitor can

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields, replace
+from itertools import pairwise
 from typing import Any
 
 from uav_energy.errors import ParameterError
@@ -131,6 +132,45 @@ class MotorParams:
         return RPM_PER_RAD_S / kv_rpm_per_v
 
 
+OCV_CELL_MIN_V = 2.5
+OCV_CELL_MAX_V = 4.5
+"""An open-circuit cell voltage of a lithium cell lies within these (LiPo 3.0..4.2 V, LiHV
+4.35 V, Li-ion 2.5 V empty): beyond them the curve is not of one cell (a pack's voltage
+typed as a cell's)."""
+OCV_CURVE_KEYS = ("ocv_cell_v", "ocv_soc")
+
+
+def _check_ocv_curve(cell_v: tuple[float, ...], soc: tuple[float, ...]) -> None:
+    """The OCV curve: both empty, or the same length (>= 2), the states of charge strictly
+    increasing within [0, 1], the cell voltages strictly increasing within 2.5..4.5 V (the
+    monitor reads the curve backwards: a flat or falling stretch has no single answer)."""
+    if not cell_v and not soc:
+        return
+    _require(
+        "ocv_soc",
+        len(cell_v) == len(soc) and len(soc) >= 2,
+        f"must have as many points as ocv_cell_v (at least 2), got {len(soc)} and {len(cell_v)}",
+    )
+    _require(
+        "ocv_soc",
+        all(math.isfinite(x) and 0.0 <= x <= 1.0 for x in soc)
+        and all(b > a for a, b in pairwise(soc)),
+        f"must be states of charge from 0 to 1, strictly increasing, got {list(soc)!r}",
+    )
+    _require(
+        "ocv_cell_v",
+        all(math.isfinite(v) and OCV_CELL_MIN_V <= v <= OCV_CELL_MAX_V for v in cell_v),
+        f"must be cell voltages from {OCV_CELL_MIN_V:g} to {OCV_CELL_MAX_V:g} V (per cell, "
+        f"not the pack's), got {list(cell_v)!r}",
+    )
+    _require(
+        "ocv_cell_v",
+        all(b > a for a, b in pairwise(cell_v)),
+        f"must rise strictly with ocv_soc (a flat or falling stretch cannot be read back), "
+        f"got {list(cell_v)!r}",
+    )
+
+
 @dataclass(frozen=True)
 class BatteryParams:
     """One LiPo pack as a Kinetic Battery Model (Jongerden & Haverkort)."""
@@ -147,12 +187,18 @@ class BatteryParams:
     """I_ch: constant charging current (the paper's WPT phase 1)."""
     internal_resistance_ohm: float = 0.0
     """Not in the paper; for voltage-sag estimates (calibration). 0 = ideal source."""
+    ocv_cell_v: tuple[float, ...] = ()
+    """Optional open-circuit voltage curve, per cell (V), at the states of charge ``ocv_soc``
+    (the available well's fill y1 / (omega B), 0..1, increasing): :mod:`.voltage`
+    interpolates it. Empty: the linear 3.3 V .. 4.2 V default."""
+    ocv_soc: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         _positive(self, "capacity_as", "nominal_voltage_v")
         _non_negative(
             self, "rate_constant_per_s", "max_charge_current_a", "internal_resistance_ohm"
         )
+        _check_ocv_curve(self.ocv_cell_v, self.ocv_soc)
         s = self.splitting_factor
         _require(
             "splitting_factor",
@@ -278,6 +324,14 @@ def _number(key: str, value: Any) -> float:
     return float(value)
 
 
+def _numbers(key: str, value: Any) -> tuple[float, ...]:
+    if not isinstance(value, list | tuple):
+        raise ParameterError(
+            key, f"must be a list of numbers, got {type(value).__name__} {value!r}"
+        )
+    return tuple(_number(key, v) for v in value)
+
+
 def with_overrides(base: VehicleParams, data: dict[str, Any]) -> VehicleParams:
     """``base`` with the values of a profile mapping applied (the TOML layout).
 
@@ -306,10 +360,12 @@ def with_overrides(base: VehicleParams, data: dict[str, Any]) -> VehicleParams:
 
 def _group_with(group: str, current: Any, values: dict[str, Any]) -> Any:
     names = {f.name for f in fields(current)}
-    changes: dict[str, float] = {}
+    changes: dict[str, Any] = {}
     for key, value in values.items():
         dotted = f"{group}.{key}"
-        if (group, key) in _ALIASES:
+        if group == "battery" and key in OCV_CURVE_KEYS:
+            changes[key] = _numbers(dotted, value)
+        elif (group, key) in _ALIASES:
             converted = _convert_alias(group, key, _number(dotted, value))
             for target in _ALIASES[(group, key)]:
                 changes[target] = converted
@@ -330,5 +386,11 @@ def to_profile_dict(params: VehicleParams) -> dict[str, Any]:
     out: dict[str, Any] = {"name": params.name, "pack_count": params.pack_count}
     for group in _GROUPS:
         obj = getattr(params, group)
-        out[group] = {f.name: getattr(obj, f.name) for f in fields(obj)}
+        values = {f.name: getattr(obj, f.name) for f in fields(obj)}
+        if group == "battery":
+            for key in OCV_CURVE_KEYS:  # optional: written only when given, as lists
+                values[key] = list(values[key])
+                if not values[key]:
+                    del values[key]
+        out[group] = values
     return out
