@@ -53,8 +53,8 @@ def place_from_voltage(
         return VoltagePlacement(
             None,
             0.0,
-            f"pack {pack} starts full: its first report gives a voltage but no remaining % "
-            "or consumed charge, and the profile has no open-circuit voltage curve "
+            f"pack {pack} starts full: its first report gives a voltage but no remaining %, "
+            "and the profile has no open-circuit voltage curve "
             "([battery] ocv_cell_v at ocv_soc) to read it through",
         )
     one_c_a = battery.capacity_as / 3600.0
@@ -74,7 +74,8 @@ def place_from_voltage(
             return VoltagePlacement(
                 None,
                 0.0,
-                f"pack {pack} starts full: its first report gives only a voltage, not at rest "
+                f"pack {pack} starts full: its first report gives a voltage but no remaining %, "
+                "not at rest "
                 f"({what})",
             )
         sag_v = current_a * r
