@@ -113,3 +113,24 @@ def test_without_a_curve_the_voltage_places_nothing_and_says_why():
     placed = place_from_voltage(PHANTOM2_E300.battery, 0, 11.1, 0.0, disarmed=True)
     assert placed.fill is None and "no open-circuit voltage curve" in placed.why
     assert not math.isnan(placed.sigma)
+
+
+def test_a_voltage_placement_is_the_pack_filters_prior_that_a_later_remaining_refines():
+    from uav_energy.estimator.pack_fit import PackFit
+
+    fit = PackFit(PHANTOM2_E300.battery, 1)
+    assert fit.place(0, 0.62, 0.05, 0.0)
+    assert fit.placed_now and not fit.place(0, 0.3, 0.05, 0.0)  # once: later ones refine
+    y1, sigma = fit.available_as(0) or (math.nan, math.nan)
+    assert y1 == pytest.approx(0.62 * DRAWABLE_AS)
+    # the fill's 5% and the drawable charge's 20% (the profile's prior) at 62% full
+    assert sigma == pytest.approx(math.hypot(0.05, 0.62 * 0.2) * DRAWABLE_AS, rel=1e-6)
+    fill_sigma = math.sqrt(fit.P[1, 1])  # the counter reads 0: a_0 is the fill
+    assert fill_sigma == pytest.approx(0.05)
+    assert fit.observe(0, 0.60, 0.0)  # the vehicle's remaining %, sure to 0.1%
+    y1, _ = fit.available_as(0) or (math.nan, math.nan)
+    assert y1 == pytest.approx(0.60 * DRAWABLE_AS, rel=0.01)
+    assert math.sqrt(fit.P[1, 1]) < 0.05 * fill_sigma
+    assert fit.observe(0, 0.10, 0.0)  # far off: placed again by the report
+    assert fit.resets == 1
+    assert (fit.available_as(0) or (math.nan,))[0] == pytest.approx(0.10 * DRAWABLE_AS)
