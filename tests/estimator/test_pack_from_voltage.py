@@ -121,3 +121,34 @@ def test_without_a_curve_the_monitor_says_why_it_starts_full(voltage_only_log):
     note = _last_note(events)
     assert "pack 0 starts full" in note and "no open-circuit voltage curve" in note
     assert all(e.model is None or e.model.pack is None for e in events)
+
+
+def _first_report(vehicle: VehicleParams, current_a: float, system_status: int):
+    """A monitor after a heartbeat and one report of a 30%-full pack's voltage (its
+    open-circuit voltage less the sag under ``current_a``), no remaining %, no counter."""
+    from uav_energy.estimator.config import MonitorConfig
+    from uav_energy.estimator.monitor import EnergyMonitor
+    from uav_energy.model.voltage import open_circuit_voltage_v
+    from uav_energy.samples import BatterySample, HeartbeatSample
+
+    nan = float("nan")
+    b = vehicle.battery
+    v = open_circuit_voltage_v(b, 0.3 * b.splitting_factor * b.capacity_as)
+    v -= current_a * b.internal_resistance_ohm
+    mon = EnergyMonitor(MonitorConfig(vehicle=vehicle))
+    mon.update(HeartbeatSample(0, 1, 1, 2, 12, system_status))
+    mon.update(BatterySample(1, 1, 0, v, current_a, nan, nan, nan))
+    return mon
+
+
+def test_a_disarmed_vehicle_drawing_a_little_is_at_rest_and_placed_by_its_voltage():
+    no_r = replace(CURVED, battery=replace(CURVED.battery, internal_resistance_ohm=0.0))
+    disarmed = _first_report(no_r, 1.0, system_status=3)  # MAV_STATE_STANDBY
+    fit = disarmed.model_fit()
+    assert fit.pack is not None and "placed at 30%" in fit.note and "at rest" in fit.note
+    drawable = no_r.battery.splitting_factor * no_r.battery.capacity_as
+    assert disarmed.cells.y1[0] == pytest.approx(0.3 * drawable, rel=1e-3)
+    armed = _first_report(no_r, 1.0, system_status=4)  # MAV_STATE_ACTIVE, 1 A > 2% of 1C
+    assert armed.model_fit().pack is None
+    assert "not at rest" in armed.model_fit().note
+    assert "no internal resistance" in armed.model_fit().note
