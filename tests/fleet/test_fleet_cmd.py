@@ -108,7 +108,9 @@ def test_every_na_says_why(tmp_path):
         "n/a  hover_energy_per_min_j: no hover time or energy: the row has no figure and "
         "says no reason" in r.stdout
     )
-    assert "capacity trend  n/a per flight, n/a per day (no trend: 1 flight with a figure" in r.stdout
+    assert (
+        "capacity trend  n/a per flight, n/a per day (no trend: 1 flight with a figure" in r.stdout
+    )
 
 
 def test_plots_are_one_png_per_vehicle_through_the_guard(table, tmp_path):
