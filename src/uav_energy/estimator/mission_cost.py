@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -61,6 +62,24 @@ class _Fixed:
     tail_leg_time_s: float
     tail_energy_j: float
     tail_charge_as: float
+    tail_durations_s: tuple[tuple[float, ...], ...] = ()
+    """Legs 2..'s five stage durations (for a :class:`StageCurrents` hook)."""
+
+
+class StageCurrents(Protocol):
+    """A per-phase scaling hook of :func:`price_routes`: the battery current of each stage
+    of a leg and of a hold, given the model's (the current-only rung prices with the
+    currents learnt per phase, :mod:`.phase_currents`)."""
+
+    def leg_currents_a(
+        self,
+        start_m: Vec3,
+        end_m: Vec3,
+        durations_s: Sequence[float],
+        model_a: Sequence[float],
+    ) -> list[float]: ...
+
+    def hold_current_a(self, model_a: float) -> float: ...
 
 
 class FixedPartCache:
@@ -122,6 +141,7 @@ def _fixed_part(
     ).reshape(len(comm))
     tail_segments: tuple[tuple[float, float], ...] = ()
     tail_leg_time = tail_energy = tail_charge = 0.0
+    tail_durations: tuple[tuple[float, ...], ...] = ()
     if len(points_m) > 2:
         plan = motion.plan_leg(
             af, coeffs, points_m[1:-1], points_m[2:], external_force_n, rotor_speed_rad_s=v
@@ -133,6 +153,7 @@ def _fixed_part(
         tail_leg_time = float(durations.sum())
         tail_energy = float(np.sum(plan.stage_energies_j)) + travel_comm_w * tail_leg_time
         tail_charge = float(np.sum(durations @ stage_i))
+        tail_durations = tuple(tuple(row) for row in durations.tolist())
     p_att = float(motion.attitude_stage_power_w(coeffs, v))
     p_full = 4.0 * float(steady_power_w(coeffs, v))
     fixed = _Fixed(
@@ -145,6 +166,7 @@ def _fixed_part(
         tail_leg_time,
         tail_energy,
         tail_charge,
+        tail_durations,
     )
     if cache is not None:
         cache.put(key, fixed)
@@ -221,12 +243,15 @@ def price_routes(
     routes: list[RouteSpec],
     *,
     cache: FixedPartCache | None = None,
+    stage_currents: StageCurrents | None = None,
 ) -> list[Cost]:
     """:func:`price_route` for several routes from the same start (the rest of the mission
     and the way home). Their legs from the vehicle (one or two per route, re-planned every
     time the vehicle has moved) are planned in plain floats
     (:func:`motion.leg_stage_durations_floats`); the rest of each route comes from its
-    fixed part (kept in ``cache`` when one is given)."""
+    fixed part (kept in ``cache`` when one is given). ``stage_currents`` replaces the model's
+    battery currents stage by stage (:func:`_restaged`); the legs and their times are the
+    same."""
     af = vehicle.airframe
     force = np.asarray(external_force_n, dtype=float)
     force_f = (float(force[0]), float(force[1]), float(force[2]))
@@ -280,7 +305,48 @@ def price_routes(
         time_s = head_time + fixed.tail_leg_time_s + holds_total
         # the avionics draw all along (in the currents already; their power here)
         energy += vehicle.avionics.current_a * vehicle.battery.nominal_voltage_v * time_s
-        out.append(
-            Cost(time_s, energy, charge, segments + fixed.tail_segments, fixed.hold_current_a[-1])
+        cost = Cost(
+            time_s, energy, charge, segments + fixed.tail_segments, fixed.hold_current_a[-1]
         )
+        if stage_currents is not None:
+            starts = [start, *head_points[:-1], *(tuple(x) for x in points[1:-1].tolist())]
+            ends = [*head_points, *(tuple(x) for x in points[2:].tolist())]
+            cost = _restaged(
+                cost,
+                stage_currents,
+                fixed,
+                starts,
+                ends,
+                [*legs, *fixed.tail_durations_s],
+                hold_list,
+            )
+        out.append(cost)
     return out
+
+
+def _restaged(
+    cost: Cost,
+    hook: StageCurrents,
+    fixed: _Fixed,
+    starts: Sequence[Sequence[float]],
+    ends: Sequence[Sequence[float]],
+    durations: Sequence[Sequence[float]],
+    holds: Sequence[float],
+) -> Cost:
+    """``cost`` with each leg's stage currents and each hold's current from ``hook``: the
+    same segments in the same order (times unchanged), the charge their sum, the energy
+    scaled with the charge (the hook knows currents, not powers)."""
+    segments: list[tuple[float, float]] = []
+    hold_i = [hook.hold_current_a(i) for i in fixed.hold_current_a]
+    for a, b, leg, hold, i_hold in zip(starts, ends, durations, holds, hold_i, strict=True):
+        start = (float(a[0]), float(a[1]), float(a[2]))
+        end = (float(b[0]), float(b[1]), float(b[2]))
+        currents = hook.leg_currents_a(start, end, leg, fixed.stage_current_a)
+        for i_stage, d in zip(currents, leg, strict=True):
+            if d > 0:
+                segments.append((i_stage, d))
+        if hold > 0:
+            segments.append((i_hold, hold))
+    charge = sum(i * d for i, d in segments)
+    ratio = charge / cost.charge_as if cost.charge_as > 0 else 1.0
+    return Cost(cost.time_s, cost.energy_j * ratio, charge, tuple(segments), hold_i[-1])
