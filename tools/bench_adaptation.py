@@ -17,6 +17,11 @@ Usage: python tools/bench_adaptation.py [--vehicles 20] [--perturb 0.15] [--adap
 
 ``--rotor-source current`` judges the current-only rung (the measured current drives the
 packs; issue 18) on the same vehicles.
+
+It also judges the mission's price: the monitor prices the rest of the survey with a reserve
+of 0 (the bench's own config; the flight-end figures above do not depend on the reserve),
+so the time the packs run dry along the rest of the mission is elapsed + the mission's
+remaining time + its margin (``mission_end_*``: its error against the truth, from 30% on).
 """
 
 from __future__ import annotations
@@ -55,6 +60,8 @@ class VehicleRun:
     covered: list[bool] = field(default_factory=list)
     band_rel_width: list[float] = field(default_factory=list)
     fractions: list[float] = field(default_factory=list)
+    mission_end_pct: list[float] = field(default_factory=list)
+    mission_covered: list[bool] = field(default_factory=list)
 
     @property
     def worst_pct(self) -> float:
@@ -172,7 +179,9 @@ def fly(seed: int, fraction: float, out: Path) -> None:
 
 def evaluate(path: Path, seed: int, adapt: bool | None, rotor_source: str = "auto") -> VehicleRun:
     truth = truth_of(path)
-    config = MonitorConfig(mission=load_mission("survey"), adapt=adapt, rotor_source=rotor_source)
+    config = MonitorConfig(
+        mission=load_mission("survey"), adapt=adapt, rotor_source=rotor_source, reserve_fraction=0.0
+    )
     mon = EnergyMonitor(config)
     drawable = PHANTOM2_E300.battery.splitting_factor * PHANTOM2_E300.battery.capacity_as
     run = VehicleRun(seed, truth)
@@ -209,6 +218,13 @@ def evaluate(path: Path, seed: int, adapt: bool | None, rotor_source: str = "aut
                 run.covered.append(band is not None and band.low <= left <= band.high)
                 if band is not None and left > 0:
                     run.band_rel_width.append((band.high - band.low) / left)
+                rem, margin = p.mission_remaining_time_s, p.mission_margin_s
+                if rem is not None and margin is not None and margin < 1e8:
+                    run.mission_end_pct.append(100 * (t + rem + margin - truth) / truth)
+                    mb = p.mission_margin_band_s
+                    run.mission_covered.append(
+                        mb is not None and mb.low <= truth - t - rem <= mb.high
+                    )
     finally:
         src.close()
     return run
@@ -240,6 +256,13 @@ def report(runs: list[VehicleRun]) -> dict[str, object]:
         "not_worse_than_baseline_share": min(r.not_worse for r in runs),
         "baseline_better_at": baseline_wins(runs),
         "band_coverage": float(sum(covered) / len(covered)),
+        "mission_end_worst_pct": _median_max(
+            [max(map(abs, r.mission_end_pct)) for r in runs if r.mission_end_pct]
+        ),
+        "mission_end_band_coverage": _share([c for r in runs for c in r.mission_covered]),
+        "mission_end_mean_abs_pct": _median_max(
+            [statistics.fmean(map(abs, r.mission_end_pct)) for r in runs if r.mission_end_pct]
+        ),
         "band_mean_rel_width": statistics.fmean(widths) if widths else None,
         "per_vehicle": [
             {
@@ -255,6 +278,14 @@ def report(runs: list[VehicleRun]) -> dict[str, object]:
             for r in runs
         ],
     }
+
+
+def _median_max(values: list[float]) -> dict[str, float] | None:
+    return {"median": statistics.median(values), "max": max(values)} if values else None
+
+
+def _share(flags: list[bool]) -> float | None:
+    return float(sum(flags) / len(flags)) if flags else None
 
 
 def plot(runs: list[VehicleRun], path: Path) -> None:

@@ -17,6 +17,7 @@ import numpy as np
 from uav_energy.errors import InfeasibleError
 from uav_energy.estimator.adaptation import Adaptation
 from uav_energy.estimator.config import MonitorConfig
+from uav_energy.estimator.load_source import CURRENT_ONLY
 from uav_energy.estimator.load_spread import LoadSpread
 from uav_energy.estimator.mission_cost import (
     Cost,
@@ -25,6 +26,7 @@ from uav_energy.estimator.mission_cost import (
     price_routes,
     return_spec,
 )
+from uav_energy.estimator.phase_currents import PhaseCurrents, StageCurrents
 from uav_energy.estimator.prediction import Band
 from uav_energy.estimator.route import Route, RouteTracker
 from uav_energy.estimator.stats import Ema, ErrorStats
@@ -105,6 +107,9 @@ class MonitorState(Protocol):
 
     @property
     def load_spread(self) -> LoadSpread: ...
+
+    @property
+    def phase_currents(self) -> PhaseCurrents: ...
 
     def current_scale(self) -> float: ...
 
@@ -189,24 +194,30 @@ class Forecaster:
         route = mon.route.remaining(mon.position, now_ns) if due or waiting else None
         if last is not None and not due and route is None:
             return last  # priced less than a period ago (or nothing to price yet)
-        mission_cost, return_cost, error = self._costs(mon, route)
         k = mon.current_scale()
-        mission_cost, return_cost = scaled(mission_cost, k), scaled(return_cost, k)
-        balance = balance_of(mon.vehicle, mon.config.current_mode)
-        if balance is not None:  # the charges as drawn at the packs' voltages from now on
-            mission_cost = drawn_at_the_packs(mission_cost, mon.bank, balance)
-            return_cost = drawn_at_the_packs(return_cost, mon.bank, balance)
+        stages = StageCurrents(mon.phase_currents, k) if mon.load_source == CURRENT_ONLY else None
+        mission_cost, return_cost, error = self._costs(mon, route, stages)
+        if stages is None:
+            mission_cost, return_cost = scaled(mission_cost, k), scaled(return_cost, k)
+            balance = balance_of(mon.vehicle, mon.config.current_mode)
+            if balance is not None:  # the charges as drawn at the packs' voltages from now on
+                mission_cost = drawn_at_the_packs(mission_cost, mon.bank, balance)
+                return_cost = drawn_at_the_packs(return_cost, mon.bank, balance)
+        # current only: the learnt currents are the battery's as measured, at its voltage
         priced = self._price(mon, mission_cost, error, now_ns)
         priced.return_cost = return_cost
+        if stages is not None and not priced.note:
+            priced.note = stages.pricing().note()
         self.priced = priced
         return priced
 
     def _costs(
-        self, mon: MonitorState, route: Route | None
+        self, mon: MonitorState, route: Route | None, stages: StageCurrents | None = None
     ) -> tuple[Cost | None, Cost | None, InfeasibleError | None]:
         """The cost of the rest of the mission and of the return (None where there is
         nothing to price or the leg cannot be flown), both from one leg plan when both can
-        be flown; and why the mission cannot be flown, if it cannot."""
+        be flown; and why the mission cannot be flown, if it cannot. ``stages``: the
+        currents learnt per phase (current only) in place of the model's."""
         if mon.position is None:
             return None, None, None
         c = mon.config
@@ -228,6 +239,7 @@ class Forecaster:
                 force,
                 chosen,
                 cache=self.fixed_costs,
+                stage_currents=stages,
             )
 
         try:

@@ -22,6 +22,7 @@ from uav_energy.samples import BatterySample, ImuSample, MotorCommandSample, Rot
 if TYPE_CHECKING:
     from uav_energy.estimator.command_speeds import CommandSpeeds
     from uav_energy.estimator.config import MonitorConfig
+    from uav_energy.estimator.phase_currents import PhaseCurrents
     from uav_energy.estimator.stats import Ema
     from uav_energy.model.params import VehicleParams
     from uav_energy.samples import HeartbeatSample
@@ -45,6 +46,7 @@ class LoadInputs:
         measured: BatterySample | None
         load: Ema
         thrust: Ema
+        phase_currents: PhaseCurrents
         load_source: str
         discharge_a: float
         empty: bool
@@ -119,6 +121,7 @@ class LoadInputs:
         self._last_current_ns = s.time_ns
         self._last_current = (s.time_ns, s.current_a, s.consumed_as)
         self.discharge_a = 0.0 if self.empty else min(s.current_a, MAX_PLAUSIBLE_A)
+        self.phase_currents.observe_current(s.time_ns, self.discharge_a)
 
     def _gap_load_a(self, s: BatterySample, start_ns: int) -> float:
         """The load over a gap from ``start_ns`` (the stale threshold after the last report)

@@ -7,8 +7,9 @@
    |a - g| along the body axis, while the vehicle is armed) and the profile's lift
    coefficient give the rotors' common speed (:func:`uav_energy.model.hover.rotor_speed_for_thrust_rad_s`).
 4. ``current only``: no rotor speed at all; the packs are driven by the measured battery
-   current (what a flight stack does), and the mission is priced by the model's currents
-   scaled to the measured load.
+   current (what a flight stack does), and the mission is priced by the currents learnt
+   per flight phase (:mod:`.phase_currents`; the model's, scaled to the measured load, for
+   a phase not yet flown).
 
 Every prediction records its rung (``Prediction.load_source``); ``none`` says there is
 neither a rotor speed nor a measured current, and what to give.

@@ -32,6 +32,7 @@ from uav_energy.estimator.forecast import Forecaster
 from uav_energy.estimator.load_inputs import DERIVED_RUNGS, THRUST_TAU_S, LoadInputs
 from uav_energy.estimator.load_spread import LoadSpread
 from uav_energy.estimator.pack_reports import PackReports
+from uav_energy.estimator.phase_currents import PhaseCurrents
 from uav_energy.estimator.prediction import (
     Alert,
     Counters,
@@ -143,6 +144,8 @@ class EnergyMonitor(LoadInputs, PackReports):
         self.commands = CommandSpeeds(c.vehicle.motor)
         self.reserve = Reserve(c.reserve_fraction)
         self.load_spread = LoadSpread()
+        self.phase_currents = PhaseCurrents()
+        """The measured current per flight phase (prices the mission on current only)."""
         self.thrust = Ema(THRUST_TAU_S)
         self._last_imu_ns: int | None = None
         self.load_source = rung.NONE
@@ -482,6 +485,7 @@ class EnergyMonitor(LoadInputs, PackReports):
         self.last_seen_ns["position"] = s.time_ns
         self.charge_a, self.harvest_w, self.dlc_distance_m = self._dlc()
         self.route.moved_to(pos, s.velocity_m_s, s.time_ns)
+        self.phase_currents.observe_velocity(s.time_ns, s.velocity_m_s)
 
     # --- alerts -----------------------------------------------------------------------------
     def _alert(self, kind: str, severity: str, message: str) -> None:
