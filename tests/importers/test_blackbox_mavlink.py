@@ -176,3 +176,68 @@ def test_a_missing_or_odd_pole_count_falls_back_to_14_with_a_warning(poles):
     report, msgs, _ = _convert(_rows(0.1), headers)
     assert msgs["ESC_STATUS"][0][1].rpm == [14286] * 4
     assert any("14 assumed" in w for w in report.warnings)
+
+
+def _sagging(volts_at: Any, seconds: float = 4.0) -> list[tuple[Any, ...]]:
+    """The frames of :func:`_rows` with vbatLatest (0.01 V) from ``volts_at(i)``."""
+    return [(r[0], volts_at(i), *r[2:]) for i, r in enumerate(_rows(seconds, gps=False))]
+
+
+def _low_states(rows, headers=HEADERS) -> tuple[ReportBuilder, list[tuple[float, bool]]]:
+    """The report, and (s since the first frame, charge state LOW) of each BATTERY_STATUS
+    (the first is stamped with its window's last frame, 0.099 s)."""
+    report, msgs, _ = _convert(rows, headers)
+    bats = msgs["BATTERY_STATUS"]
+    t0 = bats[0][0] - 99_000_000
+    return report, [((t - t0) / 1e9, m.charge_state == LOW) for t, m in bats]
+
+
+LOW = 2  # MAV_BATTERY_CHARGE_STATE_LOW
+
+
+def test_betaflights_low_voltage_warning_becomes_charge_state_low():
+    # a 3S pack (first vbat 12.0 V // 4.30 V + 1 = 3 cells) falling from 12.0 V by 0.5 V/s:
+    # the warning (3 x 3.50 = 10.50 V) is reached at 3.0 s, and it holds while below
+    report, states = _low_states(_sagging(lambda i: 1200 if i < 1 else round(1200 - 0.05 * i)))
+    assert [s for _, s in states[:29]] == [False] * 29
+    first = next(t for t, s in states if s)
+    assert first == pytest.approx(3.0, abs=0.11)
+    assert all(s for t, s in states if t > first)
+    assert any("3 cells x 3.50 V = 10.50 V" in n and "first at" in n for n in report.notes)
+
+
+def test_the_warning_goes_off_above_the_warning_voltage_and_names_a_pack_that_never_sags():
+    # a sag under load below 10.50 V from 1 s to 2 s, then back at 11 V
+    report, states = _low_states(
+        _sagging(lambda i: 1200 if i < 1 else (1040 if 1000 <= i < 2000 else 1100))
+    )
+    low = [t for t, s in states if s]
+    assert low and min(low) == pytest.approx(1.1, abs=0.11) and max(low) < 2.11
+    report, states = _low_states(_sagging(lambda i: 1200))
+    assert not any(s for _, s in states)
+    assert any("never reached (the lowest 100 ms mean is 12.00 V)" in n for n in report.notes)
+
+
+def test_the_headers_hysteresis_and_duration_delay_the_warning():
+    headers = {**HEADERS, "vbathysteresis": 10, "vbat_duration_for_warning": 5}  # 0.1 V, 0.5 s
+    # steps to 10.45 V at 1 s (above 10.50 - 0.10 V: no warning), to 10.30 V at 2 s: on 0.5 s later
+    rows = _sagging(lambda i: 1200 if i < 1 else (1045 if i < 2000 else 1030))
+    _, states = _low_states(rows, headers)
+    first = next(t for t, s in states if s)
+    assert first == pytest.approx(2.6, abs=0.11)
+
+
+def test_without_a_warning_cell_voltage_there_is_no_warning_and_the_report_says_so():
+    headers = {k: v for k, v in HEADERS.items() if k != "vbatcellvoltage"}
+    report, states = _low_states(_sagging(lambda i: 900), headers)
+    assert not any(s for _, s in states)
+    assert any("no low-voltage warning" in n for n in report.notes)
+
+
+def test_the_headers_per_key_cell_voltages_are_read_too():
+    headers = {k: v for k, v in HEADERS.items() if k != "vbatcellvoltage"}
+    headers.update(
+        vbat_min_cell_voltage=330, vbat_warning_cell_voltage=350, vbat_max_cell_voltage=430
+    )
+    _, states = _low_states(_sagging(lambda i: 1200 if i < 1 else 1000), headers)
+    assert next(t for t, s in states if s) == pytest.approx(0.1, abs=0.11)

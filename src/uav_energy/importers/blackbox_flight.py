@@ -169,6 +169,15 @@ def _params(
     """PARAM_VALUEs from the header (docs/importers.md names each and its unit)."""
     out = [("MOT_POLE_COUNT", float(poles))]
     cells = headers.get("vbatcellvoltage")
+    if cells is None:  # headers that name each (the key spellings Betaflight has used)
+        cells = [
+            next((headers[k] for k in keys if k in headers), None)
+            for keys in (
+                ("vbat_min_cell_voltage", "vbatmincellvoltage"),
+                ("vbat_warning_cell_voltage", "vbatwarningcellvoltage"),
+                ("vbat_max_cell_voltage", "vbatmaxcellvoltage"),
+            )
+        ]
     if isinstance(cells, list) and len(cells) == 3 and all(isinstance(v, int) for v in cells):
         per_v = 100.0 if max(cells) > 100 else 10.0  # 4.x: 0.01 V; 3.x: 0.1 V
         names = ("VBAT_MIN_CELL_V", "VBAT_WARN_CELL_V", "VBAT_MAX_CELL_V")
@@ -194,6 +203,14 @@ def _params(
                 f"default is {DEFAULT_IBATA_SCALE}: the current is used as logged; if the sensor "
                 "was not calibrated, currents and consumed charge may be off by that ratio"
             )
+    for key in ("vbathysteresis", "vbat_hysteresis"):
+        if isinstance(headers.get(key), int):
+            out.append(("VBAT_HYSTERESIS_V", headers[key] / 100.0))  # 4.x: 0.01 V
+            break
+    for key in ("vbat_duration_for_warning", "vbatdurationforwarning"):
+        if isinstance(headers.get(key), int):
+            out.append(("VBAT_WARN_DURATION_S", headers[key] / 10.0))  # 0.1 s
+            break
     if isinstance(headers.get("vbat_scale"), int):
         out.append(("VBAT_SCALE", float(headers["vbat_scale"])))
     return tuple(out)

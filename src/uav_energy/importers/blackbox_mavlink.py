@@ -22,6 +22,7 @@ from uav_energy.mavlink import encode
 from uav_energy.mavlink.dialect import mav_enum
 from uav_energy.mavlink.recorder import FrameRecorder
 
+_LOW = mav_enum("MAV_BATTERY_CHARGE_STATE_LOW")
 ESC_PERIOD_US = 20_000
 BATTERY_PERIOD_US = 100_000
 HEARTBEAT_PERIOD_US = 1_000_000
@@ -204,8 +205,9 @@ def _battery(
             f"BATTERY_STATUS current_consumed integrated from amperageLatest over every frame "
             f"(the log has no consumed-charge field): {charge_as[-1] / 3.6:.1f} mAh"
         )
-    for t_us, v, a, q in zip(
-        t[ends - 1].tolist(), volts.tolist(), amps.tolist(), consumed_mah, strict=True
+    low = low_voltage_states(t[ends - 1], volts, dict(flight.params), report)
+    for t_us, v, a, q, is_low in zip(
+        t[ends - 1].tolist(), volts.tolist(), amps.tolist(), consumed_mah, low, strict=True
     ):
         out.append(
             (
@@ -218,7 +220,7 @@ def _battery(
                     consumed_mah=q,
                     consumed_energy_j=None,
                     remaining_pct=None,
-                    charge_state=0,
+                    charge_state=_LOW if is_low else 0,
                     as_logged=True,
                 ),
             )
@@ -227,6 +229,51 @@ def _battery(
         f"BATTERY_STATUS at {1e6 / BATTERY_PERIOD_US:.0f} Hz: vbatLatest (0.01 V) and "
         f"amperageLatest (0.01 A), the mean over {BATTERY_PERIOD_US // 1000} ms; remaining -1"
     )
+
+
+def low_voltage_states(
+    t_us: np.ndarray, volts_v: np.ndarray, params: dict[str, float], report: ReportBuilder
+) -> list[bool]:
+    """Betaflight's low-voltage warning, per BATTERY_STATUS window: the warning voltage is
+    the cell count times the header's warning cell voltage (``vbatcellvoltage``'s middle
+    value, or ``vbat_warning_cell_voltage``); the warning comes on once the voltage has been
+    at or below it less the hysteresis (``vbathysteresis``, 0 when the header has none) for
+    the header's ``vbat_duration_for_warning`` (0 when none), and goes off when the voltage
+    is back above the warning voltage, as Betaflight's battery state does. Without the cell
+    voltage or the cell count there is no warning, and the report says so."""
+    n = len(volts_v)
+    warn_cell, cells = params.get("VBAT_WARN_CELL_V"), params.get("VBAT_CELL_COUNT")
+    if not warn_cell or not cells or n == 0:
+        report.note(
+            "no low-voltage warning: the header has no warning cell voltage or no cell count"
+        )
+        return [False] * n
+    warn_v = warn_cell * cells
+    on_below = warn_v - params.get("VBAT_HYSTERESIS_V", 0.0)
+    hold_us = params.get("VBAT_WARN_DURATION_S", 0.0) * 1e6
+    states, low, below_since = [], False, None
+    for t, v in zip(t_us.tolist(), volts_v.tolist(), strict=True):
+        if math.isfinite(v):
+            if not low and v <= on_below:
+                below_since = t if below_since is None else below_since
+                low = t - below_since >= hold_us
+            elif not low:
+                below_since = None
+            elif v > warn_v:
+                low, below_since = False, None
+        states.append(low)
+    first = next((k for k, x in enumerate(states) if x), None)
+    lowest = float(np.nanmin(volts_v)) if np.isfinite(volts_v).any() else math.nan
+    when = (
+        f"never reached (the lowest {BATTERY_PERIOD_US // 1000} ms mean is {lowest:.2f} V)"
+        if first is None
+        else f"first at {(t_us[first] - t_us[0]) / 1e6:.1f} s ({volts_v[first]:.2f} V)"
+    )
+    report.note(
+        f"low-voltage warning (BATTERY_STATUS charge_state LOW) while vbat <= {int(cells)} "
+        f"cells x {warn_cell:.2f} V = {warn_v:.2f} V, as Betaflight warns: {when}"
+    )
+    return states
 
 
 def _positions(flight: BlackboxFlight, out: list[tuple[int, int, Any]]) -> None:
