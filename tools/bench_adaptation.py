@@ -62,6 +62,7 @@ class VehicleRun:
     fractions: list[float] = field(default_factory=list)
     mission_end_pct: list[float] = field(default_factory=list)
     mission_covered: list[bool] = field(default_factory=list)
+    mission_band_rel_width: list[float] = field(default_factory=list)
 
     @property
     def worst_pct(self) -> float:
@@ -225,6 +226,8 @@ def evaluate(path: Path, seed: int, adapt: bool | None, rotor_source: str = "aut
                     run.mission_covered.append(
                         mb is not None and mb.low <= truth - t - rem <= mb.high
                     )
+                    if mb is not None and truth > t:
+                        run.mission_band_rel_width.append((mb.high - mb.low) / (truth - t))
     finally:
         src.close()
     return run
@@ -260,6 +263,9 @@ def report(runs: list[VehicleRun]) -> dict[str, object]:
             [max(map(abs, r.mission_end_pct)) for r in runs if r.mission_end_pct]
         ),
         "mission_end_band_coverage": _share([c for r in runs for c in r.mission_covered]),
+        "mission_end_band_median_rel_width": _median(
+            [w for r in runs for w in r.mission_band_rel_width]
+        ),
         "mission_end_mean_abs_pct": _median_max(
             [statistics.fmean(map(abs, r.mission_end_pct)) for r in runs if r.mission_end_pct]
         ),
@@ -282,6 +288,10 @@ def report(runs: list[VehicleRun]) -> dict[str, object]:
 
 def _median_max(values: list[float]) -> dict[str, float] | None:
     return {"median": statistics.median(values), "max": max(values)} if values else None
+
+
+def _median(values: list[float]) -> float | None:
+    return statistics.median(values) if values else None
 
 
 def _share(flags: list[bool]) -> float | None:

@@ -420,6 +420,9 @@ def _finish_summary(
         notes.append("the log has no rotor speeds, motor commands or accelerometer")
     if mon.load_source == "motor commands":
         notes.append(mon.commands.describe())
+    priced = mon.forecaster.priced
+    if mon.load_source == "current only" and priced is not None and priced.cost is not None:
+        notes.append(f"the mission {priced.note} (its last price)")
     summary.load_note = "; ".join(notes)
     if no_model:
         summary.verdict_note = NO_MODEL_CURRENT

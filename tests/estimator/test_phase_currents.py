@@ -151,3 +151,41 @@ def test_learnt_phases_price_their_share_of_each_stage():
         want += 12.0 * hold
     assert cost.charge_as == pytest.approx(want, rel=1e-9)
     assert cost.end_hover_current_a == pytest.approx(12.0, rel=1e-9)
+
+
+def test_the_monitor_prices_the_mission_with_the_phases_it_learnt_on_current_only():
+    from uav_energy.estimator.config import MonitorConfig
+    from uav_energy.estimator.monitor import EnergyMonitor
+    from uav_energy.missions import load_mission
+    from uav_energy.samples import BatterySample, PositionSample
+
+    mission = load_mission("survey")
+    mon = EnergyMonitor(MonitorConfig(pack_count=2, mission=mission))
+    t0 = 1_800_000_000 * NS
+    start = mission.start_m
+    for k in range(300):  # 30 s hovering at the start at 12 A
+        t = t0 + k * NS // 10
+        mon.update(PositionSample(t, 1, start, (0.0, 0.0, 0.0)))
+        mon.update(BatterySample(t, 1, 0, 16.0, 12.0, math.nan, math.nan, math.nan))
+    priced = mon.forecaster.priced
+    assert mon.load_source == "current only" and priced.cost is not None
+    holds = [i for i, d in priced.cost.segments if i == pytest.approx(12.0, rel=1e-9)]
+    assert holds  # the holds at the waypoints: the hover's learnt 12 A
+    assert priced.cost.end_hover_current_a == pytest.approx(12.0, rel=1e-9)
+    assert "learnt in hover" in priced.note and "not yet flown" in priced.note
+    assert "cruise" in priced.note.split("not yet flown")[0]  # named among the fallbacks
+
+
+def test_the_price_note_joins_adjacent_cruise_bins():
+    from uav_energy.estimator.phase_currents import PhasePricing
+
+    p = PhasePricing(
+        ("hover", "cruise 0-2 m/s", "cruise 2-4 m/s", "cruise 6-8 m/s"),
+        ("climb", "cruise 4-6 m/s", "cruise 8-10 m/s", "cruise 10-12 m/s"),
+        1.25,
+    )
+    assert p.note() == (
+        "priced with the currents learnt in hover, cruise 0-4 m/s, cruise 6-8 m/s; climb, "
+        "cruise 4-6 m/s, cruise 8-12 m/s not yet flown: the model's current x1.25 (the "
+        "averaged load over the model's hover current)"
+    )

@@ -186,16 +186,16 @@ class PhasePricing:
     scale: float
 
     def note(self) -> str:
-        """One line for the prediction's mission note."""
+        """One line for the mission price's note (adjacent cruise bins joined)."""
         parts = []
         if self.learnt:
-            parts.append(f"priced with the currents learnt in {', '.join(self.learnt)}")
+            parts.append(f"priced with the currents learnt in {_joined(self.learnt)}")
         if self.fallback:
             parts.append(
-                f"{', '.join(self.fallback)} not yet flown: the model's current "
+                f"{_joined(self.fallback)} not yet flown: the model's current "
                 f"x{self.scale:.3g} (the averaged load over the model's hover current)"
             )
-        return "current only: " + "; ".join(parts) if parts else ""
+        return "; ".join(parts)
 
 
 class StageCurrents:
@@ -258,3 +258,23 @@ def _order(key: str) -> tuple[int, float]:
     if key in fixed:
         return fixed[key], 0.0
     return 3, float(key.split()[1].split("-")[0])
+
+
+def _joined(keys: tuple[str, ...]) -> str:
+    """Phase keys in order, runs of adjacent cruise bins as one range (cruise 0-6 m/s)."""
+    out: list[str] = []
+    run: list[float] | None = None
+    for key in keys:
+        if key.startswith("cruise "):
+            lo, hi = (float(x) for x in key.split()[1].split("-"))
+            if run is not None and run[1] == lo:
+                run[1] = hi
+                continue
+            if run is not None:
+                out.append(f"cruise {run[0]:g}-{run[1]:g} m/s")
+            run = [lo, hi]
+            continue
+        out.append(key)
+    if run is not None:
+        out.append(f"cruise {run[0]:g}-{run[1]:g} m/s")
+    return ", ".join(out)
