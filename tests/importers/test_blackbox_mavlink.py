@@ -215,7 +215,9 @@ def test_the_warning_goes_off_above_the_warning_voltage_and_names_a_pack_that_ne
     assert low and min(low) == pytest.approx(1.1, abs=0.11) and max(low) < 2.11
     report, states = _low_states(_sagging(lambda i: 1200))
     assert not any(s for _, s in states)
-    assert any("never reached (the lowest 100 ms mean is 12.00 V)" in n for n in report.notes)
+    assert any(
+        "never reached (the lowest 100 ms mean voltage is 12.00 V)" in n for n in report.notes
+    )
 
 
 def test_the_headers_hysteresis_and_duration_delay_the_warning():

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from uav_energy.importers import low_voltage
 from uav_energy.importers.blackbox_flight import GPS_FIELDS, BlackboxFlight
 from uav_energy.importers.report import Progress, ReportBuilder
 from uav_energy.mavlink import encode
@@ -234,44 +235,21 @@ def _battery(
 def low_voltage_states(
     t_us: np.ndarray, volts_v: np.ndarray, params: dict[str, float], report: ReportBuilder
 ) -> list[bool]:
-    """Betaflight's low-voltage warning, per BATTERY_STATUS window: the warning voltage is
-    the cell count times the header's warning cell voltage (``vbatcellvoltage``'s middle
-    value, or ``vbat_warning_cell_voltage``); the warning comes on once the voltage has been
-    at or below it less the hysteresis (``vbathysteresis``, 0 when the header has none) for
-    the header's ``vbat_duration_for_warning`` (0 when none), and goes off when the voltage
-    is back above the warning voltage, as Betaflight's battery state does. Without the cell
-    voltage or the cell count there is no warning, and the report says so."""
+    """Betaflight's low-voltage warning per BATTERY_STATUS window
+    (:func:`~uav_energy.importers.low_voltage.betaflight`, on the windows' mean voltage);
+    the report says the rule and when it came on, or that the header has no warning."""
     n = len(volts_v)
-    warn_cell, cells = params.get("VBAT_WARN_CELL_V"), params.get("VBAT_CELL_COUNT")
-    if not warn_cell or not cells or n == 0:
+    rule = low_voltage.betaflight(params)
+    if rule is None or n == 0:
         report.note(
             "no low-voltage warning: the header has no warning cell voltage or no cell count"
         )
         return [False] * n
-    warn_v = warn_cell * cells
-    on_below = warn_v - params.get("VBAT_HYSTERESIS_V", 0.0)
-    hold_us = params.get("VBAT_WARN_DURATION_S", 0.0) * 1e6
-    states, low, below_since = [], False, None
-    for t, v in zip(t_us.tolist(), volts_v.tolist(), strict=True):
-        if math.isfinite(v):
-            if not low and v <= on_below:
-                below_since = t if below_since is None else below_since
-                low = t - below_since >= hold_us
-            elif not low:
-                below_since = None
-            elif v > warn_v:
-                low, below_since = False, None
-        states.append(low)
-    first = next((k for k, x in enumerate(states) if x), None)
-    lowest = float(np.nanmin(volts_v)) if np.isfinite(volts_v).any() else math.nan
-    when = (
-        f"never reached (the lowest {BATTERY_PERIOD_US // 1000} ms mean is {lowest:.2f} V)"
-        if first is None
-        else f"first at {(t_us[first] - t_us[0]) / 1e6:.1f} s ({volts_v[first]:.2f} V)"
-    )
+    states = [rule.update(t / 1e6, v) for t, v in zip(t_us.tolist(), volts_v.tolist(), strict=True)]
+    window = f" {BATTERY_PERIOD_US // 1000} ms mean"
     report.note(
-        f"low-voltage warning (BATTERY_STATUS charge_state LOW) while vbat <= {int(cells)} "
-        f"cells x {warn_cell:.2f} V = {warn_v:.2f} V, as Betaflight warns: {when}"
+        rule.describe(float(t_us[0]) / 1e6 - BATTERY_PERIOD_US / 1e6, window)
+        + ", as Betaflight warns"
     )
     return states
 

@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from uav_energy.errors import InputError
-from uav_energy.importers import identity
+from uav_energy.importers import identity, low_voltage
 from uav_energy.importers.decimate import WindowMean
 from uav_energy.importers.report import Progress, ReportBuilder, name_list
 from uav_energy.mavlink import encode
@@ -258,6 +258,9 @@ class _Converter:
         self.held: tuple[DataFlashRecord, int] | None = None
         self.last_seen_us = 0
         self.battery_failsafe = False
+        self.low_voltage: low_voltage.LowVoltage | None = None
+        """BATT_LOW_VOLT replayed on BAT's voltage (made at the first BAT record)."""
+        self.low_voltage_note: str | None = None
         self.imu = WindowMean()
         self.handlers = {
             "BAT": self._battery,
@@ -418,6 +421,10 @@ class _Converter:
         ):
             commands = "SERVO_OUTPUT_RAW" in self.rec.written
             self.report.warn(ROTOR_SPEED_FROM_COMMANDS if commands else NO_ROTOR_SPEED)
+        if self.low_voltage is not None and self.first_us is not None:
+            self.report.note(self.low_voltage.describe(self.first_us / 1e6, scope=" while armed"))
+        elif self.low_voltage_note:
+            self.report.note(self.low_voltage_note)
         if self.first_us is not None and self.last_us is not None:
             self.report.source_span(self.unix_ns(self.first_us), self.unix_ns(self.last_us))
 
@@ -488,6 +495,19 @@ class _Converter:
         if isinstance(code, int):
             self.battery_failsafe = code != 0
 
+    def _voltage_low(self, volts: float, t_us: int) -> bool:
+        """The first pack's BATT_LOW_VOLT failsafe replayed on its logged voltage while armed
+        (:func:`.low_voltage.ardupilot`; the parameters precede the first BAT record)."""
+        if self.low_voltage_note is None:
+            self.low_voltage, self.low_voltage_note = low_voltage.ardupilot(self.params)
+        rule = self.low_voltage
+        if rule is None:
+            return False
+        if not self.armed:
+            rule.disarmed()
+            return rule.low
+        return rule.update(t_us / 1e6, volts)
+
     def _arm(self, rec: DataFlashRecord, t_us: int) -> None:
         state = rec.fields.get("ArmState")
         if isinstance(state, int):
@@ -546,7 +566,7 @@ class _Converter:
                 remaining_pct=remaining,
                 charge_state=mav_enum(
                     "MAV_BATTERY_CHARGE_STATE_LOW"
-                    if self.battery_failsafe
+                    if self.battery_failsafe or (battery == 0 and self._voltage_low(volts, t_us))
                     else "MAV_BATTERY_CHARGE_STATE_UNDEFINED"
                 ),
                 temperature_c=temp_c,
