@@ -90,3 +90,17 @@ def test_a_log_without_a_low_battery_report_reports_none(tmp_path):
     _tlog(log, report_low=False)
     s = json.loads(run_cli(["replay", log, "--headless", "--json"]).stdout)
     assert s["vehicle_low_s"] is None and s["reserve_predicted"] == {}
+
+
+def test_a_dataflash_logs_batt_low_volt_held_is_the_vehicles_low_report_in_replay(tmp_path):
+    # a generated ArduCopter log (no ERR record): BAT falling 0.1 V/s below BATT_LOW_VOLT
+    # 14.0 V from 5 s, held for ArduPilot's default 10 s BATT_LOW_TIMER: low at 15 s
+    from tests.importers.dataflash_synth import sagging_battery_log
+
+    log = tmp_path / "sag.bin"
+    sagging_battery_log(log, lambda t: 14.5 - 0.1 * t)
+    r = run_cli(["replay", log, "--headless", "--json"])
+    assert r.code == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert s["vehicle_low_s"] == pytest.approx(15.0, abs=0.2)
+    assert "vehicle_low" in [a["kind"] for a in s["alerts"]]

@@ -10,7 +10,13 @@ from pathlib import Path
 import pytest
 
 from tests.importers import read_back
-from tests.importers.dataflash_synth import PARM_FMT, fmt_record, parm, record
+from tests.importers.dataflash_synth import (
+    PARM_FMT,
+    fmt_record,
+    parm,
+    record,
+    sagging_battery_log,
+)
 from uav_energy.importers import import_log
 from uav_energy.importers.dataflash import NO_ROTOR_SPEED, ROTOR_SPEED_FROM_COMMANDS
 
@@ -170,25 +176,6 @@ def test_the_first_accelerometer_goes_out_as_40_ms_means_in_highres_imu(tmp_path
         assert m["fields_updated"] == 0b111
 
 
-def _sagging_log(path: Path, volts, *, low_volt: float = 14.0, params=(), armed_at_us=1_000_000):
-    """BAT at 10 Hz for 30 s from 1 s, the voltage ``volts(t_s)`` (t from the first record),
-    BATT_LOW_VOLT ``low_volt``, armed (EV 10) at ``armed_at_us``; no ERR record."""
-    data = bytearray(PARM_FMT)
-    data += fmt_record(0x83, "BAT", "Qfff", "TimeUS,Volt,Curr,CurrTot")
-    data += fmt_record(0x85, "EV", "QB", "TimeUS,Id")
-    data += parm(900_000, "BATT_LOW_VOLT", low_volt)
-    for name, value in params:
-        data += parm(900_000, name, value)
-    armed = False
-    for k in range(300):
-        t = 1_000_000 + k * 100_000
-        if not armed and t >= armed_at_us:
-            data += record(0x85, "QB", t, 10)
-            armed = True
-        data += record(0x83, "Qfff", t, volts(k * 0.1), 10.0, k * 0.3)
-    path.write_bytes(bytes(data))
-
-
 def _low_times_s(path: Path, tmp_path: Path) -> tuple[list[float], object]:
     report = import_log(path, tmp_path / "out.mcap")
     log = read_back(tmp_path / "out.mcap")
@@ -201,7 +188,7 @@ def test_batt_low_volt_held_for_the_low_timer_becomes_charge_state_low_latched(t
     # 14.5 V falling 0.1 V/s: below 14.0 V from 5 s; ArduPilot's BATT_LOW_TIMER (10 s by
     # default) later, at 15 s, the failsafe's first level: LOW from then on (latched)
     path = tmp_path / "sag.bin"
-    _sagging_log(path, lambda t: 14.5 - 0.1 * t if t < 20 else 14.5)  # recovers at 20 s
+    sagging_battery_log(path, lambda t: 14.5 - 0.1 * t if t < 20 else 14.5)  # recovers at 20 s
     low, report = _low_times_s(path, tmp_path)
     assert low and min(low) == pytest.approx(15.1, abs=0.11)
     assert max(low) == pytest.approx(29.9, abs=0.11)  # latched after the recovery at 20 s
@@ -211,20 +198,22 @@ def test_batt_low_volt_held_for_the_low_timer_becomes_charge_state_low_latched(t
 def test_a_sag_shorter_than_the_low_timer_and_a_sag_while_disarmed_are_no_report(tmp_path):
     path = tmp_path / "short.bin"
     # 3 s below 14.0 V (a sag under load), with BATT_LOW_TIMER 5 s
-    _sagging_log(path, lambda t: 13.5 if 10 <= t < 13 else 15.0, params=[("BATT_LOW_TIMER", 5)])
+    sagging_battery_log(
+        path, lambda t: 13.5 if 10 <= t < 13 else 15.0, params=(("BATT_LOW_TIMER", 5),)
+    )
     low, report = _low_times_s(path, tmp_path)
     assert not low
     assert any("below the threshold for at most 2.9 s" in n for n in report.notes)
     # below it for 20 s while disarmed, armed only for the last 8 s of it
     path = tmp_path / "disarmed.bin"
-    _sagging_log(path, lambda t: 13.5 if t < 20 else 15.0, armed_at_us=13_000_000)
+    sagging_battery_log(path, lambda t: 13.5 if t < 20 else 15.0, armed_at_us=13_000_000)
     low, _ = _low_times_s(path, tmp_path)
     assert not low
 
 
 def test_a_resting_voltage_threshold_is_not_replayed_and_the_report_says_so(tmp_path):
     path = tmp_path / "resting.bin"
-    _sagging_log(path, lambda t: 12.0, params=[("BATT_FS_VOLTSRC", 1)])
+    sagging_battery_log(path, lambda t: 12.0, params=(("BATT_FS_VOLTSRC", 1),))
     low, report = _low_times_s(path, tmp_path)
     assert not low
     assert any("resting voltage" in n and "not reproduced" in n for n in report.notes)
