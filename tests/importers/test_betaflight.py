@@ -168,3 +168,11 @@ def test_a_log_without_erpm_fields_reports_no_rotor_speed_and_keeps_battery_and_
     assert "ESC_STATUS" not in report.written
     assert report.written["BATTERY_STATUS"] == 247 and report.written["SERVO_OUTPUT_RAW"] == 1231
     assert any(s.source == "debug[..]" for s in report.skipped)
+
+
+def test_the_real_logs_low_voltage_warning_is_never_reached(flight2):
+    # 3 cells x 3.50 V = 10.50 V; the 100 ms means stay above it (lowest 11.13 V)
+    report, log = flight2
+    assert all(m["charge_state"] == 0 for m in log.messages("BATTERY_STATUS"))
+    note = next(n for n in report.notes if n.startswith("low-voltage warning"))
+    assert "3 cells x 3.50 V = 10.50 V: never reached" in note and "11.13 V" in note

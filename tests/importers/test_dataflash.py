@@ -214,3 +214,13 @@ def test_a_log_without_gps_falls_back_to_boot_time_with_a_warning(tmp_path):
     assert any("no GPS message with a 3D fix" in w for w in report.warnings)
     assert report.start_unix_ns == 1_000_000 * 1000  # TimeUS 1 s -> 1970-01-01T00:00:01Z
     assert report.problems == ()
+
+
+def test_the_real_logs_batt_low_volt_is_never_held_for_its_timer(imported):
+    # BATT_LOW_VOLT 13.3 V, BATT_LOW_TIMER 10 s: the crash's sags dip below it for at most
+    # 0.4 s, and ArduPilot logged no battery failsafe (ERR) either: no LOW report
+    report, log = imported
+    assert all(m["charge_state"] == 0 for m in log.messages("BATTERY_STATUS"))
+    note = next(n for n in report.notes if n.startswith("low-voltage warning"))
+    assert "BATT_LOW_VOLT = 13.30 V for 10 s while armed: never reached" in note
+    assert "below the threshold for at most 0.4 s" in note
