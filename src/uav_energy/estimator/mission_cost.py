@@ -264,7 +264,10 @@ def price_routes(
         comm = np.asarray(r.hold_comm_w, dtype=float)
         if len(points) == 0:
             v_h = float(hover.hover_rotor_speed_rad_s(af, force))
-            out.append(Cost(0.0, 0.0, 0.0, (), hover_battery_current_a(vehicle, v_h, mode, 0.0)))
+            i_hover = hover_battery_current_a(vehicle, v_h, mode, 0.0)
+            if stage_currents is not None:
+                i_hover = stage_currents.hold_current_a(i_hover)
+            out.append(Cost(0.0, 0.0, 0.0, (), i_hover))
             continue
         fixed = _fixed_part(
             vehicle, coeffs, mode, points, holds, comm, r.travel_comm_w, force, v, cache
