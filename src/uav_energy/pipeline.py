@@ -421,7 +421,7 @@ def _finish_summary(
     if mon.load_source == "motor commands":
         notes.append(mon.commands.describe())
     priced = mon.forecaster.priced
-    if mon.load_source == "current only" and priced is not None and priced.cost is not None:
+    if mon.load_source == "current only" and priced and priced.cost and priced.note:
         notes.append(f"the mission {priced.note} (its last price)")
     summary.load_note = "; ".join(notes)
     if no_model:

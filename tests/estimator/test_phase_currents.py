@@ -189,3 +189,14 @@ def test_the_price_note_joins_adjacent_cruise_bins():
         "cruise 4-6 m/s, cruise 8-12 m/s not yet flown: the model's current x1.25 (the "
         "averaged load over the model's hover current)"
     )
+
+
+def test_an_empty_route_ends_at_the_hooks_hover_current():
+    empty = RouteSpec(np.zeros((0, 3)), np.zeros(0), np.zeros(0), 0.0)
+    model, hooked = (
+        price_routes(
+            V, coefficients(V.motor), "paper", (0.0, 0.0, 0.0), FORCE, [empty], stage_currents=s
+        )[0]
+        for s in (None, StageCurrents(PhaseCurrents(), 1.5))
+    )
+    assert hooked.end_hover_current_a == pytest.approx(1.5 * model.end_hover_current_a, rel=1e-12)
