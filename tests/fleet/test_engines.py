@@ -99,7 +99,8 @@ def scheduler(tmp_path):
                 p.wait()
 
 
-@pytest.mark.slow  # ~30 s: a scheduler, two workers and a local cluster come up
+# ~30 s (a scheduler, two workers and a local cluster come up): issue 20's acceptance, so it
+# runs in make test, not only in make test-slow
 def test_a_scheduler_with_two_workers_a_local_cluster_and_one_process_give_the_same_rows(
     tmp_path, log_folder, scheduler
 ):

@@ -33,7 +33,7 @@ def _first_rows(out, proc) -> int:  # type: ignore[no-untyped-def]
 
 @pytest.mark.parametrize(
     "engine",
-    [pytest.param(["--workers", "2"], marks=pytest.mark.slow), ["--workers", "0"]],
+    [["--workers", "2"], ["--workers", "0"]],  # issue 20's acceptance: both run in make test
     ids=["dask", "one-process"],
 )
 def test_sigint_keeps_the_rows_done_and_resume_does_the_rest_once_each(
