@@ -489,7 +489,7 @@ def run_profile_flight(
         t = time_to_empty_s(p.battery, KibamState(y1, y2), net, reserve_as=reserve_as)
         t = min(t, duration)
         a1, a2 = wells(p.battery, y1, y2, net, t)
-        at = _with_discharging_state(
+        at = with_discharging_state(
             bank, d, KibamState(float(a1), float(a2)), elapsed + t, charge_current_a
         )
         nxt = at.next_discharging(min_available_fraction=_reserve_fraction(p, reserve_as))
@@ -500,12 +500,14 @@ def run_profile_flight(
             nxt, rest, charge_current_a, reserve_as, _handovers_left - 1
         )
         return (None if t_fail is None else elapsed + t + t_fail), end_bank
-    return None, _with_discharging_state(bank, d, KibamState(y1, y2), elapsed, charge_current_a)
+    return None, with_discharging_state(bank, d, KibamState(y1, y2), elapsed, charge_current_a)
 
 
-def _with_discharging_state(
+def with_discharging_state(
     bank: PackBank, d: int, state: KibamState, elapsed_s: float, charge_current_a: float
 ) -> PackBank:
+    """``bank`` with the flying pack ``d`` at ``state`` and the others advanced over
+    ``elapsed_s`` at their constant currents (resting, or charging at ``charge_current_a``)."""
     packs = list(bank.packs)
     for i, q in enumerate(packs):
         if i == d:

@@ -32,11 +32,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 from uav_energy.model.kibam import (
     KibamState,
-    advance,
     flow_rate_per_s,
     time_to_empty_floats,
     wells_apply,
@@ -44,7 +43,7 @@ from uav_energy.model.kibam import (
     wells_scalar,
 )
 from uav_energy.model.load import CurrentMode
-from uav_energy.model.pack import BankEvent, PackBank, PackRole
+from uav_energy.model.pack import BankEvent, PackBank, PackRole, with_discharging_state
 from uav_energy.model.params import BatteryParams, VehicleParams
 from uav_energy.model.voltage import open_circuit_voltage_v
 
@@ -255,7 +254,7 @@ def _fly_loads(
         drawn += i * t
         if t >= duration:
             continue
-        at = _others_rested(bank, d, KibamState(y1, y2), elapsed, charge_current_a)
+        at = with_discharging_state(bank, d, KibamState(y1, y2), elapsed, charge_current_a)
         full = w * b.capacity_as
         nxt = at.next_discharging(min_available_fraction=max(0.01, reserve_as / full))
         if nxt is None or handovers_left <= 0:
@@ -266,7 +265,7 @@ def _fly_loads(
         )
         failed = None if sub.failed_at_s is None else elapsed + sub.failed_at_s
         return ProfileFlight(failed, sub.bank, drawn + sub.charge_as)
-    end = _others_rested(bank, d, KibamState(y1, y2), elapsed, charge_current_a)
+    end = with_discharging_state(bank, d, KibamState(y1, y2), elapsed, charge_current_a)
     return ProfileFlight(None, end, drawn)
 
 
@@ -346,18 +345,3 @@ def flight_time_at_power_s(
             return total
         bank = nxt
     return total
-
-
-def _others_rested(
-    bank: PackBank, d: int, state: KibamState, elapsed_s: float, charge_current_a: float
-) -> PackBank:
-    """``bank`` with the flying pack at ``state`` and the others advanced over
-    ``elapsed_s`` at their constant currents (as run_profile_flight's)."""
-    packs = list(bank.packs)
-    for j, q in enumerate(packs):
-        if j == d:
-            packs[j] = replace(q, state=state)
-        else:
-            signed = bank.signed_current_a(j, 0.0, charge_current_a)
-            packs[j] = replace(q, state=advance(q.battery, q.state, signed, elapsed_s))
-    return PackBank(tuple(packs))
