@@ -424,6 +424,8 @@ class Decoder:
 
     # --- mission, heartbeat, time --------------------------------------------------------
     def _mission_item(self, m: Any, t: int) -> list[Sample]:
+        if getattr(m, "mission_type", 0) != 0:
+            return []  # a geofence or rally point, not a waypoint to fly
         return [MissionItemSample(t, m.get_srcSystem(), message_to_item(m))]
 
     def _mission_current(self, m: Any, t: int) -> list[Sample]:
