@@ -25,7 +25,7 @@ from uav_energy.estimator.mission_cost import RouteSpec, return_spec
 from uav_energy.model.pack import run_profile_flight
 from uav_energy.model.power_balance import run_profile_at_power
 from uav_energy.planner.pack_flight import PackState, fly, state_of_charge
-from uav_energy.planner.pricing import LegPlan, Vec3, split_hold
+from uav_energy.planner.pricing import PricedRoute, Vec3, split_hold
 
 HOME_M: Vec3 = (0.0, 0.0, 0.0)
 """The monitor's return target "home": the origin, on the ground."""
@@ -52,7 +52,7 @@ class RoutePoint:
     return_charge_as: float | None
 
 
-def point_at(plan: LegPlan, leg: int, s: float) -> tuple[Vec3, float, PackState]:
+def point_at(plan: PricedRoute, leg: int, s: float) -> tuple[Vec3, float, PackState]:
     """Where the vehicle is at progress ``s`` of ``leg``, the distance flown, the packs."""
     this = plan.legs[leg]
     start = plan.leg_starts[leg]
@@ -80,7 +80,7 @@ def point_at(plan: LegPlan, leg: int, s: float) -> tuple[Vec3, float, PackState]
     return p, before + f * this.distance_m, state
 
 
-def evaluate(plan: LegPlan, leg: int, s: float) -> RoutePoint:
+def evaluate(plan: PricedRoute, leg: int, s: float) -> RoutePoint:
     """The point at progress ``s`` of ``leg`` and whether the vehicle can return from it."""
     p, dist, state = point_at(plan, leg, s)
     can, t_ret, q_ret = False, None, None
@@ -106,7 +106,7 @@ def evaluate(plan: LegPlan, leg: int, s: float) -> RoutePoint:
     return RoutePoint(leg, s, p, dist, state.time_s, state_of_charge(state.bank), can, t_ret, q_ret)
 
 
-def scan(plan: LegPlan) -> list[RoutePoint]:
+def scan(plan: PricedRoute) -> list[RoutePoint]:
     """The start and the scan points of every leg, in flight order (hold points only where
     the waypoint has a hold)."""
     points = [evaluate(plan, 0, 0.0)]
@@ -118,7 +118,7 @@ def scan(plan: LegPlan) -> list[RoutePoint]:
     return points
 
 
-def point_of_no_return(plan: LegPlan, points: list[RoutePoint]) -> RoutePoint | None:
+def point_of_no_return(plan: PricedRoute, points: list[RoutePoint]) -> RoutePoint | None:
     """The last point before the first one that cannot return, refined by bisection; None
     when the vehicle can return home from every point of the route. If it cannot return
     even from the start, the start."""

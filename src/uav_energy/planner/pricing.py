@@ -195,7 +195,7 @@ def split_hold(
 
 
 @dataclass(frozen=True)
-class LegPlan:
+class PricedRoute:
     """The legs priced, and the packs flown along them (to the reserve, and to empty)."""
 
     priced: Priced
@@ -232,7 +232,7 @@ def price_legs(
     wind: Wind | None = None,
     current_mode: CurrentMode = "paper",
     bank: PackBank | None = None,
-) -> LegPlan:
+) -> PricedRoute:
     """Every leg priced and flown on ``packs`` full packs keeping ``reserve`` A s (on
     ``bank`` instead when given: the packs as they are in flight, for the dashboard's
     point of no return from where the vehicle is)."""
@@ -309,7 +309,7 @@ def price_legs(
         a = b
     if priced.balance is not None:
         total = replace(total, charge_as=to_empty.charge_as)
-    return LegPlan(
+    return PricedRoute(
         priced,
         route,
         total,
@@ -322,7 +322,7 @@ def price_legs(
     )
 
 
-def margin_s(plan: LegPlan) -> float:
+def margin_s(plan: PricedRoute) -> float:
     """Hover time left at the end with the reserve kept (as the monitor's mission margin);
     negative: how much sooner than the end the last pack reaches the reserve; inf when the
     harvest outlasts the hover."""
@@ -337,7 +337,7 @@ def margin_s(plan: LegPlan) -> float:
     return flight_time_s(end.bank, i_hover, harvest, plan.reserve_as)
 
 
-def feasible_with(plan: LegPlan, packs: int) -> bool:
+def feasible_with(plan: PricedRoute, packs: int) -> bool:
     """Whether the mission is flown to its end on ``packs`` full packs with the reserve."""
     state = PackState(full_bank(plan.priced.vehicle, packs), 0.0)
     for leg in plan.legs:
@@ -350,7 +350,7 @@ def feasible_with(plan: LegPlan, packs: int) -> bool:
     return True
 
 
-def batteries_required(plan: LegPlan, max_packs: int = MAX_PACKS) -> int | None:
+def batteries_required(plan: PricedRoute, max_packs: int = MAX_PACKS) -> int | None:
     """The fewest full packs (1 .. ``max_packs``) that fly the mission with the reserve;
     None if even ``max_packs`` do not."""
     for n in range(1, max_packs + 1):
